@@ -1,0 +1,100 @@
+"""The thesis's model advancements as named switches (SPEC §1-§8).
+
+Each advancement names the parameters it governs and their value without it (``original``) and
+with it (``thesis``). A vehicle file says which advancements are on (``advancements:`` map, with
+``all`` as a default for the rest); the loader writes the governed parameters from this table unless
+the file (or an override) sets them explicitly. ``original`` is ``thesis`` with all of them off:
+presets differ only by data.
+"""
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Advancement:
+    title: str
+    params: dict  # dotted path -> (original value, thesis value)
+
+
+ADVANCEMENTS: dict[str, Advancement] = {
+    # driver (SPEC §7)
+    "driver_integral_reset": Advancement(
+        "Driver fix 1: reset the integral when the vehicle is stopped, not when the target is zero",
+        {"driver.reset_integral_when_stopped": (False, True)}),
+    "driver_hold": Advancement(
+        "Driver fix 2: hold full brake at stops (target zero 0.35 s ahead)",
+        {"driver.hold_at_stop": (False, True)}),
+    "driver_gains": Advancement(
+        "Driver fix 3: proportional gain 65 -> 50 (+ look-ahead), integral gain 1 -> 0.3",
+        {"driver.kp_pct_per_mps": (65.0, 50.0), "driver.ki_pct_per_m": (1.0, 0.3)}),
+    "driver_pedal_rate": Advancement(
+        "Driver fix 4: full pedal travel in 0.3 s (measured), not 0.1 s",
+        {"driver.pedal_full_travel_s": (0.1, 0.3)}),
+    "driver_lookahead": Advancement(
+        "Driver fix 5: proportional term on the error 0.35 s ahead",
+        {"driver.kp_lookahead_pct_per_mps": (0.0, 100.0)}),
+    "driver_dead_zone": Advancement(
+        "Driver fix 6: +-1 % dead zone on the pedal command",
+        {"driver.dead_zone_pct": (0.0, 1.0)}),
+    "driver_speed_feedforward": Advancement(
+        "Driver fix 7: speed feed-forward 1.1 %/(m/s), integral limit 100 % -> 15 %",
+        {"driver.speed_feedforward_pct_per_mps": (0.0, 1.1), "driver.integral_limit_pct": (100.0, 15.0)}),
+    # chassis, trailer (SPEC §1)
+    "vehicle_mass": Advancement("Vehicle mass 2240 -> 2250 kg", {"chassis.mass_kg": (2240.0, 2250.0)}),
+    "trailer_mass": Advancement("Emissions trailer mass 334 -> 344 kg", {"trailer.mass_kg": (334.0, 344.0)}),
+    "trailer_inertia": Advancement("Trailer mass included in the inertia term",
+                                   {"trailer.include_in_inertia": (False, True)}),
+    # wheels, brakes (SPEC §2)
+    "wheel_radius": Advancement("Effective rolling radii 0.343 m -> 0.3281 m front / 0.3262 m rear",
+                                {"wheels.front_radius_m": (0.343, 0.3281), "wheels.rear_radius_m": (0.343, 0.3262)}),
+    "wheel_inertia": Advancement("Wheel assembly inertia 1.2 -> 1.6 kg m^2",
+                                 {"wheels.inertia_per_wheel_kgm2": (1.2, 1.6)}),
+    "brake_force_to_torque": Advancement("Brake force converted to wheel torque (x r_wheel) before it is applied",
+                                         {"brakes.force_to_torque": (False, True)}),
+    "brake_force": Advancement("Maximum brake force 15 600 -> 20 115 N", {"brakes.max_force_n": (15600.0, 20115.0)}),
+    "brake_split": Advancement("Brake split 100/0 -> 60/40 front/rear", {"brakes.front_share": (1.0, 0.6)}),
+    # engine (SPEC §3)
+    "engine_efficiency_bound": Advancement("Reported engine efficiency bounded to [0, 1]",
+                                           {"engine.efficiency_bound": (False, True)}),
+    "engine_inertia": Advancement("Engine inertia 0.10 -> 0.25 kg m^2", {"engine.inertia_kgm2": (0.10, 0.25)}),
+    "front_differential_efficiency": Advancement("Front differential efficiency 99 % -> 97 %",
+                                                 {"front_differential.efficiency": (0.99, 0.97)}),
+    "reverse_flow_efficiency": Advancement(
+        "Gear-stage losses also when back-driven (T_out = ratio T_in / eff)",
+        {"transmission.reverse_flow_loss": (False, True), "front_differential.reverse_flow_loss": (False, True),
+         "reducer.reverse_flow_loss": (False, True), "rear_differential.reverse_flow_loss": (False, True)}),
+    # rear powertrain (SPEC §4)
+    "motor_torque_curve": Advancement(
+        "Motor peak torque curve: corrected base speed, lower torque above it (calibrated, see docs)",
+        {"motor.peak_torque_nm": (335.0, 335.0), "motor.base_speed_rpm": (3278.0, 2800.0),
+         "motor.torque_falloff_exponent": (1.0, 1.2)}),
+    "motor_efficiency_scale": Advancement("Motor efficiency map scaled by 0.92",
+                                          {"motor.efficiency_scale": (1.0, 0.92)}),
+    "motor_inertia": Advancement("Motor rotor inertia: manufacturer value (original 38 % lower)",
+                                 {"motor.inertia_kgm2": (0.0428, 0.069)}),
+    "inverter_efficiency": Advancement("Inverter efficiency 97 % -> 92 %", {"inverter.efficiency": (0.97, 0.92)}),
+    "inverter_loss_accumulation": Advancement("Inverter losses added for motoring and regeneration alike",
+                                              {"inverter.loss_always_positive": (False, True)}),
+    "reducer": Advancement("Rear reducer: 2.57 belt at 100 % -> 2.474 gear at 97 %",
+                           {"reducer.ratio": (2.57, 2.474), "reducer.efficiency": (1.0, 0.97)}),
+    "rear_differential_efficiency": Advancement("Rear differential efficiency 99 % -> 97 %",
+                                                {"rear_differential.efficiency": (0.99, 0.97)}),
+    # electrical (SPEC §5)
+    "coulombic_efficiency": Advancement("Coulombic efficiency 100 % -> 99 %",
+                                        {"battery.coulombic_efficiency": (1.0, 0.99)}),
+    "accessory_load": Advancement("Accessory load 900 -> 1150 W (night, headlights)",
+                                  {"accessories.load_w": (900.0, 1150.0)}),
+    "charger_efficiency": Advancement("AC charging efficiency 87 % -> 73 % (measured)",
+                                      {"charger.efficiency": (0.87, 0.73)}),
+}
+
+
+def names():
+    return list(ADVANCEMENTS)
+
+
+def governed_paths():
+    out = {}
+    for name, adv in ADVANCEMENTS.items():
+        for path in adv.params:
+            out[path] = name
+    return out

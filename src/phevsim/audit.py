@@ -1,0 +1,130 @@
+"""Energy flow audit (SPEC §10): per component, energy in and out split into positive (driving,
+source -> wheels) and negative (back-driven, wheels -> source) flow, losses, and efficiency each way;
+road load split into positive and negative energy; and the closure
+
+    sources - sinks - losses - change of stored energy = residual   (reported in % of the positive
+    tractive energy the cycle required at the wheels)
+
+Sources are fuel and the battery's stored energy; sinks are aerodynamic drag, rolling resistance,
+friction brakes, accessories and heat rejected; stored energy is kinetic (with the rotating parts),
+potential (grade) and battery.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .accounts import A
+from .units import J_PER_KWH
+
+
+@dataclass
+class FlowRow:
+    component: str
+    in_pos_kwh: float
+    in_neg_kwh: float
+    out_pos_kwh: float
+    out_neg_kwh: float
+
+    @property
+    def loss_kwh(self):
+        return (self.in_pos_kwh + self.in_neg_kwh) - (self.out_pos_kwh + self.out_neg_kwh)
+
+    @property
+    def efficiency_driving(self):
+        return self.out_pos_kwh / self.in_pos_kwh if self.in_pos_kwh > 1e-9 else None
+
+    @property
+    def efficiency_backdriven(self):
+        return self.in_neg_kwh / self.out_neg_kwh if self.out_neg_kwh < -1e-9 else None
+
+    def as_dict(self):
+        return {"component": self.component, "in_pos_kwh": self.in_pos_kwh, "in_neg_kwh": self.in_neg_kwh,
+                "out_pos_kwh": self.out_pos_kwh, "out_neg_kwh": self.out_neg_kwh, "loss_kwh": self.loss_kwh,
+                "efficiency_driving": self.efficiency_driving, "efficiency_backdriven": self.efficiency_backdriven}
+
+
+class Audit:
+    def __init__(self, acc, distance_m: float):
+        self.acc = acc
+        self.distance_km = distance_m / 1000.0
+        k = lambda name: float(acc[A[name]]) / J_PER_KWH  # noqa: E731
+        self._k = k
+        stored_loss = k("battery_loss")
+        term_pos, term_neg = k("battery_out_pos"), k("battery_out_neg")
+        loss_dis = k("battery_loss_discharging")
+        loss_chg = stored_loss - loss_dis
+        # battery: in = chemical energy released (discharging) or stored (charging, negative)
+        self.rows = [
+            FlowRow("engine", k("fuel"), 0.0, k("engine_out_pos"), k("engine_out_neg")),
+            FlowRow("clutch", k("engine_out_pos"), k("engine_out_neg"), k("clutch_out_pos"), k("clutch_out_neg")),
+            FlowRow("transmission", k("clutch_out_pos"), k("clutch_out_neg"), k("transmission_out_pos"),
+                    k("transmission_out_neg")),
+            FlowRow("front_differential", k("transmission_out_pos"), k("transmission_out_neg"),
+                    k("front_diff_out_pos"), k("front_diff_out_neg")),
+            FlowRow("battery", term_pos + loss_dis, term_neg + loss_chg, term_pos, term_neg),
+            FlowRow("inverter", k("inverter_dc_pos"), k("inverter_dc_neg"), k("motor_elec_pos"), k("motor_elec_neg")),
+            FlowRow("motor", k("motor_elec_pos"), k("motor_elec_neg"), k("motor_mech_pos"), k("motor_mech_neg")),
+            FlowRow("reducer", k("motor_mech_pos"), k("motor_mech_neg"), k("reducer_out_pos"), k("reducer_out_neg")),
+            FlowRow("rear_differential", k("reducer_out_pos"), k("reducer_out_neg"), k("rear_diff_out_pos"),
+                    k("rear_diff_out_neg")),
+            FlowRow("dcdc", k("dcdc_in"), 0.0, k("accessories"), 0.0),
+        ]
+        self.battery_loss_kwh = stored_loss
+        self.road = {
+            "tractive_pos_kwh": k("tractive_pos"), "tractive_neg_kwh": k("tractive_neg"),
+            "required_pos_kwh": k("required_pos"), "required_neg_kwh": k("required_neg"),
+            "aero_kwh": k("aero"), "rolling_kwh": k("rolling"), "brake_front_kwh": k("brake_front"),
+            "brake_rear_kwh": k("brake_rear"), "grade_pos_kwh": k("grade_pos"), "grade_neg_kwh": k("grade_neg"),
+            "kinetic_change_kwh": k("ke_end") - k("ke_start"), "shift_inertia_exchange_kwh": k("shift_exchange"),
+            "accessories_kwh": k("accessories"),
+        }
+
+    @property
+    def losses_kwh(self):
+        return {r.component: r.loss_kwh for r in self.rows}
+
+    @property
+    def sources_kwh(self):
+        return {"fuel": self._k("fuel"), "battery_stored_released": -self._k("battery_stored_change")}
+
+    @property
+    def sinks_kwh(self):
+        r = self.road
+        return {"aero": r["aero_kwh"], "rolling": r["rolling_kwh"], "brakes": r["brake_front_kwh"] + r["brake_rear_kwh"],
+                "accessories": r["accessories_kwh"]}
+
+    @property
+    def stored_change_kwh(self):
+        r = self.road
+        return {"kinetic": r["kinetic_change_kwh"], "potential": r["grade_pos_kwh"] + r["grade_neg_kwh"]}
+
+    @property
+    def residual_kwh(self):
+        losses = sum(v for k, v in self.losses_kwh.items() if k != "battery") + self.battery_loss_kwh
+        losses += self.road["shift_inertia_exchange_kwh"]
+        return (sum(self.sources_kwh.values()) - sum(self.sinks_kwh.values()) - losses
+                - sum(self.stored_change_kwh.values()))
+
+    @property
+    def residual_pct(self):
+        ref = self.road["required_pos_kwh"]
+        return 100.0 * self.residual_kwh / ref if ref > 1e-12 else 0.0
+
+    def per_km(self, kwh):
+        return 1000.0 * kwh / self.distance_km if self.distance_km > 0 else 0.0
+
+    def as_dict(self):
+        return {
+            "components": [r.as_dict() for r in self.rows],
+            "battery_internal_loss_kwh": self.battery_loss_kwh,
+            "road": self.road,
+            "sources_kwh": self.sources_kwh,
+            "sinks_kwh": self.sinks_kwh,
+            "stored_change_kwh": self.stored_change_kwh,
+            "losses_kwh": {**{k: v for k, v in self.losses_kwh.items() if k != "battery"},
+                           "battery": self.battery_loss_kwh,
+                           "shift_inertia_exchange": self.road["shift_inertia_exchange_kwh"]},
+            "positive_tractive_wh_per_km": self.per_km(self.road["required_pos_kwh"]),
+            "residual_kwh": self.residual_kwh,
+            "audit_residual_pct": self.residual_pct,
+        }

@@ -1,0 +1,265 @@
+"""phevsim command line: a thin layer over the Python API (see README for every command)."""
+from __future__ import annotations
+
+import functools
+import json
+import math
+import sys
+from pathlib import Path
+from typing import List, Optional
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from . import advancements as adv
+from . import config as cfgmod
+from . import cycles as cycmod
+from .errors import InputError, SimulationError
+from .simulate import load_vehicle, simulate
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+                  help="phevsim: forward-looking PHEV simulator (PTTR reference vehicle).")
+vehicle_app = typer.Typer(add_completion=False, no_args_is_help=True, help="Vehicle presets and files.")
+app.add_typer(vehicle_app, name="vehicle")
+out = Console()
+err = Console(stderr=True)
+
+
+def _clean(obj):
+    """JSON-safe: floats that are not finite become null."""
+    if isinstance(obj, dict):
+        return {k: _clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean(v) for v in obj]
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if hasattr(obj, "item") and not isinstance(obj, (str, bytes)):
+        try:
+            return _clean(obj.item())
+        except (ValueError, AttributeError):
+            pass
+    return obj
+
+
+def emit_json(obj):
+    sys.stdout.write(json.dumps(_clean(obj), indent=2) + "\n")
+
+
+def guarded(fn):
+    """Bad input: one line on stderr and exit 2. A broken simulation: one line and exit 1."""
+    @functools.wraps(fn)
+    def wrapper(*a, **kw):
+        try:
+            return fn(*a, **kw)
+        except InputError as e:
+            err.print(f"phevsim: error: {e}", markup=False, highlight=False)
+            raise typer.Exit(2)
+        except SimulationError as e:
+            err.print(f"phevsim: simulation stopped: {e}", markup=False, highlight=False)
+            raise typer.Exit(1)
+    return wrapper
+
+
+def check_new_file(path: Optional[Path], force: bool, what: str):
+    if path is None:
+        return
+    if path.exists() and not force:
+        raise InputError(f"{what} {path}: the file exists; pass --force to overwrite it")
+    suffix = path.suffix.lower()
+    if what == "--out" and suffix not in (".csv", ".parquet"):
+        raise InputError(f"--out {path}: write .csv or .parquet")
+    if what == "--plot" and suffix not in (".png", ".pdf", ".svg"):
+        raise InputError(f"--plot {path}: write .png, .pdf or .svg")
+
+
+VehicleOpt = typer.Option("thesis", "--vehicle", "-v", help="preset name (thesis, original) or YAML file")
+SetOpt = typer.Option(None, "--set", "-s", help="override a parameter: section.field=value (repeatable)")
+JsonOpt = typer.Option(False, "--json", help="print the result as one JSON object")
+
+
+def fmt(x, nd=3):
+    if x is None:
+        return "-"
+    if isinstance(x, float):
+        return f"{x:.{nd}f}"
+    return str(x)
+
+
+SUMMARY_ROWS = [
+    ("distance_km", "distance driven", "km"), ("cycle_distance_km", "cycle distance", "km"),
+    ("distance_error_pct", "distance error", "%"), ("trace_miss_pct", "trace miss (> 2 mph)", "% of driving"),
+    ("trace_miss_s", "trace miss", "s"), ("mean_abs_speed_error_mph", "mean |speed error|", "mph"),
+    ("stop_creep_mph", "creep at stops", "mph"), ("fuel_kg", "fuel", "kg"), ("fuel_l", "fuel", "L"),
+    ("fuel_lge", "fuel", "Lge"), ("battery_energy_out_kwh", "battery energy out", "kWh"),
+    ("battery_energy_in_kwh", "battery energy in", "kWh"), ("electric_wh_per_km", "electric energy", "Wh/km"),
+    ("soc_start", "SOC start", "-"), ("soc_end", "SOC end", "-"),
+    ("cd_cs_switch_time_s", "CD -> CS switch", "s"), ("positive_tractive_wh_per_km", "positive tractive", "Wh/km"),
+    ("audit_residual_pct", "audit residual", "% of tractive"),
+]
+
+
+def print_summary(s: dict, title: str):
+    t = Table(title=title)
+    t.add_column("metric")
+    t.add_column("value", justify="right")
+    t.add_column("unit")
+    for k, label, unit in SUMMARY_ROWS:
+        t.add_row(label, fmt(s.get(k)), unit)
+    out.print(t)
+
+
+@app.command()
+@guarded
+def run(vehicle: str = VehicleOpt,
+        cycle: str = typer.Option("udds", "--cycle", "-c", help="shipped cycle name or CSV file"),
+        soc0: Optional[float] = typer.Option(None, help="initial SOC 0-1 (default 0.90)"),
+        dt: float = typer.Option(0.01, "--dt", help="simulation time step [s]"),
+        output_dt: float = typer.Option(0.1, "--output-dt", help="time-series output interval [s]"),
+        set_: Optional[List[str]] = SetOpt,
+        speed_unit: Optional[str] = typer.Option(None, help="unit of a CSV 'speed' column: mps, mph, kmh"),
+        fault: Optional[str] = typer.Option(None, help="inverter@T (until next key cycle), inverter@T1..T2, inverter@T!"),
+        out_file: Optional[Path] = typer.Option(None, "--out", help="write the time series (.csv or .parquet)"),
+        plot: Optional[Path] = typer.Option(None, "--plot", help="write a plot (.png/.pdf/.svg)"),
+        force: bool = typer.Option(False, "--force", help="overwrite existing --out/--plot files"),
+        as_json: bool = JsonOpt):
+    """Simulate a vehicle on a drive cycle and print the summary."""
+    check_new_file(out_file, force, "--out")
+    check_new_file(plot, force, "--plot")
+    veh = load_vehicle(vehicle, set_)
+    cyc = cycmod.load_cycle(cycle, speed_unit)
+    res = simulate(veh, cyc, dt_s=dt, output_dt_s=output_dt, soc0=soc0, fault=fault)
+    if out_file is not None:
+        out_file.parent.mkdir(parents=True, exist_ok=True)
+        if out_file.suffix.lower() == ".parquet":
+            res.timeseries.to_parquet(out_file)
+        else:
+            res.timeseries.to_csv(out_file, index=False)
+    if plot is not None:
+        from .plotting import plot_run
+        plot_run(res, plot)
+    if as_json:
+        emit_json(res.summary)
+    else:
+        print_summary(res.summary, f"{veh.name} on {cyc.name} (dt {dt} s)")
+        for p in (out_file, plot):
+            if p is not None:
+                out.print(f"wrote {p}")
+
+
+def print_audit(a: dict, title: str):
+    t = Table(title=title)
+    for c in ("component", "in + [kWh]", "in - [kWh]", "out + [kWh]", "out - [kWh]", "loss [kWh]",
+              "eff driving", "eff back-driven"):
+        t.add_column(c, justify="right" if c != "component" else "left")
+    for r in a["components"]:
+        e1 = r["efficiency_driving"]
+        e2 = r["efficiency_backdriven"]
+        t.add_row(r["component"], fmt(r["in_pos_kwh"]), fmt(r["in_neg_kwh"]), fmt(r["out_pos_kwh"]),
+                  fmt(r["out_neg_kwh"]), fmt(r["loss_kwh"]), "-" if e1 is None else f"{100 * e1:.1f} %",
+                  "-" if e2 is None else f"{100 * e2:.1f} %")
+    out.print(t)
+    road = Table(title="road load and closure")
+    road.add_column("item")
+    road.add_column("value", justify="right")
+    for k, v in a["road"].items():
+        road.add_row(k, fmt(v))
+    road.add_row("positive_tractive_wh_per_km", fmt(a["positive_tractive_wh_per_km"], 1))
+    road.add_row("battery_internal_loss_kwh", fmt(a["battery_internal_loss_kwh"]))
+    road.add_row("residual_kwh", f"{a['residual_kwh']:.3e}")
+    road.add_row("audit_residual_pct", f"{a['audit_residual_pct']:.3e}")
+    out.print(road)
+
+
+@app.command()
+@guarded
+def audit(vehicle: str = VehicleOpt, cycle: str = typer.Option("udds", "--cycle", "-c"),
+          soc0: Optional[float] = typer.Option(None), dt: float = typer.Option(0.01, "--dt"),
+          set_: Optional[List[str]] = SetOpt, as_json: bool = JsonOpt):
+    """Energy flow audit: every component's energy in/out (positive and negative), losses, closure."""
+    veh = load_vehicle(vehicle, set_)
+    res = simulate(veh, cycmod.load_cycle(cycle), dt_s=dt, soc0=soc0)
+    a = res.audit.as_dict()
+    if as_json:
+        emit_json(a)
+    else:
+        print_audit(a, f"energy audit: {veh.name} on {res.cycle.name}")
+
+
+@app.command()
+@guarded
+def cycles(as_json: bool = JsonOpt):
+    """List the shipped drive cycles."""
+    rows = []
+    for name in cycmod.names():
+        c = cycmod.load_cycle(name)
+        rows.append({"name": name, "description": cycmod.BUILTIN[name][0], "duration_s": c.duration_s,
+                     "distance_km": c.distance_m / 1000.0, "top_speed_mph": c.top_speed_mps / 0.44704})
+    if as_json:
+        emit_json({"cycles": rows})
+        return
+    t = Table(title="shipped cycles")
+    for col in ("name", "description", "duration [s]", "distance [km]", "top speed [mph]"):
+        t.add_column(col)
+    for r in rows:
+        t.add_row(r["name"], r["description"], f"{r['duration_s']:.0f}", f"{r['distance_km']:.2f}",
+                  f"{r['top_speed_mph']:.1f}")
+    out.print(t)
+
+
+@vehicle_app.command("list")
+@guarded
+def vehicle_list(as_json: bool = JsonOpt):
+    """List the shipped presets."""
+    names = cfgmod.preset_names()
+    if as_json:
+        emit_json({"presets": names})
+    else:
+        for n in names:
+            v = load_vehicle(n)
+            out.print(f"{n}: {v.description}")
+
+
+@vehicle_app.command("show")
+@guarded
+def vehicle_show(vehicle: str = typer.Argument("thesis"), set_: Optional[List[str]] = SetOpt,
+                 as_json: bool = JsonOpt):
+    """Print the fully resolved vehicle definition (YAML, or JSON with --json)."""
+    v = load_vehicle(vehicle, set_)
+    if as_json:
+        emit_json(v.model_dump(mode="json"))
+    else:
+        sys.stdout.write(cfgmod.dump_yaml(v))
+
+
+@app.command("advancements")
+@guarded
+def advancements_cmd(as_json: bool = JsonOpt,
+                     list_: bool = typer.Option(True, "--list", help="list the named advancements")):
+    """The named model advancements (switches) and the parameters each governs."""
+    rows = [{"name": n, "title": a.title,
+             "params": {p: {"original": o, "thesis": t} for p, (o, t) in a.params.items()}}
+            for n, a in adv.ADVANCEMENTS.items()]
+    if as_json:
+        emit_json({"advancements": rows})
+        return
+    t = Table(title="advancements (set with --set advancements.NAME=false)")
+    t.add_column("name")
+    t.add_column("what")
+    t.add_column("parameters (original -> thesis)")
+    for r in rows:
+        t.add_row(r["name"], r["title"], "; ".join(f"{p}: {v['original']} -> {v['thesis']}"
+                                                  for p, v in r["params"].items()))
+    out.print(t)
+
+
+def main():
+    try:
+        app()
+    except KeyboardInterrupt:
+        err.print("phevsim: interrupted")
+        sys.exit(130)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,170 @@
+"""Energy storage system (SPEC §5): lithium iron phosphate pack, nominal 340 V, 19-20 kWh.
+
+Assumed configuration (the SPEC's, an assumption to be stated as such): 103 cells in series x 3 in
+parallel of 20 Ah prismatic LFP cells: 60 Ah, 103 x 3.3 V = 340 V, about 20 kWh.
+
+* OCV(SOC) per cell, a phenomenological LFP curve: a gently sloped plateau with exponential knees
+  at both ends, ``ocv = v_plateau + slope (soc - 0.5) - a_lo exp(-soc / w_lo) + a_hi exp(-(1-soc)/w_hi)``;
+* cell resistance R(SOC, charging|discharging) = r (1 + k_lo exp(-soc / w_r)) (rises near empty);
+* terminal voltage ``V = OCV + I R`` with the SPEC's sign (I > 0 charging); inside the kernel the
+  discharge current is positive;
+* SOC from current and capacity with a coulombic efficiency on charge and on discharge;
+* current limits (peak) that taper to zero near empty and full, and voltage limits, give the
+  available charge/discharge power.
+"""
+import math
+from typing import NamedTuple
+
+import numpy as np
+from pydantic import Field
+
+from ..interp import lookup1
+from ..jit import kernel
+from ..schema import Section
+
+
+class BatteryConfig(Section):
+    cells_series: int = Field(103, ge=1, le=400)
+    cells_parallel: int = Field(3, ge=1, le=50)
+    cell_capacity_ah: float = Field(20.0, gt=0, lt=500)
+    ocv_plateau_v: float = Field(3.28, gt=1, lt=5)
+    ocv_slope_v: float = Field(0.04, ge=0, lt=1)
+    ocv_low_knee_v: float = Field(0.35, ge=0, lt=2)
+    ocv_low_knee_width: float = Field(0.035, gt=0, lt=0.5)
+    ocv_high_knee_v: float = Field(0.18, ge=0, lt=2)
+    ocv_high_knee_width: float = Field(0.025, gt=0, lt=0.5)
+    cell_resistance_discharge_ohm: float = Field(0.0025, gt=0, lt=0.1)
+    cell_resistance_charge_ohm: float = Field(0.0028, gt=0, lt=0.1)
+    resistance_low_soc_factor: float = Field(1.5, ge=0)
+    resistance_low_soc_width: float = Field(0.10, gt=0)
+    coulombic_efficiency: float = Field(0.99, gt=0.5, le=1.0)
+    max_discharge_current_a: float = Field(500.0, gt=0, description="pack, peak")
+    max_charge_current_a: float = Field(300.0, gt=0, description="pack, peak")
+    continuous_discharge_current_a: float = Field(300.0, gt=0)
+    cell_voltage_min_v: float = Field(2.5, gt=0)
+    cell_voltage_max_v: float = Field(3.65, gt=0)
+    taper_soc_width: float = Field(0.03, gt=0, lt=0.5, description="current limits taper over this SOC near 0 and 1")
+    bus_resistance_ohm: float = Field(0.0, ge=0, description="pack-to-inverter wiring (future: I^2R losses)")
+
+
+N_SOC = 201
+
+
+class Battery(NamedTuple):
+    capacity_c: float
+    coulombic_efficiency: float
+    ocv_v: np.ndarray     # pack OCV on the SOC grid 0..1
+    r_dis: np.ndarray     # pack resistance, discharging (incl. bus)
+    r_chg: np.ndarray
+    r_bus: float
+    dsoc: float
+    i_dis_max: float
+    i_chg_max: float
+    v_min: float
+    v_max: float
+    taper: float
+
+
+def cell_ocv_v(cfg: BatteryConfig, soc):
+    s = np.clip(np.asarray(soc, float), 0.0, 1.0)
+    return (cfg.ocv_plateau_v + cfg.ocv_slope_v * (s - 0.5)
+            - cfg.ocv_low_knee_v * np.exp(-s / cfg.ocv_low_knee_width)
+            + cfg.ocv_high_knee_v * np.exp(-(1.0 - s) / cfg.ocv_high_knee_width))
+
+
+def cell_resistance_ohm(cfg: BatteryConfig, soc, charging: bool):
+    s = np.clip(np.asarray(soc, float), 0.0, 1.0)
+    r = cfg.cell_resistance_charge_ohm if charging else cfg.cell_resistance_discharge_ohm
+    return r * (1.0 + cfg.resistance_low_soc_factor * np.exp(-s / cfg.resistance_low_soc_width))
+
+
+def capacity_ah(cfg: BatteryConfig):
+    return cfg.cells_parallel * cfg.cell_capacity_ah
+
+
+def pack(cfg: BatteryConfig) -> Battery:
+    s = np.linspace(0.0, 1.0, N_SOC)
+    ns, npar = cfg.cells_series, cfg.cells_parallel
+    return Battery(capacity_ah(cfg) * 3600.0, cfg.coulombic_efficiency, ns * cell_ocv_v(cfg, s),
+                   ns * cell_resistance_ohm(cfg, s, False) / npar + cfg.bus_resistance_ohm,
+                   ns * cell_resistance_ohm(cfg, s, True) / npar + cfg.bus_resistance_ohm,
+                   cfg.bus_resistance_ohm, s[1] - s[0], cfg.max_discharge_current_a, cfg.max_charge_current_a,
+                   ns * cfg.cell_voltage_min_v, ns * cfg.cell_voltage_max_v, cfg.taper_soc_width)
+
+
+@kernel
+def ocv(ba, soc):
+    return lookup1(0.0, ba.dsoc, ba.ocv_v, soc)
+
+
+@kernel
+def resistance(ba, soc, discharging):
+    if discharging:
+        return lookup1(0.0, ba.dsoc, ba.r_dis, soc)
+    return lookup1(0.0, ba.dsoc, ba.r_chg, soc)
+
+
+@kernel
+def current_limits(ba, soc):
+    """(max discharge current, max charge current) [A, both >= 0], tapered and voltage-limited."""
+    lo = soc / ba.taper
+    hi = (1.0 - soc) / ba.taper
+    lo = min(max(lo, 0.0), 1.0)
+    hi = min(max(hi, 0.0), 1.0)
+    e = ocv(ba, soc)
+    i_dis = min(ba.i_dis_max * lo, max((e - ba.v_min) / resistance(ba, soc, True), 0.0))
+    i_chg = min(ba.i_chg_max * hi, max((ba.v_max - e) / resistance(ba, soc, False), 0.0))
+    return i_dis, i_chg
+
+
+@kernel
+def power_limits(ba, soc):
+    """(max discharge power, max charge power) [W, both >= 0] at the bus."""
+    i_dis, i_chg = current_limits(ba, soc)
+    e = ocv(ba, soc)
+    return (e - i_dis * resistance(ba, soc, True)) * i_dis, (e + i_chg * resistance(ba, soc, False)) * i_chg
+
+
+@kernel
+def current(ba, soc, p_bus):
+    """Discharge current [A] (> 0 discharging) for a bus power p_bus [W] (> 0 drawn from the pack).
+
+    Solves p = (OCV - I R) I; a demand beyond the limits is clipped to the current limit
+    (returns (current, clipped))."""
+    e = ocv(ba, soc)
+    r = resistance(ba, soc, p_bus >= 0.0)
+    i_dis, i_chg = current_limits(ba, soc)
+    disc = e * e - 4.0 * r * p_bus
+    if disc < 0.0:
+        return i_dis, True
+    i = 2.0 * p_bus / (e + math.sqrt(disc))  # the root near p/e, stable for small p
+    if i > i_dis:
+        return i_dis, True
+    if i < -i_chg:
+        return -i_chg, True
+    return i, False
+
+
+@kernel
+def terminal_voltage(ba, soc, i):
+    return ocv(ba, soc) - i * resistance(ba, soc, i >= 0.0)
+
+
+@kernel
+def soc_rate(ba, i):
+    """dSOC/dt [1/s] for discharge current i [A] with the coulombic efficiency on both ways."""
+    if i >= 0.0:
+        return -i / (ba.coulombic_efficiency * ba.capacity_c)
+    return -i * ba.coulombic_efficiency / ba.capacity_c
+
+
+@kernel
+def loss_power(ba, soc, i):
+    """Internal losses [W]: I^2 R (incl. bus wiring) + coulombic loss at the OCV."""
+    e = ocv(ba, soc)
+    r = resistance(ba, soc, i >= 0.0)
+    if i >= 0.0:
+        coul = e * i * (1.0 / ba.coulombic_efficiency - 1.0)
+    else:
+        coul = -e * i * (1.0 - ba.coulombic_efficiency)
+    return i * i * r + coul

@@ -1,0 +1,62 @@
+"""Friction brakes (SPEC §2).
+
+The brake pedal (0-1) scales the maximum total brake force. The first ``pedal_free_travel`` of the
+pedal produces no force (free travel up to the brake-light switch, where the booster starts to
+build pressure); the brake-light switch is what cancels creep torque in the controller.
+
+The friction force the controller asks for is split front/rear and turned into a wheel torque
+(``x r_wheel``). ``force_to_torque = False`` reproduces the original model's bug: the force is passed
+where a torque is expected, so the wheel sees force / r_wheel — about three times too much.
+"""
+from typing import NamedTuple
+
+from pydantic import Field
+
+from ..jit import kernel
+from ..schema import Section
+
+
+class BrakesConfig(Section):
+    max_force_n: float = Field(20115.0, gt=0, description="total friction brake force at full pedal")
+    front_share: float = Field(0.60, ge=0, le=1, description="share of friction force on the front axle")
+    force_to_torque: bool = Field(True, description="convert force to wheel torque (thesis fix)")
+    pedal_free_travel: float = Field(0.20, ge=0, lt=0.9, description="pedal travel before force builds")
+
+
+class Brakes(NamedTuple):
+    max_force_n: float
+    front_share: float
+    force_to_torque: bool
+    pedal_free_travel: float
+
+
+def pack(cfg: BrakesConfig) -> Brakes:
+    return Brakes(cfg.max_force_n, cfg.front_share, cfg.force_to_torque, cfg.pedal_free_travel)
+
+
+@kernel
+def demand_force(br, pedal):
+    """Total braking force asked for by the pedal (to be shared by regeneration and friction)."""
+    x = (pedal - br.pedal_free_travel) / (1.0 - br.pedal_free_travel)
+    if x <= 0.0:
+        return 0.0
+    if x > 1.0:
+        x = 1.0
+    return x * br.max_force_n
+
+
+@kernel
+def switch_on(br, pedal):
+    """Brake-light switch: closed once the pedal has passed its free travel."""
+    return pedal > br.pedal_free_travel
+
+
+@kernel
+def wheel_forces(br, friction_force_n, r_front, r_rear):
+    """Front and rear friction forces at the tyres for a friction force request."""
+    t_front = friction_force_n * br.front_share
+    t_rear = friction_force_n * (1.0 - br.front_share)
+    if br.force_to_torque:
+        t_front *= r_front
+        t_rear *= r_rear
+    return t_front / r_front, t_rear / r_rear

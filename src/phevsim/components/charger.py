@@ -1,0 +1,15 @@
+"""On-board charger (SPEC §5): not simulated while driving; its measured AC-to-battery efficiency
+turns battery energy into wall (AC) energy for the energy metrics."""
+from pydantic import Field
+
+from ..schema import Section
+
+
+class ChargerConfig(Section):
+    power_kw: float = Field(3.3, gt=0)
+    efficiency: float = Field(0.73, gt=0.3, le=1.0, description="AC wall to battery (measured)")
+
+
+def ac_energy_j(cfg: ChargerConfig, battery_energy_j):
+    """AC (wall) energy needed to put ``battery_energy_j`` back into the pack."""
+    return battery_energy_j / cfg.efficiency

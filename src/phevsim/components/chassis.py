@@ -1,0 +1,90 @@
+"""Chassis and road load (SPEC §1): longitudinal dynamics only.
+
+    m_eff dv/dt = F_tractive - F_roll - F_aero - F_grade - F_brakes
+
+``F_roll = mu m g cos(alpha)``, ``F_aero = 1/2 rho (Cd A + dCdA_trailer) v^2``, ``F_grade = m g sin(alpha)``.
+Rolling resistance and friction brakes only oppose motion: at standstill they hold, and within a step
+they can bring the vehicle to rest but never push it backwards (the vehicle does not reverse; a grade
+steeper than brakes + rolling resistance can hold is held by the parking pawl).
+
+The effective mass adds the rotating inertia reflected to each axle (wheels + driveline, built by the
+powertrain modules, so it changes with the engaged gear) over r_wheel^2.
+"""
+import math
+from typing import NamedTuple
+
+from pydantic import Field
+
+from ..jit import kernel
+from ..schema import Section
+
+
+class ChassisConfig(Section):
+    mass_kg: float = Field(2250.0, gt=100, lt=20000, description="test mass of the vehicle")
+    rolling_coefficient: float = Field(0.010, ge=0, lt=0.1)
+    air_density_kgpm3: float = Field(1.225, gt=0, lt=2)
+    drag_coefficient: float = Field(0.295, ge=0, lt=2)
+    frontal_area_m2: float = Field(2.295, ge=0, lt=15)
+    gravity_mps2: float = Field(9.81, gt=0)
+
+
+class TrailerConfig(Section):
+    enabled: bool = Field(False, description="tow the emissions trailer")
+    mass_kg: float = Field(344.0, ge=0, lt=5000)
+    rolling_coefficient: float = Field(0.010, ge=0, lt=0.1)
+    delta_cda_m2: float = Field(0.0, ge=0, lt=5, description="added drag area Cd*A of the trailer")
+    include_in_inertia: bool = Field(True, description="trailer mass also in the inertia term (thesis fix)")
+
+
+class Chassis(NamedTuple):
+    mass_kg: float            # vehicle + trailer (road load)
+    inertial_mass_kg: float   # the mass that is accelerated (trailer left out by the original model)
+    roll_weight_n: float      # sum of mu_i m_i g
+    weight_n: float           # (m + m_trailer) g
+    aero_k: float             # 1/2 rho CdA_total  [N/(m/s)^2]
+
+
+def pack(cfg: ChassisConfig, trailer: TrailerConfig) -> Chassis:
+    m_tr = trailer.mass_kg if trailer.enabled else 0.0
+    dcda = trailer.delta_cda_m2 if trailer.enabled else 0.0
+    inertial = cfg.mass_kg + (m_tr if trailer.include_in_inertia else 0.0)
+    roll = (cfg.rolling_coefficient * cfg.mass_kg + trailer.rolling_coefficient * m_tr) * cfg.gravity_mps2
+    return Chassis(cfg.mass_kg + m_tr, inertial, roll, (cfg.mass_kg + m_tr) * cfg.gravity_mps2,
+                   0.5 * cfg.air_density_kgpm3 * (cfg.drag_coefficient * cfg.frontal_area_m2 + dcda))
+
+
+@kernel
+def road_load(ch, v, grade):
+    """(F_roll magnitude, F_aero, F_grade) at speed v [m/s] on grade [rise/run]."""
+    alpha = math.atan(grade)
+    f_roll = ch.roll_weight_n * math.cos(alpha)
+    f_aero = ch.aero_k * v * v
+    f_grade = ch.weight_n * math.sin(alpha)
+    return f_roll, f_aero, f_grade
+
+
+@kernel
+def effective_mass(ch, j_front_axle, r_front, j_rear_axle, r_rear):
+    """m_eff = m + sum_axles J_axle / r^2 (J_axle: wheels + driveline reflected to the axle)."""
+    return ch.inertial_mass_kg + j_front_axle / (r_front * r_front) + j_rear_axle / (r_rear * r_rear)
+
+
+@kernel
+def step(m_eff, v, f_drive, f_resist, dt):
+    """Advance the speed one step.
+
+    f_drive: forces that may act either way (tractive - aero - grade); f_resist >= 0: rolling
+    resistance + friction brakes, which only oppose motion. Returns (v_new, share of f_resist used).
+    """
+    if v > 0.0:
+        v_new = v + (f_drive - f_resist) / m_eff * dt
+        if v_new >= 0.0:
+            return v_new, 1.0
+        # resistive forces bring the vehicle to rest within the step: only the part needed is used
+        used = f_drive + m_eff * v / dt
+        if f_resist <= 0.0 or used <= 0.0:
+            return 0.0, 0.0
+        return 0.0, min(used / f_resist, 1.0)
+    if f_drive > f_resist:
+        return (f_drive - f_resist) / m_eff * dt, 1.0
+    return 0.0, 0.0

@@ -1,0 +1,203 @@
+"""Supervisory controller (SPEC §8): operating mode, torque split, braking blend, creep.
+
+* Charge depleting (CD): electric only, engine off, transmission in neutral.
+* Charge sustaining (CS), latched once SOC falls to ``cs_switch_soc``: the engine runs (idles at
+  stops), drives the front axle through the automatic and charges the pack toward ``cs_target_soc``
+  through the road (engine pushes more, the rear motor regenerates the difference); the motor assists
+  when the driver asks for more than the engine gives and regenerates when braking.
+* Accelerator: the pedal asks for a fraction of the wheel force available in the mode (CD: motor;
+  CS: engine in the present gear + motor). Sport mode (performance events): each axle at the pedal
+  fraction of its own full torque.
+* Braking: regeneration first, within the motor's torque curve, the battery's charge power and the
+  regeneration speed window (off below ``regen_cut_off_rpm``, back on above ``regen_resume_rpm``);
+  friction brakes for the rest.
+* Creep: in Drive with the accelerator released and the brake-light switch open, the motor gives a
+  creep force that fades out at ``creep_speed_mps`` (emulating the stock automatic).
+* Key off or Park: no propulsion and no creep.
+"""
+from typing import NamedTuple
+
+import numpy as np
+from pydantic import Field
+
+from ..jit import kernel
+from ..schema import Section
+from . import battery, brakes, dcdc, engine, gearing, inverter, motor, transmission
+
+MODE_CD = 0
+MODE_CS = 1
+
+# state layout
+S_MODE = 0
+S_REGEN = 1
+S_SWITCH_TIME = 2
+S_SWITCH_DIST = 3
+S_SPORT = 4
+N_STATE = 5
+
+KEY_OFF = 0
+KEY_ACC = 1
+KEY_RUN = 2
+KEY_CRANK = 3
+SHIFT_PARK = 1
+SHIFT_DRIVE = 4
+
+
+class ControllerConfig(Section):
+    mode: str = Field("auto", pattern="^(auto|cd|cs)$", description="auto: CD until cs_switch_soc, then CS")
+    cs_switch_soc: float = Field(0.20, ge=0, le=1)
+    cs_target_soc: float = Field(0.385, ge=0, le=1)
+    cs_charge_power_per_soc_w: float = Field(300000.0, ge=0, description="charge power per unit SOC deficit")
+    cs_max_charge_power_kw: float = Field(20.0, ge=0)
+    cs_min_charge_speed_mps: float = Field(3.0, ge=0)
+    creep_force_n: float = Field(500.0, ge=0)
+    creep_speed_mps: float = Field(1.5, gt=0)
+    sport_mode: bool = Field(False, description="both axles at full torque (performance events)")
+
+
+class Controller(NamedTuple):
+    mode: int            # -1 auto, 0 CD, 1 CS
+    cs_switch_soc: float
+    cs_target_soc: float
+    k_charge: float
+    p_charge_max: float
+    v_charge_min: float
+    creep_force_n: float
+    creep_speed_mps: float
+    sport_mode: bool
+
+
+def pack(cfg: ControllerConfig) -> Controller:
+    mode = {"auto": -1, "cd": MODE_CD, "cs": MODE_CS}[cfg.mode]
+    return Controller(mode, cfg.cs_switch_soc, cfg.cs_target_soc, cfg.cs_charge_power_per_soc_w,
+                      cfg.cs_max_charge_power_kw * 1e3, cfg.cs_min_charge_speed_mps, cfg.creep_force_n,
+                      cfg.creep_speed_mps, cfg.sport_mode)
+
+
+def initial_state(ctrl: Controller, soc0: float):
+    s = np.zeros(N_STATE)
+    if ctrl.mode >= 0:
+        s[S_MODE] = ctrl.mode
+    else:
+        s[S_MODE] = MODE_CS if soc0 <= ctrl.cs_switch_soc else MODE_CD
+    s[S_SWITCH_TIME] = -1.0
+    s[S_SWITCH_DIST] = -1.0
+    s[S_REGEN] = 0.0
+    s[S_SPORT] = 1.0 if ctrl.sport_mode else 0.0
+    return s
+
+
+@kernel
+def update_mode(ct, s, soc, t, distance_m):
+    """Latch CD -> CS at the switch SOC (auto mode); returns the mode."""
+    if ct.mode < 0 and s[S_MODE] == MODE_CD and soc <= ct.cs_switch_soc:
+        s[S_MODE] = MODE_CS
+        s[S_SWITCH_TIME] = t
+        s[S_SWITCH_DIST] = distance_m
+    return int(s[S_MODE])
+
+
+@kernel
+def update_regen(mo, s, w_motor):
+    """Regeneration speed window with hysteresis (the inverter toggled near stops)."""
+    if w_motor < mo.regen_off_radps:
+        s[S_REGEN] = 0.0
+    elif w_motor > mo.regen_on_radps:
+        s[S_REGEN] = 1.0
+    return s[S_REGEN] > 0.0
+
+
+@kernel
+def motor_torque_limits(mo, inv, ba, dc, soc, w, p_aux_w, derate):
+    """(max motoring torque, max generating torque) [N m, >= 0] within the torque curve, the thermal
+    derate and the battery's discharge/charge power (less the DC-DC load)."""
+    t_curve = motor.max_torque(mo, w) * derate
+    p_dis, p_chg = battery.power_limits(ba, soc)
+    p_dis -= p_aux_w
+    p_chg += p_aux_w
+    t_mot = t_curve
+    t_gen = t_curve
+    if p_dis <= 0.0:
+        t_mot = 0.0
+    if p_chg <= 0.0:
+        t_gen = 0.0
+    if w > 1.0:
+        for _ in range(3):
+            p = inverter.dc_power(inv, motor.electrical_power(mo, w, t_mot))
+            if p > p_dis and p > 0.0:
+                t_mot *= p_dis / p
+            p = -inverter.dc_power(inv, motor.electrical_power(mo, w, -t_gen))
+            if p > p_chg and p > 0.0:
+                t_gen *= p_chg / p
+    return t_mot, t_gen
+
+
+@kernel
+def motor_wheel_force(rd, rr, r_rear, t_motor):
+    return gearing.stage_out(rr, gearing.stage_out(rd, t_motor)) / r_rear
+
+
+@kernel
+def motor_torque_for_force(rd, rr, r_rear, f_wheel):
+    return gearing.stage_in(rd, gearing.stage_in(rr, f_wheel * r_rear))
+
+
+@kernel
+def engine_wheel_force(tr, fd, r_front, gear, t_engine):
+    return gearing.stage_out(fd, transmission.output_torque(tr, gear, t_engine)) / r_front
+
+
+@kernel
+def engine_torque_for_force(tr, fd, r_front, gear, f_wheel):
+    return transmission.input_torque(tr, gear, gearing.stage_in(fd, f_wheel * r_front))
+
+
+@kernel
+def split(ct, br, mo, inv, ba, dc, en, tr, fd, rd, rr, r_front, r_rear, s, mode, accel, brake, v, soc,
+          key, shifter, gear, w_engine, w_motor, motor_ok, derate):
+    """Torque requests for this step: (engine torque, motor torque, friction brake force [N])."""
+    propel = (key == KEY_RUN) and (shifter == SHIFT_DRIVE)
+    key_on = key != KEY_OFF
+    p_aux = dcdc.input_power(dc, dcdc.accessory_power(dc, key_on))
+    regen_ok = update_regen(mo, s, w_motor) and motor_ok
+    t_mot_max, t_gen_max = motor_torque_limits(mo, inv, ba, dc, soc, w_motor, p_aux, derate)
+    if not motor_ok:
+        t_mot_max = 0.0
+        t_gen_max = 0.0
+    f_mot_max = motor_wheel_force(rd, rr, r_rear, t_mot_max)
+    f_gen_max = -motor_wheel_force(rd, rr, r_rear, -t_gen_max) if regen_ok else 0.0
+    f_eng_max = 0.0
+    if mode == MODE_CS and gear > 0:
+        f_eng_max = engine_wheel_force(tr, fd, r_front, gear, engine.max_torque(en, w_engine))
+
+    f_motor = 0.0
+    f_engine = 0.0
+    f_friction = 0.0
+    f_b = brakes.demand_force(br, brake)
+    if f_b > 0.0:
+        f_regen = min(f_b, f_gen_max)
+        f_motor = -f_regen
+        f_friction = f_b - f_regen
+    elif propel:
+        sport = s[S_SPORT] > 0.0
+        if sport:
+            f_motor = accel * f_mot_max
+            f_engine = accel * f_eng_max
+        elif mode == MODE_CD:
+            f_motor = accel * f_mot_max
+        else:
+            f_dem = accel * (f_mot_max + f_eng_max)
+            f_chg = 0.0
+            if v > ct.v_charge_min and soc < ct.cs_target_soc:
+                p_chg = min(ct.k_charge * (ct.cs_target_soc - soc), ct.p_charge_max)
+                f_chg = p_chg / v
+            f_engine = min(f_dem + f_chg, f_eng_max)
+            f_motor = f_dem - f_engine
+            if f_motor < -f_gen_max:
+                f_motor = -f_gen_max
+                f_engine = min(max(f_dem - f_motor, 0.0), f_eng_max)
+    if propel and accel <= 0.0 and not brakes.switch_on(br, brake) and v < ct.creep_speed_mps and motor_ok:
+        f_motor += min(ct.creep_force_n * (1.0 - v / ct.creep_speed_mps), f_mot_max)
+    t_engine = engine_torque_for_force(tr, fd, r_front, gear, f_engine) if gear > 0 else 0.0
+    t_motor = motor_torque_for_force(rd, rr, r_rear, f_motor)
+    return t_engine, t_motor, f_friction

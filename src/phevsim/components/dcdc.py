@@ -1,0 +1,38 @@
+"""DC-DC converter (accessory power module) and 12 V accessory loads (SPEC §5).
+
+``P_dcdc = P_accessories / eta`` drawn from the high-voltage bus whenever the key is on
+(accessory, run or crank); nothing with the key off.
+"""
+from typing import NamedTuple
+
+from pydantic import Field
+
+from ..jit import kernel
+from ..schema import Section
+
+
+class DcdcConfig(Section):
+    efficiency: float = Field(0.90, gt=0.3, le=1.0)
+
+
+class AccessoriesConfig(Section):
+    load_w: float = Field(1150.0, ge=0, lt=20000, description="average 12 V load (night, headlights on)")
+
+
+class Dcdc(NamedTuple):
+    efficiency: float
+    load_w: float
+
+
+def pack(cfg: DcdcConfig, acc: AccessoriesConfig) -> Dcdc:
+    return Dcdc(cfg.efficiency, acc.load_w)
+
+
+@kernel
+def accessory_power(dc, key_on):
+    return dc.load_w if key_on else 0.0
+
+
+@kernel
+def input_power(dc, p_out):
+    return p_out / dc.efficiency

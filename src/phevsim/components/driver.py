@@ -1,0 +1,120 @@
+"""Driver model (SPEC §7): a PI controller on the speed error that presses one pedal at a time.
+
+    u [% pedal] = kp e + kp_lookahead e_ahead + k_speed v + I,    dI/dt = ki e,  |I| <= integral_limit
+
+with e = v_target(t) - v, e_ahead = v_target(t + lookahead) - v. u > 0 is accelerator, u < 0 brake.
+One signed pedal position moves at most full travel per ``pedal_full_travel_s``, so going from
+accelerator to brake passes through zero: the two pedals are never pressed together.
+
+The seven fixes of the thesis are parameters (see :mod:`phevsim.advancements`):
+
+1. ``reset_integral_when_stopped``: reset I when the vehicle is stopped (original: when the target is 0);
+2. ``hold_at_stop``: with the target zero now and ``lookahead_s`` ahead, and the brake at 100 % (the
+   SPEC's condition) or the vehicle below ``hold_speed_mps`` (phevsim's addition: near rest the PI's
+   brake command is proportional to speed and need not reach 100 %), bypass the PI and hold full
+   brake until the target moves again;
+3. gains ``kp``/``ki``; 4. ``pedal_full_travel_s``; 5. ``kp_lookahead``; 6. ``dead_zone_pct``;
+7. ``speed_feedforward`` with ``integral_limit_pct``.
+"""
+from typing import NamedTuple
+
+import numpy as np
+from pydantic import Field
+
+from ..jit import kernel
+from ..schema import Section
+
+
+class DriverConfig(Section):
+    kp_pct_per_mps: float = Field(50.0, ge=0, description="proportional gain on the present error")
+    ki_pct_per_m: float = Field(0.3, ge=0, description="integral gain")
+    integral_limit_pct: float = Field(15.0, ge=0)
+    kp_lookahead_pct_per_mps: float = Field(100.0, ge=0, description="gain on the error lookahead_s ahead")
+    lookahead_s: float = Field(0.35, ge=0, lt=5)
+    speed_feedforward_pct_per_mps: float = Field(1.1, ge=0)
+    dead_zone_pct: float = Field(1.0, ge=0, lt=20)
+    pedal_full_travel_s: float = Field(0.3, gt=0, lt=5)
+    reset_integral_when_stopped: bool = True
+    hold_at_stop: bool = True
+    stopped_speed_mps: float = Field(0.05, gt=0, lt=2, description="below this the vehicle counts as stopped")
+    hold_speed_mps: float = Field(0.5, ge=0, lt=5, description="the hold also engages below this speed")
+
+
+class Driver(NamedTuple):
+    kp: float
+    ki: float
+    i_lim: float
+    kla: float
+    lookahead_s: float
+    kff: float
+    dead_zone: float
+    rate: float          # pedal fraction per second
+    reset_when_stopped: bool
+    hold_at_stop: bool
+    v_stop: float
+    v_hold: float
+
+
+# state layout
+S_INTEGRAL = 0
+S_PEDAL = 1
+S_HOLD = 2
+N_STATE = 3
+
+
+def pack(cfg: DriverConfig) -> Driver:
+    return Driver(cfg.kp_pct_per_mps, cfg.ki_pct_per_m, cfg.integral_limit_pct, cfg.kp_lookahead_pct_per_mps,
+                  cfg.lookahead_s, cfg.speed_feedforward_pct_per_mps, cfg.dead_zone_pct,
+                  1.0 / cfg.pedal_full_travel_s, cfg.reset_integral_when_stopped, cfg.hold_at_stop,
+                  cfg.stopped_speed_mps, cfg.hold_speed_mps)
+
+
+def initial_state():
+    return np.zeros(N_STATE)
+
+
+@kernel
+def step(dr, s, v_target, v_target_ahead, v, dt):
+    """Advance the driver one step; returns (accelerator, brake), each 0-1."""
+    stopped = v < dr.v_stop
+    if dr.reset_when_stopped:
+        if stopped:
+            s[S_INTEGRAL] = 0.0
+    elif v_target <= 0.0:
+        s[S_INTEGRAL] = 0.0
+    e = v_target - v
+    s[S_INTEGRAL] += dr.ki * e * dt
+    if s[S_INTEGRAL] > dr.i_lim:
+        s[S_INTEGRAL] = dr.i_lim
+    elif s[S_INTEGRAL] < -dr.i_lim:
+        s[S_INTEGRAL] = -dr.i_lim
+    u = dr.kp * e + dr.kla * (v_target_ahead - v) + dr.kff * v + s[S_INTEGRAL]
+    if abs(u) < dr.dead_zone:
+        u = 0.0
+    if dr.hold_at_stop:
+        if v_target_ahead > 0.0:
+            s[S_HOLD] = 0.0
+        elif v_target <= 0.0 and (s[S_PEDAL] <= -1.0 or v < dr.v_hold):
+            s[S_HOLD] = 1.0
+        if s[S_HOLD] > 0.0:
+            u = -100.0
+    cmd = u / 100.0
+    if cmd > 1.0:
+        cmd = 1.0
+    elif cmd < -1.0:
+        cmd = -1.0
+    step_max = dr.rate * dt
+    d = cmd - s[S_PEDAL]
+    if d > step_max:
+        d = step_max
+    elif d < -step_max:
+        d = -step_max
+    p = s[S_PEDAL] + d
+    if p > 1.0:
+        p = 1.0
+    elif p < -1.0:
+        p = -1.0
+    s[S_PEDAL] = p
+    if p >= 0.0:
+        return p, 0.0
+    return 0.0, -p

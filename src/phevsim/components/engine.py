@@ -1,0 +1,162 @@
+"""Engine (SPEC §3): 2.4 L naturally aspirated inline-4 running on E85.
+
+Brake torque = accelerator demand x wide-open-throttle (WOT) torque at the current speed, clipped to
+the WOT curve; fuel mass flow from a 2-D map f(speed, torque); fuel power = mdot x LHV.
+
+The manufacturer's fuel map is not public. phevsim builds one from a Willans-line / mean-effective-
+pressure model (documented in docs/model.md, reproduced by ``fuel_map_model``):
+
+* indicated torque  T_i = T_brake + T_friction(N) + T_pumping(N, load)
+* T_friction = FMEP(N) V_d / (4 pi), FMEP = f0 + f1 N + f2 N^2 (Chen-Flynn form, N in krpm, bar)
+* T_pumping  = PMEP0 (1 - T/T_wot) V_d / (4 pi): throttling loss that vanishes at WOT
+* indicated efficiency eta_i = eta_i0 (1 - k_heat (1000/N)) (1 - k_rich x rich), with
+  rich = max(0, (T/T_wot - 0.85)/0.15) the WOT enrichment
+* fuel power = T_i omega / eta_i; at T <= 0 (closed throttle) the fuel flow is that of zero torque
+  (no deceleration fuel cut-off in the reference model).
+
+With the defaults the map gives a peak brake efficiency of 35-36 % near 2000-3000 rpm at 85 % load and
+an idle fuel flow of about 0.9 L/h of E85 (figures checked in tests/test_engine.py).
+"""
+import math
+from typing import NamedTuple
+
+import numpy as np
+from pydantic import Field, model_validator
+
+from ..interp import lookup1, lookup2
+from ..jit import kernel
+from ..schema import Section
+from ..units import BAR_PA, RPM_TO_RADPS
+
+
+class FuelConfig(Section):
+    name: str = "E85"
+    lower_heating_value_j_per_kg: float = Field(29.0e6, gt=1e6, lt=60e6)
+    density_kg_per_l: float = Field(0.786, gt=0.3, lt=1.2)
+
+
+class EngineConfig(Section):
+    displacement_l: float = Field(2.4, gt=0.1, lt=10)
+    idle_speed_rpm: float = Field(750.0, gt=200, lt=2000)
+    max_speed_rpm: float = Field(6700.0, gt=2000, lt=12000, description="fuel cut-off (red line)")
+    wot_speed_rpm: list[float] = [750, 1000, 2000, 3000, 4000, 4900, 5500, 6200, 6700]
+    wot_torque_nm: list[float] = [160, 165, 190, 205, 220, 230, 225, 205, 185]
+    inertia_kgm2: float = Field(0.25, ge=0, lt=5)
+    launch_speed_rpm: float = Field(2000.0, gt=0, description="clutch-slip launch speed at full pedal")
+    engine_braking: bool = Field(False, description="closed-throttle friction torque when engaged (future work)")
+    efficiency_bound: bool = Field(True, description="report efficiency clipped to [0, 1] (thesis fix)")
+    # Willans / MEP fuel-map model
+    indicated_efficiency: float = Field(0.425, gt=0.1, lt=0.6)
+    heat_loss_coefficient: float = Field(0.12, ge=0, lt=0.5)
+    enrichment_loss: float = Field(0.15, ge=0, lt=0.5)
+    fmep_bar: list[float] = Field([0.75, 0.08, 0.03], description="FMEP = c0 + c1 N + c2 N^2, N in krpm")
+    pmep_bar: float = Field(0.55, ge=0, lt=1.0, description="pumping MEP at closed throttle")
+    fuel: FuelConfig = FuelConfig()
+
+    @model_validator(mode="after")
+    def _curve(self):
+        if len(self.wot_speed_rpm) != len(self.wot_torque_nm) or len(self.wot_speed_rpm) < 2:
+            raise ValueError("wot_speed_rpm and wot_torque_nm must be lists of the same length (>= 2)")
+        if any(b <= a for a, b in zip(self.wot_speed_rpm, self.wot_speed_rpm[1:])):
+            raise ValueError("wot_speed_rpm must increase")
+        if any(t <= 0 for t in self.wot_torque_nm):
+            raise ValueError("wot_torque_nm must be positive")
+        return self
+
+
+N_SPEED = 141
+N_TORQUE = 81
+
+
+class Engine(NamedTuple):
+    idle_radps: float
+    max_radps: float
+    launch_radps: float
+    inertia_kgm2: float
+    lhv_j_per_kg: float
+    engine_braking: bool
+    efficiency_bound: bool
+    w0: float
+    dw: float
+    wot_nm: np.ndarray       # WOT torque on the speed grid
+    fric_nm: np.ndarray      # friction torque on the speed grid (engine braking)
+    t0: float
+    dt_nm: float
+    fuel_kgps: np.ndarray    # [speed, torque]
+
+
+def friction_torque_nm(cfg: EngineConfig, speed_rpm):
+    n = np.asarray(speed_rpm, float) / 1000.0
+    f0, f1, f2 = cfg.fmep_bar
+    return (f0 + f1 * n + f2 * n * n) * BAR_PA * cfg.displacement_l * 1e-3 / (4 * math.pi)
+
+
+def wot_torque_curve_nm(cfg: EngineConfig, speed_rpm):
+    return np.interp(speed_rpm, cfg.wot_speed_rpm, cfg.wot_torque_nm)
+
+
+def fuel_map_model(cfg: EngineConfig, speed_rpm, torque_nm):
+    """Fuel mass flow [kg/s] of the Willans/MEP model (vectorised; see module docstring)."""
+    n = np.maximum(np.asarray(speed_rpm, float), 1.0)
+    t = np.maximum(np.asarray(torque_nm, float), 0.0)
+    wot = wot_torque_curve_nm(cfg, n)
+    load = np.clip(t / wot, 0.0, 1.0)
+    k = BAR_PA * cfg.displacement_l * 1e-3 / (4 * math.pi)
+    t_ind = t + friction_torque_nm(cfg, n) + cfg.pmep_bar * (1.0 - load) * k
+    rich = np.clip((load - 0.85) / 0.15, 0.0, 1.0)
+    eta_i = (cfg.indicated_efficiency * (1.0 - cfg.heat_loss_coefficient * np.minimum(1000.0 / n, 2.0))
+             * (1.0 - cfg.enrichment_loss * rich))
+    p_fuel = t_ind * n * RPM_TO_RADPS / eta_i
+    return p_fuel / cfg.fuel.lower_heating_value_j_per_kg
+
+
+def pack(cfg: EngineConfig) -> Engine:
+    w_max = cfg.max_speed_rpm * RPM_TO_RADPS
+    w = np.linspace(0.0, w_max, N_SPEED)
+    rpm = w / RPM_TO_RADPS
+    wot = wot_torque_curve_nm(cfg, rpm)
+    t_max = max(cfg.wot_torque_nm) * 1.02
+    t = np.linspace(0.0, t_max, N_TORQUE)
+    fuel = fuel_map_model(cfg, rpm[:, None], t[None, :])
+    return Engine(cfg.idle_speed_rpm * RPM_TO_RADPS, w_max, cfg.launch_speed_rpm * RPM_TO_RADPS,
+                  cfg.inertia_kgm2, cfg.fuel.lower_heating_value_j_per_kg, cfg.engine_braking,
+                  cfg.efficiency_bound, 0.0, w[1] - w[0], wot, friction_torque_nm(cfg, rpm),
+                  0.0, t[1] - t[0], np.ascontiguousarray(fuel))
+
+
+@kernel
+def max_torque(en, w):
+    """WOT torque at speed w [rad/s]; zero past the fuel cut-off speed."""
+    if w > en.max_radps:
+        return 0.0
+    return lookup1(en.w0, en.dw, en.wot_nm, w)
+
+
+@kernel
+def min_torque(en, w):
+    """Closed-throttle torque: engine friction when engine braking is modelled, else zero."""
+    if en.engine_braking:
+        return -lookup1(en.w0, en.dw, en.fric_nm, w)
+    return 0.0
+
+
+@kernel
+def fuel_rate(en, w, t):
+    """Fuel mass flow [kg/s] at speed w [rad/s] and brake torque t [N m] (engine on)."""
+    if t < 0.0:
+        t = 0.0
+    return lookup2(en.w0, en.dw, en.t0, en.dt_nm, en.fuel_kgps, w, t)
+
+
+@kernel
+def efficiency(en, p_mech, p_fuel):
+    """Brake efficiency; bounded to [0, 1] with the thesis fix (the original went negative)."""
+    if p_fuel <= 0.0:
+        return 0.0
+    e = p_mech / p_fuel
+    if en.efficiency_bound:
+        if e < 0.0:
+            return 0.0
+        if e > 1.0:
+            return 1.0
+    return e

@@ -1,0 +1,74 @@
+"""Gear stages: the front differential, the rear reducer and rear differential (and each gear of the
+transmission) share one rule (SPEC §3):
+
+* driving (power flows source -> wheels, input torque >= 0): ``T_out = ratio * eff * T_in``
+* back-driven (wheels -> source, input torque < 0): ``T_out = ratio * T_in / eff``, so the source
+  side receives ``eff`` times the wheel power and the loss is always >= 0.
+
+``reverse_flow_loss = False`` reproduces the original model's bug (``ratio * eff * T_in`` both ways,
+i.e. back-driven efficiency 1/eff > 100 %).
+"""
+from typing import NamedTuple
+
+from pydantic import Field
+
+from ..jit import kernel
+from ..schema import Section
+
+
+class GearStageConfig(Section):
+    ratio: float = Field(gt=0, description="speed ratio input/output")
+    efficiency: float = Field(gt=0, le=1, description="mechanical efficiency (0-1]")
+    reverse_flow_loss: bool = Field(True, description="losses also when back-driven (thesis fix)")
+    inertia_in_kgm2: float = Field(0.0, ge=0, description="inertia of the input-side gear")
+    inertia_out_kgm2: float = Field(0.0, ge=0, description="inertia of the output-side gear")
+
+
+class GearStage(NamedTuple):
+    ratio: float
+    efficiency: float
+    reverse_flow_loss: bool
+    inertia_in_kgm2: float
+    inertia_out_kgm2: float
+
+
+def pack(cfg: GearStageConfig) -> GearStage:
+    return GearStage(float(cfg.ratio), float(cfg.efficiency), bool(cfg.reverse_flow_loss),
+                     float(cfg.inertia_in_kgm2), float(cfg.inertia_out_kgm2))
+
+
+@kernel
+def reflected_inertia(ratio, j_in, j_out, j_upstream):
+    """Inertia seen at the output shaft: J_out + ratio^2 (J_in + J_upstream) (SPEC §1)."""
+    return j_out + ratio * ratio * (j_in + j_upstream)
+
+
+@kernel
+def output_torque(ratio, eff, reverse_flow_loss, t_in):
+    """Torque at the output (wheel side) for an input (source side) torque."""
+    if t_in >= 0.0 or not reverse_flow_loss:
+        return ratio * eff * t_in
+    return ratio * t_in / eff
+
+
+@kernel
+def input_torque(ratio, eff, reverse_flow_loss, t_out):
+    """Input torque that gives ``t_out`` at the output (inverse of :func:`output_torque`)."""
+    if t_out >= 0.0 or not reverse_flow_loss:
+        return t_out / (ratio * eff)
+    return t_out * eff / ratio
+
+
+@kernel
+def stage_out(st, t_in):
+    return output_torque(st.ratio, st.efficiency, st.reverse_flow_loss, t_in)
+
+
+@kernel
+def stage_in(st, t_out):
+    return input_torque(st.ratio, st.efficiency, st.reverse_flow_loss, t_out)
+
+
+@kernel
+def stage_inertia(st, j_upstream):
+    return reflected_inertia(st.ratio, st.inertia_in_kgm2, st.inertia_out_kgm2, j_upstream)

@@ -1,0 +1,35 @@
+"""Motor inverter (SPEC §4): constant efficiency between the DC bus and the motor's AC side.
+
+Losses are always added: motoring ``P_dc = P_ac / eta``, regenerating ``P_dc = P_ac * eta``.
+``loss_always_positive = False`` reproduces the original model's accounting, where the loss was
+``P_ac (1/eta - 1)`` with the sign of the power flow, so regenerating losses were subtracted from
+motoring losses (and regeneration came out more than 100 % efficient).
+"""
+from typing import NamedTuple
+
+from pydantic import Field
+
+from ..jit import kernel
+from ..schema import Section
+
+
+class InverterConfig(Section):
+    efficiency: float = Field(0.92, gt=0.3, le=1.0)
+    loss_always_positive: bool = Field(True, description="losses added both ways (thesis fix)")
+
+
+class Inverter(NamedTuple):
+    efficiency: float
+    loss_always_positive: bool
+
+
+def pack(cfg: InverterConfig) -> Inverter:
+    return Inverter(cfg.efficiency, cfg.loss_always_positive)
+
+
+@kernel
+def dc_power(inv, p_ac):
+    """DC bus power [W] drawn (> 0) or delivered (< 0) for an AC-side power p_ac."""
+    if p_ac >= 0.0 or not inv.loss_always_positive:
+        return p_ac / inv.efficiency
+    return p_ac * inv.efficiency

@@ -1,0 +1,127 @@
+"""Rear traction motor (SPEC §4): permanent-magnet machine, inverter-limited.
+
+Peak torque curve: constant ``peak_torque_nm`` up to ``base_speed_rpm``, then falling as
+``peak_torque (base/omega)^k`` (k = 1 is constant power), never above ``max_power_kw / omega``;
+zero above ``max_speed_rpm``. The same curve bounds motoring and generating torque.
+
+Electrical power from a 2-D efficiency map f(speed, |torque|) (same map both ways):
+motoring ``P_elec = P_mech / eta``, generating ``P_elec = P_mech * eta``. The map is built from a
+loss model (copper ``k_cu T^2`` + iron ``k_fe omega^1.5`` + windage ``k_w omega^2`` + constant ``p0``)
+and then multiplied by ``efficiency_scale`` (the thesis scaled the map by 0.92). An efficiency map
+cannot represent zero speed; with ``use_loss_map`` (future work, off by default) the loss model is used
+directly, ``P_elec = P_mech + P_loss``, which needs current at stall.
+"""
+import math
+from typing import NamedTuple
+
+import numpy as np
+from pydantic import Field
+
+from ..interp import lookup2
+from ..jit import kernel
+from ..schema import Section
+from ..units import RPM_TO_RADPS
+
+
+class MotorConfig(Section):
+    peak_torque_nm: float = Field(gt=0, lt=2000)
+    base_speed_rpm: float = Field(gt=100, lt=20000)
+    torque_falloff_exponent: float = Field(1.0, ge=0.5, le=3.0, description="T ~ (base/w)^k above base")
+    max_power_kw: float = Field(115.0, gt=0, description="inverter-limited peak mechanical power")
+    continuous_torque_nm: float = Field(288.0, gt=0)
+    continuous_power_kw: float = Field(95.0, gt=0)
+    max_speed_rpm: float = Field(12000.0, gt=1000)
+    inertia_kgm2: float = Field(0.069, ge=0, lt=2)
+    efficiency_scale: float = Field(0.92, gt=0.3, le=1.0)
+    min_efficiency: float = Field(0.02, gt=0, lt=0.5, description="floor of the efficiency map")
+    copper_loss_w_per_nm2: float = Field(0.0667, ge=0)
+    iron_loss_coefficient: float = Field(0.095, ge=0, description="W / (rad/s)^1.5")
+    windage_loss_coefficient: float = Field(7.6e-4, ge=0, description="W / (rad/s)^2")
+    constant_loss_w: float = Field(200.0, ge=0)
+    use_loss_map: bool = Field(False, description="loss map instead of efficiency map (future work)")
+    regen_cut_off_rpm: float = Field(200.0, ge=0, description="regeneration off below")
+    regen_resume_rpm: float = Field(400.0, ge=0, description="regeneration back on above")
+
+
+N_SPEED = 97
+N_TORQUE = 61
+
+
+class Motor(NamedTuple):
+    peak_torque_nm: float
+    base_radps: float
+    falloff: float
+    max_power_w: float
+    max_radps: float
+    inertia_kgm2: float
+    use_loss_map: bool
+    regen_off_radps: float
+    regen_on_radps: float
+    w0: float
+    dw: float
+    t0: float
+    dt_nm: float
+    eff: np.ndarray    # [speed, |torque|], scaled
+    loss_w: np.ndarray  # [speed, |torque|]
+
+
+def loss_model_w(cfg: MotorConfig, w, t):
+    """Motor losses [W] at speed w [rad/s] and torque t [N m] (vectorised)."""
+    w = np.abs(np.asarray(w, float))
+    t = np.abs(np.asarray(t, float))
+    return (cfg.copper_loss_w_per_nm2 * t * t + cfg.iron_loss_coefficient * w ** 1.5
+            + cfg.windage_loss_coefficient * w * w + cfg.constant_loss_w)
+
+
+def efficiency_map(cfg: MotorConfig, w, t):
+    """Scaled efficiency map of the loss model, floored at ``min_efficiency``."""
+    p = np.abs(np.asarray(w, float) * np.asarray(t, float))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        eta = np.where(p > 0, p / (p + loss_model_w(cfg, w, t)), 0.0)
+    return np.maximum(eta * cfg.efficiency_scale, cfg.min_efficiency)
+
+
+def peak_torque_curve_nm(cfg: MotorConfig, speed_rpm):
+    w = np.maximum(np.asarray(speed_rpm, float) * RPM_TO_RADPS, 1e-9)
+    wb = cfg.base_speed_rpm * RPM_TO_RADPS
+    t = np.where(w <= wb, cfg.peak_torque_nm, cfg.peak_torque_nm * (wb / w) ** cfg.torque_falloff_exponent)
+    t = np.minimum(t, cfg.max_power_kw * 1e3 / w)
+    return np.where(w > cfg.max_speed_rpm * RPM_TO_RADPS, 0.0, t)
+
+
+def pack(cfg: MotorConfig) -> Motor:
+    w_max = cfg.max_speed_rpm * RPM_TO_RADPS
+    w = np.linspace(0.0, w_max, N_SPEED)
+    t = np.linspace(0.0, cfg.peak_torque_nm * 1.05, N_TORQUE)
+    eff = efficiency_map(cfg, w[:, None], t[None, :])
+    loss = loss_model_w(cfg, w[:, None], t[None, :])
+    return Motor(cfg.peak_torque_nm, cfg.base_speed_rpm * RPM_TO_RADPS, cfg.torque_falloff_exponent,
+                 cfg.max_power_kw * 1e3, w_max, cfg.inertia_kgm2, cfg.use_loss_map,
+                 cfg.regen_cut_off_rpm * RPM_TO_RADPS, cfg.regen_resume_rpm * RPM_TO_RADPS,
+                 0.0, w[1] - w[0], 0.0, t[1] - t[0], np.ascontiguousarray(eff), np.ascontiguousarray(loss))
+
+
+@kernel
+def max_torque(mo, w):
+    """Peak torque [N m] at speed w [rad/s] (w >= 0)."""
+    if w > mo.max_radps:
+        return 0.0
+    t = mo.peak_torque_nm
+    if w > mo.base_radps:
+        t = mo.peak_torque_nm * math.pow(mo.base_radps / w, mo.falloff)
+    if w > 0.0 and t * w > mo.max_power_w:
+        t = mo.max_power_w / w
+    return t
+
+
+@kernel
+def electrical_power(mo, w, t):
+    """Electrical (AC side) power [W] for torque t at speed w; > 0 motoring, < 0 generating."""
+    p_mech = t * w
+    at = abs(t)
+    if mo.use_loss_map:
+        return p_mech + lookup2(mo.w0, mo.dw, mo.t0, mo.dt_nm, mo.loss_w, w, at)
+    eta = lookup2(mo.w0, mo.dw, mo.t0, mo.dt_nm, mo.eff, w, at)
+    if p_mech >= 0.0:
+        return p_mech / eta
+    return p_mech * eta

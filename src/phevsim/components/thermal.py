@@ -1,0 +1,200 @@
+"""Motor and inverter thermal model (SPEC §6): deliberately simple lumps, for testing control code.
+
+Three lumped masses: motor, inverter and coolant. All motor and inverter losses heat their own lump;
+heat leaves a lump only by conduction to the coolant while its pump runs,
+``Q = G_full * duty * (T - T_coolant)`` with duty the pump's PWM (``min_duty`` - 100 %). The coolant
+rejects heat to ambient through the radiator, ``Q = UA[fan_state] (T_coolant - T_ambient)``, fan states
+0 off, 1 both low, 2 one high, 3 both high, chosen from the coolant temperature. No lump cools below
+its lower bound (``ambient + min_above_ambient_k``): a warm-up thermostat holds it.
+
+Pumps: the motor oil *feed* pump cools the motor, its duty commanded from motor temperature; the
+*scavenge* pump only returns oil at a fixed duty. ``motor_cooled_by: scavenge`` reproduces the original
+model's error (the motor cooled at the scavenge pump's duty). The inverter has its own coolant pump.
+
+Over-temperature: between ``derate_start_c`` and ``shutdown_c`` the available motor torque falls
+linearly to zero (derate); at ``shutdown_c`` the motor shuts down until it has cooled below
+``derate_start_c``. With the key off, losses are zero, pumps and fans stop and the lumps cool toward
+ambient through ``soak_conductance_w_per_k``.
+"""
+from typing import NamedTuple
+
+import numpy as np
+from pydantic import Field
+
+from ..jit import kernel
+from ..schema import Section
+
+
+class LumpConfig(Section):
+    heat_capacity_j_per_k: float = Field(gt=0)
+    conductance_w_per_k: float = Field(ge=0, description="to coolant at 100 % pump duty")
+    min_above_ambient_k: float = Field(5.0, ge=0)
+    derate_start_c: float
+    shutdown_c: float
+    soak_conductance_w_per_k: float = Field(5.0, ge=0, description="to ambient with everything off")
+
+
+class ThermalConfig(Section):
+    enabled: bool = True
+    ambient_c: float = Field(20.0, gt=-40, lt=60)
+    initial_c: float | None = Field(None, description="start temperature of all lumps (default ambient)")
+    motor: LumpConfig = LumpConfig(heat_capacity_j_per_k=20000.0, conductance_w_per_k=120.0,
+                                   derate_start_c=150.0, shutdown_c=170.0)
+    inverter: LumpConfig = LumpConfig(heat_capacity_j_per_k=6000.0, conductance_w_per_k=100.0,
+                                      derate_start_c=95.0, shutdown_c=105.0)
+    coolant_heat_capacity_j_per_k: float = Field(25000.0, gt=0)
+    radiator_ua_w_per_k: list[float] = Field([25.0, 250.0, 400.0, 600.0], min_length=4, max_length=4)
+    fan_on_c: list[float] = Field([45.0, 55.0, 65.0], min_length=3, max_length=3,
+                                  description="coolant temperature of fan states 1, 2, 3")
+    pump_min_duty: float = Field(0.10, ge=0, le=1)
+    feed_pump_full_at_c: list[float] = Field([40.0, 90.0], min_length=2, max_length=2,
+                                             description="feed-pump duty ramps min -> 100 % over this motor temperature")
+    inverter_pump_full_at_c: list[float] = Field([35.0, 70.0], min_length=2, max_length=2)
+    scavenge_pump_duty: float = Field(0.15, ge=0, le=1)
+    motor_cooled_by: str = Field("feed", pattern="^(feed|scavenge)$")
+
+
+# state layout
+S_MOTOR = 0
+S_INVERTER = 1
+S_COOLANT = 2
+S_FEED_DUTY = 3
+S_SCAV_DUTY = 4
+S_INV_DUTY = 5
+S_FAN = 6
+S_SHUTDOWN = 7
+S_DERATED_TIME = 8
+S_MAX_MOTOR = 9
+S_MAX_INVERTER = 10
+S_SHUTDOWN_COUNT = 11
+N_STATE = 12
+
+
+class Thermal(NamedTuple):
+    enabled: bool
+    ambient: float
+    c_m: float
+    g_m: float
+    min_m: float
+    derate_m: float
+    shut_m: float
+    soak_m: float
+    c_i: float
+    g_i: float
+    min_i: float
+    derate_i: float
+    shut_i: float
+    soak_i: float
+    c_c: float
+    ua: np.ndarray
+    fan_on: np.ndarray
+    duty_min: float
+    feed_lo: float
+    feed_hi: float
+    inv_lo: float
+    inv_hi: float
+    scav_duty: float
+    cooled_by_feed: bool
+
+
+def pack(cfg: ThermalConfig) -> Thermal:
+    m, i = cfg.motor, cfg.inverter
+    amb = cfg.ambient_c
+    return Thermal(cfg.enabled, amb, m.heat_capacity_j_per_k, m.conductance_w_per_k, amb + m.min_above_ambient_k,
+                   m.derate_start_c, m.shutdown_c, m.soak_conductance_w_per_k,
+                   i.heat_capacity_j_per_k, i.conductance_w_per_k, amb + i.min_above_ambient_k,
+                   i.derate_start_c, i.shutdown_c, i.soak_conductance_w_per_k,
+                   cfg.coolant_heat_capacity_j_per_k, np.asarray(cfg.radiator_ua_w_per_k, float),
+                   np.asarray(cfg.fan_on_c, float), cfg.pump_min_duty, cfg.feed_pump_full_at_c[0],
+                   cfg.feed_pump_full_at_c[1], cfg.inverter_pump_full_at_c[0], cfg.inverter_pump_full_at_c[1],
+                   cfg.scavenge_pump_duty, cfg.motor_cooled_by == "feed")
+
+
+def initial_state(th: Thermal, start_c):
+    s = np.zeros(N_STATE)
+    t0 = th.ambient if start_c is None else start_c
+    s[S_MOTOR] = max(t0, th.min_m)
+    s[S_INVERTER] = max(t0, th.min_i)
+    s[S_COOLANT] = t0
+    s[S_MAX_MOTOR] = s[S_MOTOR]
+    s[S_MAX_INVERTER] = s[S_INVERTER]
+    return s
+
+
+@kernel
+def _ramp(x, lo, hi, y0):
+    if x <= lo:
+        return y0
+    if x >= hi:
+        return 1.0
+    return y0 + (1.0 - y0) * (x - lo) / (hi - lo)
+
+
+@kernel
+def derate(th, s):
+    """Fraction (0-1) of the motor's torque curve available at the present temperatures."""
+    if not th.enabled:
+        return 1.0
+    if s[S_SHUTDOWN] > 0.0:
+        return 0.0
+    f = 1.0
+    tm = s[S_MOTOR]
+    if tm > th.derate_m:
+        f = min(f, max(0.0, (th.shut_m - tm) / (th.shut_m - th.derate_m)))
+    ti = s[S_INVERTER]
+    if ti > th.derate_i:
+        f = min(f, max(0.0, (th.shut_i - ti) / (th.shut_i - th.derate_i)))
+    return f
+
+
+@kernel
+def step(th, s, q_motor_w, q_inverter_w, key_on, dt):
+    """Advance the temperatures one step; pumps and fans are commanded from the temperatures.
+    Returns the heat rejected to ambient [W] (for the audit)."""
+    if not th.enabled:
+        return 0.0
+    tm = s[S_MOTOR]
+    ti = s[S_INVERTER]
+    tc = s[S_COOLANT]
+    if key_on:
+        feed = _ramp(tm, th.feed_lo, th.feed_hi, th.duty_min)
+        inv = _ramp(ti, th.inv_lo, th.inv_hi, th.duty_min)
+        scav = th.scav_duty
+        fan = 0
+        for k in range(3):
+            if tc >= th.fan_on[k]:
+                fan = k + 1
+        motor_duty = feed if th.cooled_by_feed else scav
+        q_m = th.g_m * motor_duty * (tm - tc)
+        q_i = th.g_i * inv * (ti - tc)
+        q_rad = th.ua[fan] * (tc - th.ambient)
+        q_m_amb = 0.0
+        q_i_amb = 0.0
+    else:
+        feed = 0.0
+        inv = 0.0
+        scav = 0.0
+        fan = 0
+        q_m = 0.0
+        q_i = 0.0
+        q_rad = th.ua[0] * (tc - th.ambient)
+        q_m_amb = th.soak_m * (tm - th.ambient)
+        q_i_amb = th.soak_i * (ti - th.ambient)
+    s[S_MOTOR] = max(tm + (q_motor_w - q_m - q_m_amb) * dt / th.c_m, th.min_m)
+    s[S_INVERTER] = max(ti + (q_inverter_w - q_i - q_i_amb) * dt / th.c_i, th.min_i)
+    s[S_COOLANT] = tc + (q_m + q_i - q_rad) * dt / th.c_c
+    s[S_FEED_DUTY] = feed
+    s[S_SCAV_DUTY] = scav
+    s[S_INV_DUTY] = inv
+    s[S_FAN] = fan
+    if s[S_MOTOR] >= th.shut_m or s[S_INVERTER] >= th.shut_i:
+        if s[S_SHUTDOWN] == 0.0:
+            s[S_SHUTDOWN_COUNT] += 1.0
+        s[S_SHUTDOWN] = 1.0
+    elif s[S_SHUTDOWN] > 0.0 and s[S_MOTOR] < th.derate_m and s[S_INVERTER] < th.derate_i:
+        s[S_SHUTDOWN] = 0.0
+    if s[S_MOTOR] > th.derate_m or s[S_INVERTER] > th.derate_i:
+        s[S_DERATED_TIME] += dt
+    s[S_MAX_MOTOR] = max(s[S_MAX_MOTOR], s[S_MOTOR])
+    s[S_MAX_INVERTER] = max(s[S_MAX_INVERTER], s[S_INVERTER])
+    return q_rad + q_m_amb + q_i_amb

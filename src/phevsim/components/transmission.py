@@ -1,0 +1,148 @@
+"""6-speed automatic transmission (SPEC §3).
+
+Gear ratios 4.58 / 2.96 / 1.91 / 1.45 / 1.00 / 0.75, a constant gear efficiency (the reference
+averaged 94.5 %), the gear-stage loss rule of :mod:`phevsim.components.gearing` and a shift schedule
+of (accelerator pedal, vehicle speed) with hysteresis. Neutral (gear 0) whenever the engine is off.
+
+Shift schedule (an assumption; the production maps are not public, SPEC §3):
+
+* upshift n -> n+1 at ``upshift_light_mph[n]`` for pedal <= ``light_pedal``, rising linearly with
+  pedal to the speed at which the engine reaches ``full_pedal_upshift_rpm`` at full pedal;
+* downshift n -> n-1 when the speed falls ``downshift_offset_mph`` below the n-1 -> n upshift speed
+  at the present pedal;
+* kick-down: pedal >= ``kickdown_pedal`` drops a gear if the engine speed in the lower gear stays
+  below ``kickdown_max_rpm``;
+* no shift within ``min_gear_time_s`` of the last one.
+"""
+from typing import NamedTuple
+
+import numpy as np
+from pydantic import Field, model_validator
+
+from ..jit import kernel
+from ..schema import Section
+from .gearing import input_torque as stage_input_torque
+from .gearing import output_torque as stage_output_torque
+from .gearing import reflected_inertia
+from ..units import MPH_TO_MPS, RPM_TO_RADPS
+
+
+class TransmissionConfig(Section):
+    ratios: list[float] = [4.58, 2.96, 1.91, 1.45, 1.00, 0.75]
+    efficiency: float = Field(0.945, gt=0, le=1)
+    reverse_flow_loss: bool = True
+    inertia_in_kgm2: float = Field(0.02, ge=0, description="input shaft and gears")
+    inertia_out_kgm2: float = Field(0.03, ge=0, description="output shaft and gears")
+    upshift_light_mph: list[float] = [12.0, 20.0, 28.0, 37.0, 45.0]
+    light_pedal: float = Field(0.25, ge=0, lt=1)
+    full_pedal_upshift_rpm: float = Field(6500.0, gt=1000)
+    downshift_offset_mph: float = Field(4.0, ge=0)
+    kickdown_pedal: float = Field(0.90, gt=0, le=1.0)
+    kickdown_max_rpm: float = Field(5500.0, gt=1000)
+    min_gear_time_s: float = Field(1.0, ge=0)
+
+    @model_validator(mode="after")
+    def _check(self):
+        if len(self.ratios) < 1:
+            raise ValueError("ratios must not be empty")
+        if len(self.upshift_light_mph) != len(self.ratios) - 1:
+            raise ValueError("upshift_light_mph needs one speed per upshift (len(ratios) - 1)")
+        if any(r <= 0 for r in self.ratios):
+            raise ValueError("ratios must be positive")
+        return self
+
+
+class Transmission(NamedTuple):
+    ratios: np.ndarray
+    n_gears: int
+    efficiency: float
+    reverse_flow_loss: bool
+    inertia_in_kgm2: float
+    inertia_out_kgm2: float
+    up_light_mps: np.ndarray
+    up_full_mps: np.ndarray
+    light_pedal: float
+    down_offset_mps: float
+    kickdown_pedal: float
+    kickdown_max_radps: float
+    min_gear_time_s: float
+
+
+def pack(cfg: TransmissionConfig, final_ratio: float, wheel_radius_m: float) -> Transmission:
+    ratios = np.asarray(cfg.ratios, float)
+    w_up = cfg.full_pedal_upshift_rpm * RPM_TO_RADPS
+    up_full = w_up / (ratios[:-1] * final_ratio) * wheel_radius_m
+    up_light = np.asarray(cfg.upshift_light_mph, float) * MPH_TO_MPS
+    return Transmission(ratios, len(ratios), cfg.efficiency, cfg.reverse_flow_loss, cfg.inertia_in_kgm2,
+                        cfg.inertia_out_kgm2, up_light, np.maximum(up_full, up_light),
+                        cfg.light_pedal, cfg.downshift_offset_mph * MPH_TO_MPS, cfg.kickdown_pedal,
+                        cfg.kickdown_max_rpm * RPM_TO_RADPS, cfg.min_gear_time_s)
+
+
+@kernel
+def ratio(tr, gear):
+    if gear <= 0:
+        return 0.0
+    return tr.ratios[gear - 1]
+
+
+@kernel
+def upshift_speed(tr, gear, pedal):
+    """Vehicle speed [m/s] of the gear -> gear+1 upshift at this accelerator pedal."""
+    x = (pedal - tr.light_pedal) / (1.0 - tr.light_pedal)
+    if x < 0.0:
+        x = 0.0
+    elif x > 1.0:
+        x = 1.0
+    lo = tr.up_light_mps[gear - 1]
+    return lo + (tr.up_full_mps[gear - 1] - lo) * x
+
+
+@kernel
+def schedule_gear(tr, v, pedal):
+    """Gear the schedule picks from rest of shift history (used when the engine is started)."""
+    g = 1
+    while g < tr.n_gears and v > upshift_speed(tr, g, pedal):
+        g += 1
+    return g
+
+
+@kernel
+def select_gear(tr, gear, time_in_gear, engine_on, v, pedal, w_per_ratio):
+    """Next gear. ``w_per_ratio``: transmission output speed [rad/s] (engine speed = it x ratio)."""
+    if not engine_on:
+        return 0
+    if gear == 0:
+        return schedule_gear(tr, v, pedal)
+    if time_in_gear < tr.min_gear_time_s:
+        return gear
+    if gear < tr.n_gears and v > upshift_speed(tr, gear, pedal):
+        return gear + 1
+    if gear > 1:
+        if v < upshift_speed(tr, gear - 1, pedal) - tr.down_offset_mps:
+            return gear - 1
+        if pedal >= tr.kickdown_pedal and w_per_ratio * tr.ratios[gear - 2] < tr.kickdown_max_radps:
+            return gear - 1
+    return gear
+
+
+@kernel
+def output_torque(tr, gear, t_in):
+    if gear <= 0:
+        return 0.0
+    return stage_output_torque(tr.ratios[gear - 1], tr.efficiency, tr.reverse_flow_loss, t_in)
+
+
+@kernel
+def input_torque(tr, gear, t_out):
+    if gear <= 0:
+        return 0.0
+    return stage_input_torque(tr.ratios[gear - 1], tr.efficiency, tr.reverse_flow_loss, t_out)
+
+
+@kernel
+def output_inertia(tr, gear, j_source):
+    """Inertia at the output shaft; the input side (and the engine) only count in gear."""
+    if gear <= 0:
+        return tr.inertia_out_kgm2
+    return reflected_inertia(tr.ratios[gear - 1], tr.inertia_in_kgm2, tr.inertia_out_kgm2, j_source)

@@ -1,0 +1,239 @@
+"""Vehicle definitions: typed, validated parameter sets loaded from YAML.
+
+A vehicle file is a YAML mapping of component sections (see ``VehicleConfig``). It may start from
+another file or preset (``base: thesis``), and it says which advancements are on
+(``advancements: {all: true, brake_split: false}``). Resolution, later layers win:
+
+1. the base file (recursively), 2. the advancement table for every governed parameter that no file
+   sets explicitly, 3. the file's own values, 4. overrides (``--set section.field=value``).
+"""
+from __future__ import annotations
+
+import copy
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import Field, ValidationError
+
+from . import advancements as adv
+from .components.battery import BatteryConfig
+from .components.brakes import BrakesConfig
+from .components.chassis import ChassisConfig, TrailerConfig
+from .components.charger import ChargerConfig
+from .components.controller import ControllerConfig
+from .components.dcdc import AccessoriesConfig, DcdcConfig
+from .components.driver import DriverConfig
+from .components.engine import EngineConfig
+from .components.gearing import GearStageConfig
+from .components.motor import MotorConfig
+from .components.inverter import InverterConfig
+from .components.thermal import ThermalConfig
+from .components.transmission import TransmissionConfig
+from .components.wheels import WheelsConfig
+from .errors import InputError
+from .schema import Section
+
+
+class VehicleConfig(Section):
+    name: str = "custom"
+    description: str = ""
+    chassis: ChassisConfig = ChassisConfig()
+    trailer: TrailerConfig = TrailerConfig()
+    wheels: WheelsConfig = WheelsConfig()
+    brakes: BrakesConfig = BrakesConfig()
+    engine: EngineConfig = EngineConfig()
+    transmission: TransmissionConfig = TransmissionConfig()
+    front_differential: GearStageConfig
+    motor: MotorConfig
+    inverter: InverterConfig = InverterConfig()
+    reducer: GearStageConfig
+    rear_differential: GearStageConfig
+    battery: BatteryConfig = BatteryConfig()
+    dcdc: DcdcConfig = DcdcConfig()
+    accessories: AccessoriesConfig = AccessoriesConfig()
+    charger: ChargerConfig = ChargerConfig()
+    thermal: ThermalConfig = ThermalConfig()
+    driver: DriverConfig = DriverConfig()
+    controller: ControllerConfig = ControllerConfig()
+    advancements: dict[str, bool] = Field(default_factory=dict)
+
+    def advancement_on(self, name: str) -> bool:
+        return self.advancements.get(name, self.advancements.get("all", True))
+
+
+PRESET_DIR = "presets"
+
+
+def preset_names():
+    return sorted(p.name[:-5] for p in resources.files("phevsim").joinpath(PRESET_DIR).iterdir()
+                  if p.name.endswith(".yaml"))
+
+
+def _read_yaml(name_or_path: str) -> tuple[dict, str]:
+    """(mapping, label) of a preset name or a YAML file path."""
+    if name_or_path in preset_names():
+        text = resources.files("phevsim").joinpath(PRESET_DIR, name_or_path + ".yaml").read_text()
+        label = f"preset {name_or_path}"
+    else:
+        p = Path(name_or_path)
+        if not p.exists():
+            raise InputError(f"vehicle {name_or_path!r}: no such preset ({', '.join(preset_names())}) or file")
+        text = p.read_text()
+        label = str(p)
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        where = f" line {mark.line + 1}" if mark else ""
+        raise InputError(f"{label}:{where}: not valid YAML ({getattr(e, 'problem', e)})") from None
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise InputError(f"{label}: a vehicle file must be a YAML mapping of sections")
+    return data, label
+
+
+def _deep_merge(base: dict, top: dict) -> dict:
+    out = copy.deepcopy(base)
+    for k, v in top.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict) and k != "advancements":
+            out[k] = _deep_merge(out[k], v)
+        elif k == "advancements" and isinstance(v, dict) and isinstance(out.get(k), dict):
+            merged = dict(out[k]) if "all" not in v else {}
+            merged.update(v)
+            out[k] = merged
+        else:
+            out[k] = copy.deepcopy(v)
+    return out
+
+
+def _load_chain(name_or_path: str, seen=()) -> tuple[dict, str]:
+    data, label = _read_yaml(name_or_path)
+    base = data.pop("base", None)
+    if base is not None:
+        if base in seen:
+            raise InputError(f"{label}: base {base!r} loops back on itself")
+        if not isinstance(base, str):
+            raise InputError(f"{label}: base must be a preset name or a file path")
+        if name_or_path not in preset_names() and base not in preset_names():
+            base = str(Path(name_or_path).parent / base)
+        base_data, _ = _load_chain(base, seen + (name_or_path,))
+        data = _deep_merge(base_data, data)
+    return data, label
+
+
+def _has_path(data: dict, path: str) -> bool:
+    node = data
+    for part in path.split("."):
+        if not isinstance(node, dict) or part not in node:
+            return False
+        node = node[part]
+    return True
+
+
+def _set_path(data: dict, path: str, value: Any, label: str):
+    parts = path.split(".")
+    node = data
+    for part in parts[:-1]:
+        nxt = node.get(part)
+        if nxt is None:
+            nxt = node[part] = {}
+        if not isinstance(nxt, dict):
+            raise InputError(f"{label}: {path}: {part} is not a section")
+        node = nxt
+    node[parts[-1]] = value
+
+
+def _check_override_path(path: str):
+    """An override must name an existing field (checked against the schema)."""
+    parts = path.split(".")
+    model = VehicleConfig
+    for i, part in enumerate(parts):
+        fields = getattr(model, "model_fields", None)
+        if fields is None or part not in fields:
+            raise InputError(f"--set {path}: no field {'.'.join(parts[:i + 1])!r} in a vehicle definition")
+        ann = fields[part].annotation
+        if part == "advancements":
+            if i + 1 < len(parts) and parts[i + 1] not in adv.ADVANCEMENTS and parts[i + 1] != "all":
+                raise InputError(f"--set {path}: no advancement {parts[i + 1]!r} "
+                                 f"(see `phevsim advancements --list`)")
+            return
+        model = ann if isinstance(ann, type) and issubclass(ann, Section) else None
+        if model is None and i + 1 < len(parts):
+            raise InputError(f"--set {path}: {part} is a value, not a section")
+
+
+def parse_overrides(items) -> dict:
+    """Turn ``["a.b=1", ...]`` or a mapping into {path: value} (values parsed as YAML scalars)."""
+    out = {}
+    if items is None:
+        return out
+    if isinstance(items, dict):
+        pairs = items.items()
+    else:
+        pairs = []
+        for it in items:
+            if "=" not in it:
+                raise InputError(f"--set {it!r}: expected section.field=value")
+            k, v = it.split("=", 1)
+            try:
+                pairs.append((k.strip(), yaml.safe_load(v)))
+            except yaml.YAMLError:
+                raise InputError(f"--set {it!r}: the value is not a valid YAML scalar") from None
+    for k, v in pairs:
+        k = k.replace("__", ".")
+        _check_override_path(k)
+        out[k] = v
+    return out
+
+
+def _format_validation(e: ValidationError, label: str) -> str:
+    err = e.errors()[0]
+    loc = ".".join(str(x) for x in err["loc"])
+    msg = err["msg"]
+    if err["type"] == "extra_forbidden":
+        msg = "unknown field"
+    more = f" (and {len(e.errors()) - 1} more)" if len(e.errors()) > 1 else ""
+    return f"{label}: {loc}: {msg}{more}"
+
+
+def resolve(data: dict, overrides: dict | None = None, label: str = "vehicle") -> VehicleConfig:
+    """Apply advancements and overrides to a raw mapping and validate it."""
+    data = copy.deepcopy(data)
+    overrides = overrides or {}
+    for path, value in overrides.items():
+        if path.startswith("advancements."):
+            _set_path(data, path, value, label)
+    flags = data.get("advancements") or {}
+    if not isinstance(flags, dict):
+        raise InputError(f"{label}: advancements must be a mapping of name: true|false")
+    for name, val in flags.items():
+        if name != "all" and name not in adv.ADVANCEMENTS:
+            raise InputError(f"{label}: advancements.{name}: no such advancement")
+        if not isinstance(val, bool):
+            raise InputError(f"{label}: advancements.{name}: must be true or false")
+    default = flags.get("all", True)
+    explicit = {p for p in adv.governed_paths() if _has_path(data, p)}
+    for name, a in adv.ADVANCEMENTS.items():
+        on = flags.get(name, default)
+        for path, (orig, thesis) in a.params.items():
+            if path not in explicit:
+                _set_path(data, path, thesis if on else orig, label)
+    for path, value in overrides.items():
+        if not path.startswith("advancements."):
+            _set_path(data, path, value, label)
+    try:
+        return VehicleConfig.model_validate(data)
+    except ValidationError as e:
+        raise InputError(_format_validation(e, label)) from None
+
+
+def load_vehicle_config(name_or_path: str = "thesis", overrides=None) -> VehicleConfig:
+    data, label = _load_chain(str(name_or_path))
+    return resolve(data, parse_overrides(overrides), label)
+
+
+def dump_yaml(cfg: VehicleConfig) -> str:
+    return yaml.safe_dump(cfg.model_dump(mode="json"), sort_keys=False)

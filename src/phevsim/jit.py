@@ -1,0 +1,39 @@
+"""The one place that decides how phevsim's kernel is compiled.
+
+Every function of the hot loop is decorated with :func:`kernel`: numba ``njit`` with an on-disk
+cache. With ``NUMBA_DISABLE_JIT=1`` numba turns the decorator into a no-op, so the same code runs as
+plain Python for debugging and coverage.
+
+numba's cache only notices changes to the file of the function it compiled, not to the functions
+it inlined from other modules. phevsim therefore keeps its cache in a folder named after a hash of
+all of its own source files (under ``$NUMBA_CACHE_DIR`` if set, else ``~/.cache/phevsim``): any edit
+to any component starts a fresh cache.
+"""
+import hashlib
+import os
+from pathlib import Path
+
+import numba
+from numba import njit
+
+
+def _source_hash() -> str:
+    h = hashlib.sha1(numba.__version__.encode())
+    root = Path(__file__).parent
+    for p in sorted(root.rglob("*.py")):
+        h.update(p.relative_to(root).as_posix().encode())
+        h.update(p.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def _cache_dir() -> str:
+    base = os.environ.get("NUMBA_CACHE_DIR") or os.path.join(
+        os.environ.get("XDG_CACHE_HOME", os.path.expanduser("~/.cache")), "phevsim")
+    return os.path.join(base, "numba-" + _source_hash())
+
+
+numba.config.CACHE_DIR = _cache_dir()
+
+
+def kernel(fn):
+    return njit(cache=True, nogil=True)(fn)

@@ -1,0 +1,356 @@
+"""The compiled simulation loop. It composes the component step functions; it holds no physics of
+its own, only the order of the calls, the speeds at which energy is accounted and the records.
+
+Integration: fixed step, semi-implicit. Component limits and maps are read at the speed at the start
+of the step; the chassis advances the speed; every power is then booked at the step's mean speed
+``v_avg = (v + v_new) / 2``, at which the chassis work ``sum F v_avg dt`` equals the kinetic energy
+change ``1/2 m_eff (v_new^2 - v^2)`` exactly, so the energy audit can close to round-off.
+"""
+import math
+
+from . import accounts as ac
+from .components import battery, brakes, chassis, controller, dcdc, driver, engine, gearing, inverter, motor
+from .components import thermal, transmission
+from .interp import lookup1
+from .jit import kernel
+
+ERR_NONE = 0
+ERR_SPEED = 1
+ERR_BATTERY = 2
+ERR_ENGINE = 3
+ERR_MOTOR = 4
+ERR_THERMAL = 5
+ERR_NAMES = {ERR_SPEED: "chassis (vehicle speed)", ERR_BATTERY: "battery (SOC/current)",
+             ERR_ENGINE: "engine (fuel flow)", ERR_MOTOR: "motor (electrical power)",
+             ERR_THERMAL: "thermal (temperatures)"}
+
+MPH2 = 2.0 * 0.44704
+STOP_REST_MPS = 0.1 * 0.44704
+
+
+@kernel
+def _book(acc, i_pos, i_neg, p, dt):
+    if p >= 0.0:
+        acc[i_pos] += p * dt
+    else:
+        acc[i_neg] += p * dt
+
+
+@kernel
+def _close_stop(acc, stop_len, stop_min, stop_drift):
+    if stop_len >= 1.0:
+        acc[ac.A_N_STOPS] += 1.0
+        if stop_min > acc[ac.A_STOP_CREEP_MPS]:
+            acc[ac.A_STOP_CREEP_MPS] = stop_min
+        if stop_drift > acc[ac.A_STOP_DRIFT_MPS]:
+            acc[ac.A_STOP_DRIFT_MPS] = stop_drift
+
+
+@kernel
+def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, n_steps, out_every, soc0, v0,
+        fault_t0, fault_t1, fault_until_key, out, acc, dr_s, ct_s, th_s):
+    """Simulate n_steps of dt. Returns (error code, time of the error, output rows written)."""
+    ch = veh.chassis
+    wh = veh.wheels
+    br = veh.brakes
+    en = veh.engine
+    tr = veh.transmission
+    fd = veh.front_differential
+    mo = veh.motor
+    inv = veh.inverter
+    red = veh.reducer
+    rd = veh.rear_differential
+    ba = veh.battery
+    dc = veh.dcdc
+    th = veh.thermal
+    dr = veh.driver
+    ct = veh.controller
+    r_f = wh.front_radius_m
+    r_r = wh.rear_radius_m
+    n_cyc = c_key.shape[0]
+
+    v = v0
+    soc = soc0
+    x = 0.0
+    gear = 0
+    t_in_gear = 0.0
+    m_eff_prev = -1.0
+    in_stop = False
+    stop_len = 0.0
+    stop_min = 0.0
+    stop_drift = 0.0
+    rested = False
+    fault_on = False
+    fault_done = False
+    fault_saw_off = False
+    n_out = 0
+    rear_ratio = red.ratio * rd.ratio
+
+    for k in range(n_steps):
+        t = k * dt
+        # ---- cycle
+        vt = lookup1(0.0, cyc_dt, c_speed, t)
+        vt_ahead = lookup1(0.0, cyc_dt, c_speed, t + dr.lookahead_s)
+        grade = lookup1(0.0, cyc_dt, c_grade, t)
+        ic = int(t / cyc_dt + 1e-9)
+        if ic > n_cyc - 1:
+            ic = n_cyc - 1
+        key = c_key[ic]
+        shifter = c_shift[ic]
+        key_on = key != controller.KEY_OFF
+        running = key == controller.KEY_RUN or key == controller.KEY_CRANK
+
+        # ---- fault injection (motor inverter fault until the next key cycle, or over an interval)
+        if not fault_done and t >= fault_t0:
+            if t >= fault_t1:
+                fault_on = False
+                fault_done = True
+            else:
+                fault_on = True
+                if fault_until_key:
+                    if key == controller.KEY_OFF:
+                        fault_saw_off = True
+                    elif fault_saw_off:
+                        fault_on = False
+                        fault_done = True
+        derate = thermal.derate(th, th_s)
+        motor_ok = (not fault_on) and derate > 0.0
+
+        # ---- driver
+        accel, brake = driver.step(dr, dr_s, vt, vt_ahead, v, dt)
+        if c_hold[ic] > 0 and vt_ahead <= 0.0:
+            accel = 0.0
+            brake = 1.0
+
+        # ---- supervisory mode and transmission
+        mode = controller.update_mode(ct, ct_s, soc, t, x)
+        engine_on = mode == controller.MODE_CS and running
+        w_tr_out = v / r_f * fd.ratio
+        w_m = v / r_r * rear_ratio
+        new_gear = transmission.select_gear(tr, gear, t_in_gear, engine_on and shifter == controller.SHIFT_DRIVE,
+                                            v, accel, w_tr_out)
+        if new_gear != gear:
+            t_in_gear = 0.0
+        else:
+            t_in_gear += dt
+        gear = new_gear
+        locked = False
+        w_e = 0.0
+        if engine_on:
+            w_e = en.idle_radps
+            if gear > 0:
+                w_coupled = w_tr_out * transmission.ratio(tr, gear)
+                w_slip = en.idle_radps + accel * max(en.launch_radps - en.idle_radps, 0.0)
+                if w_coupled >= w_slip:
+                    locked = True
+                    w_e = w_coupled
+                else:
+                    w_e = w_slip
+
+        # ---- torque requests and limits
+        t_e_req, t_m_req, f_fric = controller.split(ct, br, mo, inv, ba, dc, en, tr, fd, red, rd, r_f, r_r, ct_s,
+                                                    mode, accel, brake, v, soc, key, shifter, gear, w_e, w_m,
+                                                    motor_ok, derate)
+        t_e = 0.0
+        if engine_on and gear > 0:
+            t_lo = engine.min_torque(en, w_e) if locked else 0.0
+            t_e = min(max(t_e_req, t_lo), engine.max_torque(en, w_e))
+        t_m = 0.0
+        if motor_ok:
+            t_lim = motor.max_torque(mo, w_m) * derate
+            t_m = min(max(t_m_req, -t_lim), t_lim)
+        t_tr_out = transmission.output_torque(tr, gear, t_e)
+        t_fd_out = gearing.stage_out(fd, t_tr_out)
+        t_red_out = gearing.stage_out(red, t_m)
+        t_rd_out = gearing.stage_out(rd, t_red_out)
+        f_front = t_fd_out / r_f
+        f_rear = t_rd_out / r_r
+        f_bf, f_br = brakes.wheel_forces(br, f_fric, r_f, r_r)
+
+        # ---- chassis
+        j_front = wh.axle_inertia_kgm2 + gearing.stage_inertia(
+            fd, transmission.output_inertia(tr, gear, en.inertia_kgm2 if locked else 0.0))
+        j_rear = wh.axle_inertia_kgm2 + gearing.stage_inertia(rd, gearing.stage_inertia(red, mo.inertia_kgm2))
+        m_eff = chassis.effective_mass(ch, j_front, r_f, j_rear, r_r)
+        if m_eff_prev > 0.0 and m_eff != m_eff_prev:
+            acc[ac.A_SHIFT_EXCHANGE] += 0.5 * (m_eff_prev - m_eff) * v * v
+        elif m_eff_prev < 0.0:
+            acc[ac.A_KE_START] = 0.5 * m_eff * v * v
+        m_eff_prev = m_eff
+        f_roll, f_aero, f_grade = chassis.road_load(ch, v, grade)
+        f_drive = f_front + f_rear - f_aero - f_grade
+        v_new, share = chassis.step(m_eff, v, f_drive, f_roll + f_bf + f_br, dt)
+        v_avg = 0.5 * (v + v_new)
+
+        # ---- powers at the step's mean speed
+        wf_a = v_avg / r_f
+        wr_a = v_avg / r_r
+        w_tro_a = wf_a * fd.ratio
+        w_tri_a = w_tro_a * transmission.ratio(tr, gear)
+        w_e_a = w_tri_a if locked else w_e
+        w_m_a = wr_a * rear_ratio
+        p_eng = t_e * w_e_a
+        p_clutch = t_e * w_tri_a
+        p_tr = t_tr_out * w_tro_a
+        p_fd = t_fd_out * wf_a
+        p_m = t_m * w_m_a
+        p_red = t_red_out * wr_a * rd.ratio
+        p_rd = t_rd_out * wr_a
+        mdot = engine.fuel_rate(en, w_e_a, t_e) if engine_on else 0.0
+        p_fuel = mdot * en.lhv_j_per_kg
+        p_elec = motor.electrical_power(mo, w_m_a, t_m)
+        p_dc = inverter.dc_power(inv, p_elec)
+        p_acc = dcdc.accessory_power(dc, key_on)
+        p_dcdc = dcdc.input_power(dc, p_acc)
+        i_b, clipped = battery.current(ba, soc, p_dc + p_dcdc)
+        v_b = battery.terminal_voltage(ba, soc, i_b)
+        p_b = v_b * i_b
+        loss_b = battery.loss_power(ba, soc, i_b)
+        dsoc = battery.soc_rate(ba, i_b) * dt
+        stored = battery.ocv(ba, soc) * dsoc * ba.capacity_c
+        soc += dsoc
+        q_rej = thermal.step(th, th_s, max(p_elec - p_m, 0.0), max(p_dc - p_elec, 0.0), key_on, dt)
+
+        # ---- energy accounts
+        acc[ac.A_FUEL] += p_fuel * dt
+        acc[ac.A_FUEL_KG] += mdot * dt
+        _book(acc, ac.A_ENGINE_OUT_POS, ac.A_ENGINE_OUT_NEG, p_eng, dt)
+        _book(acc, ac.A_CLUTCH_OUT_POS, ac.A_CLUTCH_OUT_NEG, p_clutch, dt)
+        _book(acc, ac.A_TRANSMISSION_OUT_POS, ac.A_TRANSMISSION_OUT_NEG, p_tr, dt)
+        _book(acc, ac.A_FRONT_DIFF_OUT_POS, ac.A_FRONT_DIFF_OUT_NEG, p_fd, dt)
+        _book(acc, ac.A_MOTOR_MECH_POS, ac.A_MOTOR_MECH_NEG, p_m, dt)
+        _book(acc, ac.A_MOTOR_ELEC_POS, ac.A_MOTOR_ELEC_NEG, p_elec, dt)
+        _book(acc, ac.A_INVERTER_DC_POS, ac.A_INVERTER_DC_NEG, p_dc, dt)
+        _book(acc, ac.A_REDUCER_OUT_POS, ac.A_REDUCER_OUT_NEG, p_red, dt)
+        _book(acc, ac.A_REAR_DIFF_OUT_POS, ac.A_REAR_DIFF_OUT_NEG, p_rd, dt)
+        _book(acc, ac.A_BATTERY_OUT_POS, ac.A_BATTERY_OUT_NEG, p_b, dt)
+        acc[ac.A_BATTERY_LOSS] += loss_b * dt
+        if i_b >= 0.0:
+            acc[ac.A_BATTERY_LOSS_DISCHARGING] += loss_b * dt
+        acc[ac.A_BATTERY_STORED_CHANGE] += stored
+        acc[ac.A_DCDC_IN] += p_dcdc * dt
+        acc[ac.A_ACCESSORIES] += p_acc * dt
+        acc[ac.A_HEAT_REJECTED] += q_rej * dt
+        acc[ac.A_AERO] += f_aero * v_avg * dt
+        acc[ac.A_ROLLING] += share * f_roll * v_avg * dt
+        acc[ac.A_BRAKE_FRONT] += share * f_bf * v_avg * dt
+        acc[ac.A_BRAKE_REAR] += share * f_br * v_avg * dt
+        _book(acc, ac.A_GRADE_POS, ac.A_GRADE_NEG, f_grade * v_avg, dt)
+        acc[ac.A_KINETIC_STEPS] += 0.5 * m_eff * (v_new * v_new - v * v)
+        _book(acc, ac.A_TRACTIVE_POS, ac.A_TRACTIVE_NEG, p_fd + p_rd, dt)
+        p_req = (m_eff * (v_new - v) / dt + f_aero + f_grade + share * f_roll) * v_avg
+        _book(acc, ac.A_REQUIRED_POS, ac.A_REQUIRED_NEG, p_req, dt)
+        if clipped:
+            acc[ac.A_BATTERY_CLIPPED_S] += dt
+        if engine_on:
+            acc[ac.A_ENGINE_ON_S] += dt
+        if fault_on:
+            acc[ac.A_MOTOR_OFF_FAULT_S] += dt
+        if accel > 0.0 and brake > 0.0:
+            acc[ac.A_PEDAL_OVERLAP_STEPS] += 1.0
+        if mode == controller.MODE_CD:
+            acc[ac.A_CD_DISTANCE_M] += v_avg * dt
+            acc[ac.A_CD_BATTERY_NET] += p_b * dt
+            if p_b > 0.0:
+                acc[ac.A_CD_BATTERY_OUT] += p_b * dt
+            acc[ac.A_CD_FUEL] += p_fuel * dt
+        else:
+            acc[ac.A_CS_DISTANCE_M] += v_avg * dt
+            acc[ac.A_CS_BATTERY_NET] += p_b * dt
+            acc[ac.A_CS_FUEL] += p_fuel * dt
+
+        # ---- trace statistics (against the target at the start of the step)
+        if vt > 0.0:
+            acc[ac.A_DRIVING_TIME_S] += dt
+            err = abs(v - vt)
+            if err > MPH2:
+                acc[ac.A_MISS_TIME_S] += dt
+            if mode == controller.MODE_CD:
+                acc[ac.A_ABS_ERR_CD] += err * dt
+                acc[ac.A_TIME_CD] += dt
+            else:
+                acc[ac.A_ABS_ERR_CS] += err * dt
+                acc[ac.A_TIME_CS] += dt
+            if in_stop:
+                _close_stop(acc, stop_len, stop_min, stop_drift)
+                in_stop = False
+        else:
+            if not in_stop:
+                in_stop = True
+                stop_len = 0.0
+                stop_min = v
+                stop_drift = 0.0
+                rested = False
+            stop_len += dt
+            stop_min = min(stop_min, v)
+            if v < STOP_REST_MPS:
+                rested = True
+            elif rested and vt_ahead <= 0.0:
+                stop_drift = max(stop_drift, v)
+
+        x += v_avg * dt
+        v = v_new
+
+        # ---- non-finite guard: stop with the time and the component
+        if not math.isfinite(v):
+            return ERR_SPEED, t, n_out
+        if not (math.isfinite(soc) and math.isfinite(i_b)):
+            return ERR_BATTERY, t, n_out
+        if not math.isfinite(p_fuel):
+            return ERR_ENGINE, t, n_out
+        if not math.isfinite(p_elec):
+            return ERR_MOTOR, t, n_out
+        if not math.isfinite(th_s[thermal.S_MOTOR] + th_s[thermal.S_INVERTER] + th_s[thermal.S_COOLANT]):
+            return ERR_THERMAL, t, n_out
+
+        # ---- record
+        if (k + 1) % out_every == 0 and n_out < out.shape[0]:
+            o = out[n_out]
+            o[ac.C_TIME_S] = t + dt
+            o[ac.C_TARGET_SPEED_MPS] = lookup1(0.0, cyc_dt, c_speed, t + dt)
+            o[ac.C_SPEED_MPS] = v
+            o[ac.C_DISTANCE_M] = x
+            o[ac.C_GRADE] = grade
+            o[ac.C_ACCEL_PEDAL] = accel
+            o[ac.C_BRAKE_PEDAL] = brake
+            o[ac.C_MODE] = mode
+            o[ac.C_KEY] = key
+            o[ac.C_GEAR] = gear
+            o[ac.C_ENGINE_ON] = 1.0 if engine_on else 0.0
+            o[ac.C_ENGINE_SPEED_RPM] = w_e_a * 60.0 / (2.0 * math.pi)
+            o[ac.C_ENGINE_TORQUE_NM] = t_e
+            o[ac.C_ENGINE_POWER_KW] = p_eng * 1e-3
+            o[ac.C_FUEL_RATE_GPS] = mdot * 1e3
+            o[ac.C_ENGINE_EFFICIENCY] = engine.efficiency(en, p_eng, p_fuel)
+            o[ac.C_MOTOR_SPEED_RPM] = w_m_a * 60.0 / (2.0 * math.pi)
+            o[ac.C_MOTOR_TORQUE_NM] = t_m
+            o[ac.C_MOTOR_MECH_POWER_KW] = p_m * 1e-3
+            o[ac.C_MOTOR_ELEC_POWER_KW] = p_elec * 1e-3
+            o[ac.C_INVERTER_DC_POWER_KW] = p_dc * 1e-3
+            o[ac.C_BATTERY_CURRENT_A] = -i_b
+            o[ac.C_BATTERY_VOLTAGE_V] = v_b
+            o[ac.C_BATTERY_POWER_KW] = p_b * 1e-3
+            o[ac.C_SOC] = soc
+            o[ac.C_FRICTION_BRAKE_FORCE_N] = share * (f_bf + f_br)
+            o[ac.C_REGEN_ENABLED] = ct_s[controller.S_REGEN]
+            o[ac.C_FRONT_FORCE_N] = f_front
+            o[ac.C_REAR_FORCE_N] = f_rear
+            o[ac.C_EFFECTIVE_MASS_KG] = m_eff
+            o[ac.C_ACCESSORY_POWER_KW] = p_acc * 1e-3
+            o[ac.C_MOTOR_TEMP_C] = th_s[thermal.S_MOTOR]
+            o[ac.C_INVERTER_TEMP_C] = th_s[thermal.S_INVERTER]
+            o[ac.C_COOLANT_TEMP_C] = th_s[thermal.S_COOLANT]
+            o[ac.C_FEED_PUMP_DUTY] = th_s[thermal.S_FEED_DUTY]
+            o[ac.C_SCAVENGE_PUMP_DUTY] = th_s[thermal.S_SCAV_DUTY]
+            o[ac.C_INVERTER_PUMP_DUTY] = th_s[thermal.S_INV_DUTY]
+            o[ac.C_FAN_STATE] = th_s[thermal.S_FAN]
+            o[ac.C_MOTOR_DERATE] = derate
+            o[ac.C_MOTOR_AVAILABLE] = 1.0 if motor_ok else 0.0
+            o[ac.C_SPORT_MODE] = ct_s[controller.S_SPORT]
+            n_out += 1
+
+    if in_stop:
+        _close_stop(acc, stop_len, stop_min, stop_drift)
+    acc[ac.A_DISTANCE_M] = x
+    acc[ac.A_KE_END] = 0.5 * m_eff_prev * v * v if m_eff_prev > 0.0 else 0.0
+    return ERR_NONE, n_steps * dt, n_out

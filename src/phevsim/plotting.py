@@ -1,0 +1,57 @@
+"""Plots of a simulation result (matplotlib, no screen needed)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .components import engine as engine_mod  # noqa: E402
+from .components import motor as motor_mod  # noqa: E402
+
+
+def plot_run(result, path: str | Path):
+    """Speed vs target, pedals, SOC, and engine/motor operating points over their limit curves."""
+    df = result.timeseries
+    cfg = result.vehicle
+    fig = plt.figure(figsize=(13, 10), constrained_layout=True)
+    gs = fig.add_gridspec(4, 2)
+    ax = fig.add_subplot(gs[0, :])
+    ax.plot(df.time_s, df.target_speed_mph, "k--", lw=1, label="target")
+    ax.plot(df.time_s, df.speed_mph, "C0", lw=1, label="simulated")
+    ax.set_ylabel("speed [mph]")
+    ax.set_title(f"{cfg.name} on {result.cycle.name}: trace miss {result.summary['trace_miss_pct']:.2f} %")
+    ax.legend(loc="upper right")
+    ax = fig.add_subplot(gs[1, :])
+    ax.plot(df.time_s, df.accel_pedal, "C2", lw=1, label="accelerator")
+    ax.plot(df.time_s, -df.brake_pedal, "C3", lw=1, label="brake (negative)")
+    ax.set_ylabel("pedal [-]")
+    ax.legend(loc="upper right")
+    ax = fig.add_subplot(gs[2, :])
+    ax.plot(df.time_s, 100 * df.soc, "C4", lw=1)
+    ax.set_ylabel("SOC [%]")
+    ax.set_xlabel("time [s]")
+    ax = fig.add_subplot(gs[3, 0])
+    rpm = np.linspace(0, cfg.motor.max_speed_rpm, 300)
+    tmax = motor_mod.peak_torque_curve_nm(cfg.motor, rpm)
+    ax.plot(rpm, tmax, "k", lw=1)
+    ax.plot(rpm, -tmax, "k", lw=1)
+    ax.scatter(df.motor_speed_rpm, df.motor_torque_nm, s=2, alpha=0.4)
+    ax.set_xlabel("motor speed [rpm]")
+    ax.set_ylabel("motor torque [N m]")
+    ax.set_title("motor operating points")
+    ax = fig.add_subplot(gs[3, 1])
+    rpm = np.linspace(cfg.engine.idle_speed_rpm, cfg.engine.max_speed_rpm, 200)
+    ax.plot(rpm, engine_mod.wot_torque_curve_nm(cfg.engine, rpm), "k", lw=1)
+    on = df.engine_on > 0
+    ax.scatter(df.engine_speed_rpm[on], df.engine_torque_nm[on], s=2, alpha=0.4, c="C1")
+    ax.set_xlabel("engine speed [rpm]")
+    ax.set_ylabel("engine torque [N m]")
+    ax.set_title("engine operating points" + ("" if on.any() else " (engine off: CD)"))
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)

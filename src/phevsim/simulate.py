@@ -1,0 +1,214 @@
+"""The Python API: load a vehicle and a cycle, simulate, and read the result.
+
+    import phevsim
+    veh = phevsim.load_vehicle("thesis", inverter__efficiency=0.95)   # or overrides={"inverter.efficiency": 0.95}
+    res = phevsim.simulate(veh, phevsim.load_cycle("udds"), dt_s=0.01, output_dt_s=0.1, soc0=0.9)
+    res.summary        # dict, the same the CLI prints with --json
+    res.timeseries     # pandas DataFrame, unit-suffixed columns
+    res.audit          # phevsim.audit.Audit
+"""
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from . import accounts as ac
+from . import config as cfgmod
+from . import cycles as cyc
+from . import kernel
+from .audit import Audit
+from .components import controller, driver, thermal
+from .errors import InputError, SimulationError
+from .units import J_PER_KWH, J_PER_LGE, MPH_TO_MPS, m_to_km
+from .vehicle import build
+
+DEFAULT_SOC0 = 0.90
+
+
+def load_vehicle(name_or_path="thesis", overrides=None, **kw) -> cfgmod.VehicleConfig:
+    """A validated vehicle definition: preset name or YAML path, with overrides.
+
+    Overrides: a mapping ``{"section.field": value}`` or ``["section.field=value", ...]``, and/or
+    keyword arguments with ``__`` for the dot (``motor__efficiency_scale=0.9``)."""
+    merged = dict(cfgmod.parse_overrides(overrides))
+    merged.update(cfgmod.parse_overrides({k: v for k, v in kw.items()}))
+    if isinstance(name_or_path, cfgmod.VehicleConfig):
+        data = name_or_path.model_dump()
+        return cfgmod.resolve(data, merged, name_or_path.name) if merged else name_or_path
+    data, label = cfgmod._load_chain(str(name_or_path))
+    return cfgmod.resolve(data, merged, label)
+
+
+def load_cycle(name_or_path, speed_unit=None) -> cyc.Cycle:
+    return cyc.load_cycle(name_or_path, speed_unit)
+
+
+@dataclass
+class Fault:
+    """A motor inverter fault: from ``start_s``; cleared at the next key cycle, or at ``end_s``."""
+    start_s: float
+    end_s: float = math.inf
+    until_key_cycle: bool = True
+
+    @classmethod
+    def parse(cls, text: str | None) -> "Fault | None":
+        """``inverter@7922`` (until the next key cycle), ``inverter@100..200`` (interval),
+        ``inverter@7922!`` (for the rest of the run)."""
+        if text is None or text == "":
+            return None
+        m = re.fullmatch(r"\s*inverter@([0-9.]+)(?:\.\.([0-9.]+))?(!)?\s*", text)
+        if not m:
+            raise InputError(f"--fault {text!r}: expected inverter@T, inverter@T1..T2 or inverter@T!")
+        start = float(m.group(1))
+        if m.group(2):
+            end = float(m.group(2))
+            if end <= start:
+                raise InputError(f"--fault {text!r}: the end time must follow the start")
+            return cls(start, end, False)
+        return cls(start, math.inf, m.group(3) is None)
+
+
+@dataclass
+class Result:
+    vehicle: cfgmod.VehicleConfig
+    cycle: cyc.Cycle
+    dt_s: float
+    output_dt_s: float
+    accounts: np.ndarray
+    timeseries: pd.DataFrame
+    controller_state: np.ndarray
+    thermal_state: np.ndarray
+    soc0: float
+    audit: Audit = field(init=False)
+    summary: dict = field(init=False)
+
+    def __post_init__(self):
+        self.audit = Audit(self.accounts, float(self.accounts[ac.A_DISTANCE_M]))
+        self.summary = make_summary(self)
+
+    def account(self, name):
+        return float(self.accounts[ac.A[name]])
+
+
+def _uniform_cycle(c: cyc.Cycle):
+    """Resample the cycle to a uniform grid (its own rate if already uniform)."""
+    t = c.time_s
+    d = np.diff(t)
+    step = float(d.min())
+    if np.allclose(d, step, rtol=1e-9, atol=1e-9):
+        return step, c.speed_mps, c.grade, c.key, c.shifter, c.brake_hold
+    step = max(min(step, 1.0), 0.01)
+    tu = np.arange(0.0, t[-1] + 0.5 * step, step)
+    idx = np.clip(np.searchsorted(t, tu, side="right") - 1, 0, len(t) - 1)
+    return (step, np.interp(tu, t, c.speed_mps), np.interp(tu, t, c.grade), c.key[idx], c.shifter[idx],
+            c.brake_hold[idx])
+
+
+def simulate(vehicle="thesis", cycle="udds", dt_s: float = 0.01, output_dt_s: float = 0.1,
+             soc0: float | None = None, fault: Fault | str | None = None, v0_mps: float = 0.0,
+             thermal_start_c: float | None = None) -> Result:
+    """Run the forward simulation of ``vehicle`` on ``cycle`` at a fixed step ``dt_s``."""
+    veh_cfg = vehicle if isinstance(vehicle, cfgmod.VehicleConfig) else load_vehicle(vehicle)
+    c = cycle if isinstance(cycle, cyc.Cycle) else load_cycle(cycle)
+    if not (0.0005 <= dt_s <= 0.5):
+        raise InputError(f"--dt {dt_s}: the time step must be between 0.0005 and 0.5 s")
+    if output_dt_s < dt_s - 1e-12:
+        raise InputError(f"--output-dt {output_dt_s}: must not be shorter than the time step {dt_s}")
+    soc0 = DEFAULT_SOC0 if soc0 is None else float(soc0)
+    if not (0.0 <= soc0 <= 1.0):
+        raise InputError(f"--soc0 {soc0}: SOC must be between 0 and 1")
+    if isinstance(fault, str):
+        fault = Fault.parse(fault)
+    veh = build(veh_cfg)
+    cyc_dt, sp, gr, key, sh, hold = _uniform_cycle(c)
+    n_steps = int(round(c.duration_s / dt_s))
+    out_every = max(1, int(round(output_dt_s / dt_s)))
+    n_rows = n_steps // out_every
+    out = np.zeros((n_rows, ac.N_CHANNELS))
+    acc = np.zeros(ac.N_ACCOUNTS)
+    dr_s = driver.initial_state()
+    ct_s = controller.initial_state(veh.controller, soc0)
+    th_s = thermal.initial_state(veh.thermal, thermal_start_c if thermal_start_c is not None
+                                 else veh_cfg.thermal.initial_c)
+    f0, f1, fk = (math.inf, math.inf, False) if fault is None else (fault.start_s, fault.end_s, fault.until_key_cycle)
+    err, t_err, n_out = kernel.run(veh, cyc_dt, np.ascontiguousarray(sp, float), np.ascontiguousarray(gr, float),
+                                   np.ascontiguousarray(key, np.int64), np.ascontiguousarray(sh, np.int64),
+                                   np.ascontiguousarray(hold, np.int64), float(dt_s), n_steps, out_every, soc0,
+                                   float(v0_mps), f0, f1, fk, out, acc, dr_s, ct_s, th_s)
+    if err != kernel.ERR_NONE:
+        raise SimulationError(f"the simulation went non-finite at t = {t_err:.2f} s in the "
+                              f"{kernel.ERR_NAMES[err]}")
+    # first row: the initial state
+    first = np.zeros((1, ac.N_CHANNELS))
+    first[0, ac.C_TARGET_SPEED_MPS] = sp[0]
+    first[0, ac.C_SPEED_MPS] = v0_mps
+    first[0, ac.C_SOC] = soc0
+    first[0, ac.C_MODE] = ct_s[controller.S_MODE] if n_out == 0 else out[0, ac.C_MODE]
+    first[0, ac.C_MOTOR_TEMP_C] = th_s[thermal.S_MOTOR] if n_out == 0 else out[0, ac.C_MOTOR_TEMP_C]
+    df = pd.DataFrame(np.vstack([first, out[:n_out]]), columns=ac.CHANNELS)
+    for col in ("mode", "gear", "key", "engine_on", "regen_enabled", "fan_state", "motor_available", "sport_mode"):
+        df[col] = df[col].round().astype(np.int64)
+    df["speed_mph"] = df["speed_mps"] / MPH_TO_MPS
+    df["target_speed_mph"] = df["target_speed_mps"] / MPH_TO_MPS
+    return Result(veh_cfg, c, dt_s, out_every * dt_s, acc, df, ct_s, th_s, soc0)
+
+
+def make_summary(r: Result) -> dict:
+    a = r.account
+    dist = a("distance_m")
+    drive_t = a("driving_time_s")
+    fuel_kg = a("fuel_kg")
+    e = r.vehicle.engine.fuel
+    fuel_j = a("fuel")
+    out_j, in_j = a("battery_out_pos"), -a("battery_out_neg")
+    mode_time = a("time_cd") + a("time_cs")
+    ct = r.controller_state
+    th = r.thermal_state
+    soc_end = float(r.timeseries["soc"].iloc[-1])
+    s = {
+        "vehicle": r.vehicle.name,
+        "cycle": r.cycle.name,
+        "dt_s": r.dt_s,
+        "duration_s": r.cycle.duration_s,
+        "distance_km": m_to_km(dist),
+        "cycle_distance_km": m_to_km(r.cycle.distance_m),
+        "distance_error_pct": 100.0 * (dist / r.cycle.distance_m - 1.0) if r.cycle.distance_m > 0 else 0.0,
+        "driving_time_s": drive_t,
+        "trace_miss_s": a("miss_time_s"),
+        "trace_miss_pct": 100.0 * a("miss_time_s") / drive_t if drive_t > 0 else 0.0,
+        "mean_abs_speed_error_mph": ((a("abs_err_cd") + a("abs_err_cs")) / mode_time / MPH_TO_MPS
+                                     if mode_time > 0 else 0.0),
+        "mean_abs_speed_error_cd_mph": a("abs_err_cd") / a("time_cd") / MPH_TO_MPS if a("time_cd") > 0 else None,
+        "mean_abs_speed_error_cs_mph": a("abs_err_cs") / a("time_cs") / MPH_TO_MPS if a("time_cs") > 0 else None,
+        "stop_creep_mph": a("stop_creep_mps") / MPH_TO_MPS,
+        "stop_drift_mph": a("stop_drift_mps") / MPH_TO_MPS,
+        "stops": int(a("n_stops")),
+        "fuel_kg": fuel_kg,
+        "fuel_l": fuel_kg / e.density_kg_per_l,
+        "fuel_lge": fuel_j / J_PER_LGE,
+        "fuel_energy_kwh": fuel_j / J_PER_KWH,
+        "battery_energy_out_kwh": out_j / J_PER_KWH,
+        "battery_energy_in_kwh": in_j / J_PER_KWH,
+        "battery_net_kwh": (out_j - in_j) / J_PER_KWH,
+        "electric_wh_per_km": (out_j - in_j) / 3600.0 / (dist / 1000.0) if dist > 0 else 0.0,
+        "soc_start": r.soc0,
+        "soc_end": soc_end,
+        "cd_cs_switch_time_s": float(ct[controller.S_SWITCH_TIME]) if ct[controller.S_SWITCH_TIME] >= 0 else None,
+        "cd_cs_switch_distance_km": (m_to_km(float(ct[controller.S_SWITCH_DIST]))
+                                     if ct[controller.S_SWITCH_DIST] >= 0 else None),
+        "engine_on_s": a("engine_on_s"),
+        "positive_tractive_wh_per_km": r.audit.per_km(r.audit.road["required_pos_kwh"]),
+        "audit_residual_pct": r.audit.residual_pct,
+        "pedal_overlap_steps": int(a("pedal_overlap_steps")),
+        "battery_limit_clipped_s": a("battery_clipped_s"),
+        "motor_max_temp_c": float(th[thermal.S_MAX_MOTOR]),
+        "inverter_max_temp_c": float(th[thermal.S_MAX_INVERTER]),
+        "motor_derated_s": float(th[thermal.S_DERATED_TIME]),
+        "motor_shutdowns": int(th[thermal.S_SHUTDOWN_COUNT]),
+        "motor_fault_s": a("motor_off_fault_s"),
+    }
+    return s
