@@ -16,7 +16,7 @@ venv: $(STAMP)
 
 ## make run: set up, then run the thesis vehicle on UDDS and write a plot
 run: $(STAMP)
-	$(BIN)/phevsim run --vehicle thesis --cycle udds --out results/udds_thesis.csv --plot results/udds_thesis.png
+	$(BIN)/phevsim run --vehicle thesis --cycle udds --out results/udds_thesis.csv --plot results/udds_thesis.png --force
 
 ## make test: set up, then run the whole test suite
 test: $(STAMP)
