@@ -64,9 +64,10 @@ ADVANCEMENTS: dict[str, Advancement] = {
          "reducer.reverse_flow_loss": (False, True), "rear_differential.reverse_flow_loss": (False, True)}),
     # rear powertrain (SPEC §4)
     "motor_torque_curve": Advancement(
-        "Motor peak torque curve: corrected base speed, lower torque above it (calibrated, see docs)",
-        {"motor.peak_torque_nm": (335.0, 335.0), "motor.base_speed_rpm": (3278.0, 2800.0),
-         "motor.torque_falloff_exponent": (1.0, 1.2)}),
+        "Motor peak torque curve: corrected base speed (tuned to the measured 11.3 s motor-only 0-60 mph, "
+        "see docs/calibration.md)",
+        {"motor.peak_torque_nm": (335.0, 343.9), "motor.base_speed_rpm": (3278.0, 3193.0),
+         "motor.torque_falloff_exponent": (1.0, 1.0)}),
     "motor_efficiency_scale": Advancement("Motor efficiency map scaled by 0.92",
                                           {"motor.efficiency_scale": (1.0, 0.92)}),
     "motor_inertia": Advancement("Motor rotor inertia: manufacturer value (original 38 % lower)",

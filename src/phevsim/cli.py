@@ -253,6 +253,72 @@ def advancements_cmd(as_json: bool = JsonOpt,
     out.print(t)
 
 
+PERF_ROWS = [("accel_0_60_mph_s", "0-60 mph", "s"), ("accel_50_70_mph_s", "50-70 mph", "s"),
+             ("braking_60_0_mph_m", "60-0 mph braking distance", "m"),
+             ("braking_60_0_mph_ft", "60-0 mph braking distance", "ft"),
+             ("launch_peak_accel_g", "peak acceleration (launch)", "g"),
+             ("braking_peak_decel_g", "peak deceleration (braking)", "g"),
+             ("launch_peak_speed_mph", "top speed in the launch", "mph"),
+             ("braking_start_speed_mph", "speed at brake application", "mph"),
+             ("after_stop_max_speed_mph", "speed after the stop (max)", "mph")]
+
+
+@app.command()
+@guarded
+def performance(vehicle: str = VehicleOpt,
+                mode: str = typer.Option("hybrid", "--mode", help="hybrid (both axles, sport mode), motor, engine"),
+                set_: Optional[List[str]] = SetOpt, dt: float = typer.Option(0.01, "--dt"),
+                traction: bool = typer.Option(False, "--traction", help="turn the tyre traction limit on"),
+                plot: Optional[Path] = typer.Option(None, "--plot", help="write the event plot (.png/.pdf/.svg)"),
+                force: bool = typer.Option(False, "--force", help="overwrite an existing --plot file"),
+                as_json: bool = JsonOpt):
+    """Dynamic performance events: 0-60 mph, 50-70 mph and 60-0 mph braking (SPEC §9-§10)."""
+    from .performance import MODES, run_performance
+    if mode not in MODES:
+        raise InputError(f"--mode {mode!r}: choose {', '.join(MODES)}")
+    check_new_file(plot, force, "--plot")
+    overrides = list(set_ or [])
+    if traction:
+        overrides.append("traction.enabled=true")
+    figs, res = run_performance(vehicle, mode, overrides, dt_s=dt)
+    if plot is not None:
+        from .plotting import plot_performance
+        plot_performance(res, figs, plot)
+    if as_json:
+        emit_json(figs)
+        return
+    t = Table(title=f"performance: {figs['vehicle']}, {mode}" + (", traction limit on" if traction else ""))
+    t.add_column("figure")
+    t.add_column("value", justify="right")
+    t.add_column("unit")
+    for k, label, unit in PERF_ROWS:
+        v = figs.get(k)
+        t.add_row(label, "not reached" if v is None else fmt(v, 2), unit)
+    out.print(t)
+    for k, rule in figs["rules"].items():
+        out.print(f"[bold]{k}[/bold]: {rule}")
+    if plot is not None:
+        out.print(f"wrote {plot}")
+
+
+@app.command()
+@guarded
+def calibrate(what: str = typer.Argument(..., help="performance | eec"), vehicle: str = VehicleOpt,
+              as_json: bool = JsonOpt):
+    """Re-run a calibration against the measured figures and print the tuned values and residuals."""
+    from . import calibration
+    if what == "performance":
+        result = calibration.calibrate_performance(vehicle)
+    elif what == "eec" and hasattr(calibration, "calibrate_eec"):
+        result = calibration.calibrate_eec(vehicle)
+    else:
+        raise InputError(f"calibrate {what!r}: choose performance or eec")
+    if as_json:
+        emit_json(result)
+    else:
+        out.print_json(json.dumps(_clean(result)))
+
+
 def main():
     try:
         app()

@@ -30,6 +30,7 @@ from .components.gearing import GearStageConfig
 from .components.motor import MotorConfig
 from .components.inverter import InverterConfig
 from .components.thermal import ThermalConfig
+from .components.traction import TractionConfig
 from .components.transmission import TransmissionConfig
 from .components.wheels import WheelsConfig
 from .errors import InputError
@@ -43,6 +44,7 @@ class VehicleConfig(Section):
     trailer: TrailerConfig = TrailerConfig()
     wheels: WheelsConfig = WheelsConfig()
     brakes: BrakesConfig = BrakesConfig()
+    traction: TractionConfig = TractionConfig()
     engine: EngineConfig = EngineConfig()
     transmission: TransmissionConfig = TransmissionConfig()
     front_differential: GearStageConfig

@@ -10,7 +10,7 @@ import math
 
 from . import accounts as ac
 from .components import battery, brakes, chassis, controller, dcdc, driver, engine, gearing, inverter, motor
-from .components import thermal, transmission
+from .components import thermal, traction, transmission
 from .interp import lookup1
 from .jit import kernel
 
@@ -65,6 +65,8 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, n_steps, out_
     th = veh.thermal
     dr = veh.driver
     ct = veh.controller
+    tc = veh.traction
+    a_prev = 0.0
     r_f = wh.front_radius_m
     r_r = wh.rear_radius_m
     n_cyc = c_key.shape[0]
@@ -74,6 +76,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, n_steps, out_
     x = 0.0
     gear = 0
     t_in_gear = 0.0
+    shifting = False
     m_eff_prev = -1.0
     in_stop = False
     stop_len = 0.0
@@ -114,7 +117,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, n_steps, out_
                         fault_on = False
                         fault_done = True
         derate = thermal.derate(th, th_s)
-        motor_ok = (not fault_on) and derate > 0.0
+        motor_ok = (not fault_on) and derate > 0.0 and ct.motor_enabled
 
         # ---- driver
         accel, brake = driver.step(dr, dr_s, vt, vt_ahead, v, dt)
@@ -124,12 +127,14 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, n_steps, out_
 
         # ---- supervisory mode and transmission
         mode = controller.update_mode(ct, ct_s, soc, t, x)
-        engine_on = mode == controller.MODE_CS and running
+        sport = controller.update_sport(ct, ct_s, accel, v, t, key)
+        engine_on = (mode == controller.MODE_CS or sport) and running
         w_tr_out = v / r_f * fd.ratio
         w_m = v / r_r * rear_ratio
         new_gear = transmission.select_gear(tr, gear, t_in_gear, engine_on and shifter == controller.SHIFT_DRIVE,
-                                            v, accel, w_tr_out)
+                                            v, 1.0 if sport else accel, w_tr_out)
         if new_gear != gear:
+            shifting = gear > 0 and new_gear > 0
             t_in_gear = 0.0
         else:
             t_in_gear += dt
@@ -155,6 +160,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, n_steps, out_
         if engine_on and gear > 0:
             t_lo = engine.min_torque(en, w_e) if locked else 0.0
             t_e = min(max(t_e_req, t_lo), engine.max_torque(en, w_e))
+            t_e *= transmission.shift_torque_factor(tr, t_in_gear, shifting)
         t_m = 0.0
         if motor_ok:
             t_lim = motor.max_torque(mo, w_m) * derate
@@ -166,6 +172,23 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, n_steps, out_
         f_front = t_fd_out / r_f
         f_rear = t_rd_out / r_r
         f_bf, f_br = brakes.wheel_forces(br, f_fric, r_f, r_r)
+        if tc.enabled:
+            # traction control / ABS: the source torque of an axle at its limit is reduced to it
+            lim_f, lim_r = traction.axle_limits(tc, ch.vehicle_mass_kg, ch.gravity_mps2, grade, a_prev)
+            k_f = traction.scale(f_front, lim_f)
+            k_r = traction.scale(f_rear, lim_r)
+            if k_f < 1.0:
+                t_e *= k_f
+                t_tr_out = transmission.output_torque(tr, gear, t_e)
+                t_fd_out = gearing.stage_out(fd, t_tr_out)
+                f_front = t_fd_out / r_f
+            if k_r < 1.0:
+                t_m *= k_r
+                t_red_out = gearing.stage_out(red, t_m)
+                t_rd_out = gearing.stage_out(rd, t_red_out)
+                f_rear = t_rd_out / r_r
+            f_bf = min(f_bf, max(lim_f - max(-f_front, 0.0), 0.0))
+            f_br = min(f_br, max(lim_r - max(-f_rear, 0.0), 0.0))
 
         # ---- chassis
         j_front = wh.axle_inertia_kgm2 + gearing.stage_inertia(
@@ -181,6 +204,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, n_steps, out_
         f_drive = f_front + f_rear - f_aero - f_grade
         v_new, share = chassis.step(m_eff, v, f_drive, f_roll + f_bf + f_br, dt)
         v_avg = 0.5 * (v + v_new)
+        a_prev = (v_new - v) / dt
 
         # ---- powers at the step's mean speed
         wf_a = v_avg / r_f

@@ -55,3 +55,40 @@ def plot_run(result, path: str | Path):
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return Path(path)
+
+
+def plot_performance(result, figs: dict, path: str | Path):
+    """Target and simulated speed, both pedals, engine and motor torque and speed, gear."""
+    df = result.timeseries
+    fig, axs = plt.subplots(5, 1, figsize=(12, 13), sharex=True, constrained_layout=True)
+    axs[0].plot(df.time_s, df.target_speed_mph, "k--", lw=1, label="target")
+    axs[0].plot(df.time_s, df.speed_mph, "C0", lw=1.2, label="simulated")
+    for key, c in (("accel_0_60", "C2"), ("accel_50_70", "C1"), ("braking", "C3")):
+        a, b = figs.get(f"{key}_start_s"), figs.get(f"{key}_end_s")
+        if a is not None and b is not None:
+            axs[0].axvspan(a, b, color=c, alpha=0.15)
+    title = (f"{result.vehicle.name}, {figs.get('mode')}: 0-60 {figs.get('accel_0_60_mph_s') or float('nan'):.2f} s, "
+             f"50-70 {figs.get('accel_50_70_mph_s') or float('nan'):.2f} s, "
+             f"60-0 {figs.get('braking_60_0_mph_m') or float('nan'):.1f} m")
+    axs[0].set_title(title)
+    axs[0].set_ylabel("speed [mph]")
+    axs[0].legend(loc="upper right")
+    axs[1].plot(df.time_s, df.accel_pedal, "C2", label="accelerator")
+    axs[1].plot(df.time_s, df.brake_pedal, "C3", label="brake")
+    axs[1].set_ylabel("pedal [-]")
+    axs[1].legend(loc="upper right")
+    axs[2].plot(df.time_s, df.engine_torque_nm, "C1", label="engine")
+    axs[2].plot(df.time_s, df.motor_torque_nm, "C0", label="motor")
+    axs[2].set_ylabel("torque [N m]")
+    axs[2].legend(loc="upper right")
+    axs[3].plot(df.time_s, df.engine_speed_rpm, "C1", label="engine")
+    axs[3].plot(df.time_s, df.motor_speed_rpm, "C0", label="motor")
+    axs[3].set_ylabel("speed [rpm]")
+    axs[3].legend(loc="upper right")
+    axs[4].step(df.time_s, df.gear, "k", where="post")
+    axs[4].set_ylabel("gear")
+    axs[4].set_xlabel("time [s]")
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)

@@ -2,7 +2,7 @@
 from typing import NamedTuple
 
 from .components import (battery, brakes, chassis, controller, dcdc, driver, engine, gearing, inverter, motor,
-                         thermal, transmission, wheels)
+                         thermal, traction, transmission, wheels)
 from .config import VehicleConfig
 
 
@@ -10,6 +10,7 @@ class Vehicle(NamedTuple):
     chassis: chassis.Chassis
     wheels: wheels.Wheels
     brakes: brakes.Brakes
+    traction: traction.Traction
     engine: engine.Engine
     transmission: transmission.Transmission
     front_differential: gearing.GearStage
@@ -29,6 +30,7 @@ def build(cfg: VehicleConfig) -> Vehicle:
         chassis.pack(cfg.chassis, cfg.trailer),
         wheels.pack(cfg.wheels),
         brakes.pack(cfg.brakes),
+        traction.pack(cfg.traction),
         engine.pack(cfg.engine),
         transmission.pack(cfg.transmission, cfg.front_differential.ratio, cfg.wheels.front_radius_m),
         gearing.pack(cfg.front_differential),

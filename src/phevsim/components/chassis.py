@@ -37,6 +37,8 @@ class TrailerConfig(Section):
 
 
 class Chassis(NamedTuple):
+    vehicle_mass_kg: float    # the car alone (axle loads)
+    gravity_mps2: float
     mass_kg: float            # vehicle + trailer (road load)
     inertial_mass_kg: float   # the mass that is accelerated (trailer left out by the original model)
     roll_weight_n: float      # sum of mu_i m_i g
@@ -49,7 +51,7 @@ def pack(cfg: ChassisConfig, trailer: TrailerConfig) -> Chassis:
     dcda = trailer.delta_cda_m2 if trailer.enabled else 0.0
     inertial = cfg.mass_kg + (m_tr if trailer.include_in_inertia else 0.0)
     roll = (cfg.rolling_coefficient * cfg.mass_kg + trailer.rolling_coefficient * m_tr) * cfg.gravity_mps2
-    return Chassis(cfg.mass_kg + m_tr, inertial, roll, (cfg.mass_kg + m_tr) * cfg.gravity_mps2,
+    return Chassis(cfg.mass_kg, cfg.gravity_mps2, cfg.mass_kg + m_tr, inertial, roll, (cfg.mass_kg + m_tr) * cfg.gravity_mps2,
                    0.5 * cfg.air_density_kgpm3 * (cfg.drag_coefficient * cfg.frontal_area_m2 + dcda))
 
 

@@ -14,6 +14,10 @@
 * Creep: in Drive with the accelerator released and the brake-light switch open, the motor gives a
   creep force that fades out at ``creep_speed_mps`` (emulating the stock automatic).
 * Key off or Park: no propulsion and no creep.
+* Sport mode (performance events): enabled by a short accelerator pulse from standstill (the
+  performance cycle's 1 s speed pulse), it starts the engine whatever the SOC, runs the automatic
+  on its full-load schedule and gives each axle the pedal fraction of its full torque.
+* ``motor_enabled = False``: the engine-only variant (the motor gives no torque, CS operation).
 """
 from typing import NamedTuple
 
@@ -33,7 +37,9 @@ S_REGEN = 1
 S_SWITCH_TIME = 2
 S_SWITCH_DIST = 3
 S_SPORT = 4
-N_STATE = 5
+S_PULSE_T0 = 5      # time the accelerator was pressed from standstill (-1: not pressed)
+S_PULSE_VMAX = 6    # highest speed during that press
+N_STATE = 7
 
 KEY_OFF = 0
 KEY_ACC = 1
@@ -52,7 +58,11 @@ class ControllerConfig(Section):
     cs_min_charge_speed_mps: float = Field(3.0, ge=0)
     creep_force_n: float = Field(500.0, ge=0)
     creep_speed_mps: float = Field(1.5, gt=0)
-    sport_mode: bool = Field(False, description="both axles at full torque (performance events)")
+    sport_mode: bool = Field(False, description="start in sport mode (else enabled by the pedal pulse)")
+    sport_pulse_enable: bool = Field(True, description="a short accelerator pulse from rest enables sport mode")
+    sport_pulse_max_s: float = Field(1.5, gt=0, description="the pulse: pressed at most this long")
+    sport_pulse_max_speed_mps: float = Field(1.5, gt=0, description="the pulse: vehicle stays below this speed")
+    motor_enabled: bool = Field(True, description="false: engine-only variant (motor never used)")
 
 
 class Controller(NamedTuple):
@@ -65,13 +75,18 @@ class Controller(NamedTuple):
     creep_force_n: float
     creep_speed_mps: float
     sport_mode: bool
+    pulse_enable: bool
+    pulse_max_s: float
+    pulse_max_v: float
+    motor_enabled: bool
 
 
 def pack(cfg: ControllerConfig) -> Controller:
     mode = {"auto": -1, "cd": MODE_CD, "cs": MODE_CS}[cfg.mode]
     return Controller(mode, cfg.cs_switch_soc, cfg.cs_target_soc, cfg.cs_charge_power_per_soc_w,
                       cfg.cs_max_charge_power_kw * 1e3, cfg.cs_min_charge_speed_mps, cfg.creep_force_n,
-                      cfg.creep_speed_mps, cfg.sport_mode)
+                      cfg.creep_speed_mps, cfg.sport_mode, cfg.sport_pulse_enable, cfg.sport_pulse_max_s,
+                      cfg.sport_pulse_max_speed_mps, cfg.motor_enabled)
 
 
 def initial_state(ctrl: Controller, soc0: float):
@@ -84,7 +99,32 @@ def initial_state(ctrl: Controller, soc0: float):
     s[S_SWITCH_DIST] = -1.0
     s[S_REGEN] = 0.0
     s[S_SPORT] = 1.0 if ctrl.sport_mode else 0.0
+    s[S_PULSE_T0] = -1.0
     return s
+
+
+@kernel
+def update_sport(ct, s, accel, v, t, key):
+    """Sport mode: enabled by an accelerator pulse from standstill (pressed at most pulse_max_s while
+    the vehicle stays below pulse_max_v), latched until the key is switched off."""
+    if key == KEY_OFF:
+        s[S_SPORT] = 1.0 if ct.sport_mode else 0.0
+        s[S_PULSE_T0] = -1.0
+        return s[S_SPORT] > 0.0
+    if ct.pulse_enable and s[S_SPORT] == 0.0:
+        if s[S_PULSE_T0] < 0.0:
+            if accel > 0.0 and v < 0.05:
+                s[S_PULSE_T0] = t
+                s[S_PULSE_VMAX] = v
+        else:
+            s[S_PULSE_VMAX] = max(s[S_PULSE_VMAX], v)
+            if s[S_PULSE_VMAX] > ct.pulse_max_v or t - s[S_PULSE_T0] > ct.pulse_max_s:
+                if accel <= 0.0 and v < 0.05:
+                    s[S_PULSE_T0] = -1.0
+            elif accel <= 0.0:
+                s[S_SPORT] = 1.0
+                s[S_PULSE_T0] = -1.0
+    return s[S_SPORT] > 0.0
 
 
 @kernel
@@ -161,13 +201,13 @@ def split(ct, br, mo, inv, ba, dc, en, tr, fd, rd, rr, r_front, r_rear, s, mode,
     p_aux = dcdc.input_power(dc, dcdc.accessory_power(dc, key_on))
     regen_ok = update_regen(mo, s, w_motor) and motor_ok
     t_mot_max, t_gen_max = motor_torque_limits(mo, inv, ba, dc, soc, w_motor, p_aux, derate)
-    if not motor_ok:
+    if not motor_ok or not ct.motor_enabled:
         t_mot_max = 0.0
         t_gen_max = 0.0
     f_mot_max = motor_wheel_force(rd, rr, r_rear, t_mot_max)
     f_gen_max = -motor_wheel_force(rd, rr, r_rear, -t_gen_max) if regen_ok else 0.0
     f_eng_max = 0.0
-    if mode == MODE_CS and gear > 0:
+    if gear > 0:
         f_eng_max = engine_wheel_force(tr, fd, r_front, gear, engine.max_torque(en, w_engine))
 
     f_motor = 0.0

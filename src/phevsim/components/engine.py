@@ -42,7 +42,7 @@ class EngineConfig(Section):
     wot_speed_rpm: list[float] = [750, 1000, 2000, 3000, 4000, 4900, 5500, 6200, 6700]
     wot_torque_nm: list[float] = [160, 165, 190, 205, 220, 230, 225, 205, 185]
     inertia_kgm2: float = Field(0.25, ge=0, lt=5)
-    launch_speed_rpm: float = Field(2000.0, gt=0, description="clutch-slip launch speed at full pedal")
+    launch_speed_rpm: float = Field(1000.0, gt=0, description="clutch-slip launch speed at full pedal (tuned)")
     engine_braking: bool = Field(False, description="closed-throttle friction torque when engaged (future work)")
     efficiency_bound: bool = Field(True, description="report efficiency clipped to [0, 1] (thesis fix)")
     # Willans / MEP fuel-map model

@@ -12,7 +12,9 @@ Shift schedule (an assumption; the production maps are not public, SPEC §3):
   at the present pedal;
 * kick-down: pedal >= ``kickdown_pedal`` drops a gear if the engine speed in the lower gear stays
   below ``kickdown_max_rpm``;
-* no shift within ``min_gear_time_s`` of the last one.
+* no shift within ``min_gear_time_s`` of the last one;
+* shift execution: for ``shift_time_s`` after a change between two gears (not from neutral) the
+  engine torque is cut by ``shift_torque_cut`` (SPEC §11: about 0.5 s, 30-90 %).
 """
 from typing import NamedTuple
 
@@ -40,6 +42,8 @@ class TransmissionConfig(Section):
     kickdown_pedal: float = Field(0.90, gt=0, le=1.0)
     kickdown_max_rpm: float = Field(5500.0, gt=1000)
     min_gear_time_s: float = Field(1.0, ge=0)
+    shift_time_s: float = Field(0.5, ge=0, lt=3, description="shift execution: duration of a gear change")
+    shift_torque_cut: float = Field(0.9, ge=0, le=1, description="engine torque cut during a shift (0-1, tuned)")
 
     @model_validator(mode="after")
     def _check(self):
@@ -66,6 +70,8 @@ class Transmission(NamedTuple):
     kickdown_pedal: float
     kickdown_max_radps: float
     min_gear_time_s: float
+    shift_time_s: float
+    shift_torque_cut: float
 
 
 def pack(cfg: TransmissionConfig, final_ratio: float, wheel_radius_m: float) -> Transmission:
@@ -76,7 +82,8 @@ def pack(cfg: TransmissionConfig, final_ratio: float, wheel_radius_m: float) -> 
     return Transmission(ratios, len(ratios), cfg.efficiency, cfg.reverse_flow_loss, cfg.inertia_in_kgm2,
                         cfg.inertia_out_kgm2, up_light, np.maximum(up_full, up_light),
                         cfg.light_pedal, cfg.downshift_offset_mph * MPH_TO_MPS, cfg.kickdown_pedal,
-                        cfg.kickdown_max_rpm * RPM_TO_RADPS, cfg.min_gear_time_s)
+                        cfg.kickdown_max_rpm * RPM_TO_RADPS, cfg.min_gear_time_s, cfg.shift_time_s,
+                        cfg.shift_torque_cut)
 
 
 @kernel
@@ -124,6 +131,14 @@ def select_gear(tr, gear, time_in_gear, engine_on, v, pedal, w_per_ratio):
         if pedal >= tr.kickdown_pedal and w_per_ratio * tr.ratios[gear - 2] < tr.kickdown_max_radps:
             return gear - 1
     return gear
+
+
+@kernel
+def shift_torque_factor(tr, time_in_gear, shifting):
+    """Share of the engine torque passed while a shift executes."""
+    if shifting and time_in_gear < tr.shift_time_s:
+        return 1.0 - tr.shift_torque_cut
+    return 1.0
 
 
 @kernel

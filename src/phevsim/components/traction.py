@@ -1,0 +1,60 @@
+"""Tyre traction limit (SPEC §2 future work, issue #3): off by default, as in the reference model.
+
+Each axle's longitudinal force is limited to ``mu * F_z`` with the dynamic axle load from a
+centre-of-gravity height and wheelbase (longitudinal weight transfer with the previous step's
+acceleration):
+
+    F_z,front = m g cos(alpha) l_r / L - m a h / L,     F_z,rear = m g cos(alpha) l_f / L + m a h / L
+
+While an axle's drive force would exceed its limit, the controller's source torque on that axle is
+reduced to the limit (traction control); when the demand falls below the limit the full request
+returns (recovery). The limit is a positive force, so it never stalls the vehicle. Friction braking
+is limited the same way (ABS). The reference's wheel-slip model, which could stall the vehicle on
+hills, is not reproduced.
+"""
+import math
+from typing import NamedTuple
+
+from pydantic import Field
+
+from ..jit import kernel
+from ..schema import Section
+
+
+class TractionConfig(Section):
+    enabled: bool = Field(False, description="limit each axle's force to mu x dynamic axle load")
+    friction_coefficient: float = Field(0.9, gt=0.05, lt=2.0)
+    wheelbase_m: float = Field(2.737, gt=1.0, lt=6.0)
+    cg_height_m: float = Field(0.56, gt=0.1, lt=2.0)
+    front_weight_fraction: float = Field(0.56, gt=0.1, lt=0.9, description="static share on the front axle")
+
+
+class Traction(NamedTuple):
+    enabled: bool
+    mu: float
+    wheelbase_m: float
+    cg_height_m: float
+    front_fraction: float
+
+
+def pack(cfg: TractionConfig) -> Traction:
+    return Traction(cfg.enabled, cfg.friction_coefficient, cfg.wheelbase_m, cfg.cg_height_m,
+                    cfg.front_weight_fraction)
+
+
+@kernel
+def axle_limits(tc, mass_kg, g, grade, accel_mps2):
+    """(front, rear) maximum longitudinal force [N] from the dynamic axle loads."""
+    w = mass_kg * g * math.cos(math.atan(grade))
+    transfer = mass_kg * accel_mps2 * tc.cg_height_m / tc.wheelbase_m
+    fz_f = max(w * tc.front_fraction - transfer, 0.0)
+    fz_r = max(w * (1.0 - tc.front_fraction) + transfer, 0.0)
+    return tc.mu * fz_f, tc.mu * fz_r
+
+
+@kernel
+def scale(force_n, limit_n):
+    """Factor (0-1] that brings |force| within the limit."""
+    if abs(force_n) <= limit_n or force_n == 0.0:
+        return 1.0
+    return limit_n / abs(force_n)

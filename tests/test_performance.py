@@ -1,0 +1,95 @@
+"""Issue #3: performance events, sport mode, traction limit, calibration bands, original faults."""
+import functools
+
+import numpy as np
+import pytest
+
+from phevsim.performance import run_performance
+
+
+@functools.lru_cache(maxsize=None)
+def perf(vehicle="thesis", mode="hybrid", traction=False, dt=0.01):
+    ov = {"traction.enabled": True} if traction else None
+    return run_performance(vehicle, mode, ov, dt_s=dt)
+
+
+def test_calibrated_bands():
+    h, _ = perf("thesis", "hybrid")
+    m, _ = perf("thesis", "motor")
+    assert h["accel_0_60_mph_s"] == pytest.approx(6.4, rel=0.05)
+    assert m["accel_0_60_mph_s"] == pytest.approx(11.3, rel=0.03)
+    assert h["accel_50_70_mph_s"] > 0 and h["braking_60_0_mph_m"] > 0
+
+
+def test_engine_only_and_motor_only_run():
+    e, re = perf("thesis", "engine")
+    m, rm = perf("thesis", "motor")
+    for f in (e, m):
+        assert f["accel_0_60_mph_s"] is not None and f["accel_50_70_mph_s"] is not None
+        assert f["braking_60_0_mph_m"] is not None
+    assert (re.timeseries.motor_torque_nm == 0).all(), "engine only: the motor never gives torque"
+    assert (rm.timeseries.engine_on == 0).all(), "motor only: the engine never runs"
+
+
+def test_hybrid_uses_both_axles_in_sport_mode():
+    f, r = perf("thesis", "hybrid")
+    df = r.timeseries
+    assert f["sport_mode_enabled_s"] is not None and 7.0 <= f["sport_mode_enabled_s"] <= 9.0
+    launch = df[(df.time_s > f["accel_0_60_start_s"]) & (df.time_s < f["accel_0_60_end_s"])]
+    assert launch.engine_torque_nm.max() > 150 and launch.motor_torque_nm.max() > 300
+    assert (launch.gear > 0).all()
+
+
+def test_no_sport_mode_in_normal_cycles(sim):
+    for cyc in ("udds", "us06"):
+        assert (sim("thesis", cyc).timeseries.sport_mode == 0).all()
+
+
+@pytest.mark.parametrize("mode", ["hybrid", "motor", "engine"])
+def test_braking_reaches_zero_and_stays_no_pedal_overlap(mode):
+    f, r = perf("thesis", mode)
+    df = r.timeseries
+    assert f["braking_end_s"] is not None
+    after = df[df.time_s > f["braking_end_s"] + 0.2]
+    assert after.speed_mph.max() < 0.1
+    assert ((df.accel_pedal > 0) & (df.brake_pedal > 0)).sum() == 0
+    assert f["pedal_overlap_steps"] == 0
+
+
+@pytest.mark.parametrize("mode", ["hybrid", "motor", "engine"])
+def test_traction_limit_never_faster_and_completes(mode):
+    free, _ = perf("thesis", mode)
+    lim, r = perf("thesis", mode, traction=True)
+    assert lim["accel_0_60_mph_s"] is not None, "still completes the launch (no stall)"
+    assert lim["accel_0_60_mph_s"] >= free["accel_0_60_mph_s"] - 1e-6
+    assert lim["accel_50_70_mph_s"] >= free["accel_50_70_mph_s"] - 1e-6
+    assert lim["braking_end_s"] is not None
+    assert r.timeseries.time_s.iloc[-1] == pytest.approx(r.cycle.duration_s, abs=0.02)
+
+
+def test_traction_limit_bites_on_a_slippery_road():
+    f, r = run_performance("thesis", "hybrid", {"traction.enabled": True, "traction.friction_coefficient": 0.3})
+    free, _ = perf("thesis", "hybrid")
+    assert f["accel_0_60_mph_s"] > free["accel_0_60_mph_s"] + 1.0
+    assert f["launch_peak_accel_g"] <= 0.3 + 0.02
+
+
+@pytest.mark.parametrize("mode", ["hybrid", "motor"])
+def test_step_size_independence(mode):
+    a, _ = perf("thesis", mode, dt=0.01)
+    b, _ = perf("thesis", mode, dt=0.005)
+    for k in ("accel_0_60_mph_s", "accel_50_70_mph_s", "braking_60_0_mph_m"):
+        assert a[k] == pytest.approx(b[k], rel=0.02), k
+
+
+def test_original_faults_are_visible():
+    t, _ = perf("thesis", "hybrid")
+    o, ro = perf("original", "hybrid")
+    # the original driver never brings the vehicle to a full stop: it creeps after 60-0
+    assert o["braking_end_s"] is None and o["braking_60_0_mph_m"] is None
+    assert o["after_stop_min_speed_mph"] > 0.3
+    # so it is already rolling at the launch, and the sport-mode pulse (from standstill) is missed
+    assert o["rolling_at_launch"] and o["sport_mode_enabled_s"] is None
+    # the brake force passed as a torque: about three times the force, a much shorter stop
+    assert o["braking_peak_decel_g"] > 1.3 * t["braking_peak_decel_g"]
+    assert o["braking_60_1_mph_m"] < 0.7 * t["braking_60_1_mph_m"]
