@@ -68,8 +68,10 @@ ADVANCEMENTS: dict[str, Advancement] = {
         "see docs/calibration.md)",
         {"motor.peak_torque_nm": (335.0, 343.9), "motor.base_speed_rpm": (3278.0, 3193.0),
          "motor.torque_falloff_exponent": (1.0, 1.0)}),
-    "motor_efficiency_scale": Advancement("Motor efficiency map scaled by 0.92",
-                                          {"motor.efficiency_scale": (1.0, 0.92)}),
+    "motor_efficiency_scale": Advancement(
+        "Motor efficiency map scaled down (reference: 0.92 of its map; phevsim: 0.831 of its own map, tuned to "
+        "the measured 523.1 Wh/mi, see docs/calibration.md)",
+        {"motor.efficiency_scale": (1.0, 0.8313)}),
     "motor_inertia": Advancement("Motor rotor inertia: manufacturer value (original 38 % lower)",
                                  {"motor.inertia_kgm2": (0.0428, 0.069)}),
     "inverter_efficiency": Advancement("Inverter efficiency 97 % -> 92 %", {"inverter.efficiency": (0.97, 0.92)}),
@@ -79,6 +81,8 @@ ADVANCEMENTS: dict[str, Advancement] = {
                            {"reducer.ratio": (2.57, 2.474), "reducer.efficiency": (1.0, 0.97)}),
     "rear_differential_efficiency": Advancement("Rear differential efficiency 99 % -> 97 %",
                                                 {"rear_differential.efficiency": (0.99, 0.97)}),
+    "motor_cooling_feed_pump": Advancement("Motor cooled by the oil feed pump (the original used the scavenge pump)",
+                                           {"thermal.motor_cooled_by": ("scavenge", "feed")}),
     # electrical (SPEC §5)
     "coulombic_efficiency": Advancement("Coulombic efficiency 100 % -> 99 %",
                                         {"battery.coulombic_efficiency": (1.0, 0.99)}),

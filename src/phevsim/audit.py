@@ -85,7 +85,8 @@ class Audit:
 
     @property
     def sources_kwh(self):
-        return {"fuel": self._k("fuel"), "battery_stored_released": -self._k("battery_stored_change")}
+        return {"fuel": self._k("fuel"), "battery_stored_released": -self._k("battery_stored_change"),
+                "battery_limit_shortfall": self._k("battery_unserved")}
 
     @property
     def sinks_kwh(self):

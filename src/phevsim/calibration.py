@@ -10,6 +10,7 @@ from __future__ import annotations
 from scipy.optimize import brentq
 
 from .performance import run_performance
+from .simulate import load_vehicle
 
 MEASURED_0_60_MOTOR_S = 11.3
 MEASURED_0_60_HYBRID_S = 6.4
@@ -61,3 +62,79 @@ def calibrate_performance(vehicle="thesis"):
     return {"motor": m, "hybrid": {"accel_0_60_hybrid_s": t_h, "measured_s": MEASURED_0_60_HYBRID_S,
                                    "residual_s": t_h - MEASURED_0_60_HYBRID_S,
                                    "residual_pct": 100 * (t_h / MEASURED_0_60_HYBRID_S - 1)}}
+
+
+# ---- E&EC (issue #4) ------------------------------------------------------------------------------
+MEASURED_CD_WH_PER_MI_TRAILER = 523.1
+PROJECTED_CD_WH_PER_MI_NO_TRAILER = 434.7
+MEASURED_CD_RANGE_KM = 48.7
+MEASURED_CD_BATTERY_KWH = 15.85
+MEASURED_SOC_USED_PCT = (36.9, 38.9)
+
+
+def cd_drive():
+    """The CD part of the event as driven: to-track + city/highway periods 1 and 2."""
+    from .cycles import concatenate, load_cycle
+    c = load_cycle("eec")
+    end = c.segments[2][2]
+    return concatenate("eec_cd_part", [c.slice(0, end, "eec_cd_part")])
+
+
+def cd_wh_per_mi(vehicle="thesis", overrides=None, trailer=True):
+    from .simulate import simulate
+    from .units import km_to_mi
+    veh = load_vehicle(vehicle, overrides)
+    veh = load_vehicle(veh, {"trailer.enabled": trailer, "controller.mode": "cd"})
+    r = simulate(veh, cd_drive(), soc0=1.0)
+    return r.summary["battery_net_kwh"] * 1000.0 / km_to_mi(r.summary["distance_km"])
+
+
+def calibrate_trailer_drag(vehicle="thesis", overrides=None):
+    """Size the trailer's added drag area so that (with trailer) / (without) on the same CD driving
+    equals the measured 523.1 / 434.7 Wh/mi."""
+    target = MEASURED_CD_WH_PER_MI_TRAILER / PROJECTED_CD_WH_PER_MI_NO_TRAILER
+    base = cd_wh_per_mi(vehicle, overrides, trailer=False)
+
+    def f(cda):
+        return cd_wh_per_mi(vehicle, {**(overrides or {}), "trailer.delta_cda_m2": cda}, True) / base - target
+    cda = brentq(f, 0.0, 3.0, xtol=1e-3)
+    ratio = f(cda) + target
+    return {"trailer.delta_cda_m2": cda, "ratio": ratio, "target_ratio": target,
+            "no_trailer_wh_per_mi": base, "with_trailer_wh_per_mi": base * ratio}
+
+
+def calibrate_motor_efficiency_scale(vehicle="thesis", overrides=None, lo=0.70, hi=0.95):
+    """Motor efficiency-map scale that gives the measured 523.1 Wh/mi over the CD driving with the
+    trailer (the reference tuned this scale too)."""
+    def f(sc):
+        return cd_wh_per_mi(vehicle, {**(overrides or {}), "motor.efficiency_scale": sc}) - MEASURED_CD_WH_PER_MI_TRAILER
+    sc = brentq(f, lo, hi, xtol=2e-4)
+    return {"motor.efficiency_scale": sc, "cd_wh_per_mi": f(sc) + MEASURED_CD_WH_PER_MI_TRAILER}
+
+
+def calibrate_eec(vehicle="thesis", iterations=2):
+    """Jointly: the trailer's drag area from the with/without-trailer ratio, and the motor
+    efficiency scale from the measured CD energy per mile (fixed-point iteration); then the event
+    figures and their residuals."""
+    from .eec import run_eec
+    ov = {}
+    for _ in range(iterations):
+        tr = calibrate_trailer_drag(vehicle, ov)
+        ov["trailer.delta_cda_m2"] = tr["trailer.delta_cda_m2"]
+        sc = calibrate_motor_efficiency_scale(vehicle, ov)
+        ov["motor.efficiency_scale"] = sc["motor.efficiency_scale"]
+    tr = calibrate_trailer_drag(vehicle, ov)
+    m, r = run_eec(vehicle, ov)
+    rows = {x["component"]: x for x in r.audit.as_dict()["components"]}
+    mot, inv = rows["motor"], rows["inverter"]
+    return {"tuned": ov, "trailer": tr, "eec": {
+        "cd_range_km": m["cd_range_km"], "cd_range_residual_pct": 100 * (m["cd_range_km"] / MEASURED_CD_RANGE_KM - 1),
+        "cd_battery_energy_kwh": m["cd_battery_energy_kwh"],
+        "cd_battery_residual_pct": 100 * (m["cd_battery_energy_kwh"] / MEASURED_CD_BATTERY_KWH - 1),
+        "cd_battery_wh_per_mi": m["cd_battery_wh_per_mi"], "cd_cs_switch_time_s": m["cd_cs_switch_time_s"],
+        "soc_used_pct_periods_1_2": m["soc_used_pct"][:2], "measured_soc_used_pct": MEASURED_SOC_USED_PCT,
+        "motor_inverter_motoring_efficiency": mot["out_pos_kwh"] / inv["in_pos_kwh"],
+        "motor_inverter_regen_efficiency": inv["in_neg_kwh"] / mot["out_neg_kwh"] if mot["out_neg_kwh"] < 0 else None,
+        "reference_model_motoring_regen": (0.760, 0.795),
+        "positive_tractive_wh_per_km": r.audit.as_dict()["positive_tractive_wh_per_km"],
+        "reference_positive_tractive_wh_per_km": 227.6}}

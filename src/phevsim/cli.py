@@ -53,10 +53,10 @@ def guarded(fn):
         try:
             return fn(*a, **kw)
         except InputError as e:
-            err.print(f"phevsim: error: {e}", markup=False, highlight=False)
+            sys.stderr.write(f"phevsim: error: {' '.join(str(e).split())}\n")
             raise typer.Exit(2)
         except SimulationError as e:
-            err.print(f"phevsim: simulation stopped: {e}", markup=False, highlight=False)
+            sys.stderr.write(f"phevsim: simulation stopped: {' '.join(str(e).split())}\n")
             raise typer.Exit(1)
     return wrapper
 
@@ -299,6 +299,103 @@ def performance(vehicle: str = VehicleOpt,
         out.print(f"[bold]{k}[/bold]: {rule}")
     if plot is not None:
         out.print(f"wrote {plot}")
+
+
+EEC_ROWS = [("distance_km", "distance driven", "km"), ("trace_miss_pct", "trace miss (> 2 mph)", "% of driving"),
+            ("cd_cs_switch_time_s", "CD -> CS switch", "s"), ("cd_range_km", "CD range", "km"),
+            ("cd_range_mi", "CD range", "mi"), ("cd_battery_energy_kwh", "battery energy over CD", "kWh"),
+            ("cd_battery_wh_per_mi", "battery energy over CD", "Wh/mi"), ("cd_fuel_l", "CD fuel", "L"),
+            ("cs_fuel_lge_per_100km", "CS fuel", "Lge/100 km"), ("cs_battery_net_kwh", "CS net battery energy", "kWh"),
+            ("total_range_km", "total range (34.2 L tank)", "km"), ("utility_factor", "utility factor", "-"),
+            ("uf_fuel_lge_per_100km", "UF fuel", "Lge/100 km"), ("uf_fuel_wh_per_km", "UF fuel", "Wh/km"),
+            ("uf_ac_electric_wh_per_km", "UF AC electric", "Wh/km"), ("uf_total_wh_per_km", "UF total energy", "Wh/km"),
+            ("uf_wtw_petroleum_wh_per_km", "UF WTW petroleum", "Wh/km"), ("uf_wtw_ghg_g_per_km", "UF WTW GHG", "g/km"),
+            ("motor_max_temp_c", "motor max temperature", "°C"), ("motor_derated_s", "motor derated", "s"),
+            ("motor_shutdowns", "motor shutdowns", "-"), ("motor_fault_s", "motor off by fault", "s"),
+            ("audit_residual_pct", "audit residual", "% of tractive")]
+
+
+@app.command()
+@guarded
+def eec(vehicle: str = VehicleOpt, set_: Optional[List[str]] = SetOpt,
+        fault: Optional[str] = typer.Option(None, help="inverter@T (until the next key cycle), inverter@T1..T2, inverter@T!"),
+        no_trailer: bool = typer.Option(False, "--no-trailer", help="drive without the emissions trailer"),
+        uf: str = typer.Option("fleet", "--uf", help="utility factor curve: fleet or multiday"),
+        factors: str = typer.Option("ecocar_reference", "--factors", help="well-to-wheel factor set"),
+        dt: float = typer.Option(0.01, "--dt"),
+        plot: Optional[Path] = typer.Option(None, "--plot", help="write the event plot (.png/.pdf/.svg)"),
+        out_file: Optional[Path] = typer.Option(None, "--out", help="write the time series (.csv or .parquet)"),
+        force: bool = typer.Option(False, "--force", help="overwrite existing --plot/--out files"),
+        as_json: bool = JsonOpt):
+    """The on-road Emissions & Energy Consumption event: CD -> CS, thermal, faults, competition metrics."""
+    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from .eec import eec_metrics, eec_vehicle
+    from .metrics import UTILITY_FACTORS, energy_factors
+    from .simulate import Fault
+    check_new_file(plot, force, "--plot")
+    check_new_file(out_file, force, "--out")
+    if uf not in UTILITY_FACTORS:
+        raise InputError(f"--uf {uf!r}: choose {', '.join(UTILITY_FACTORS)}")
+    energy_factors(factors)
+    flt = Fault.parse(fault)
+    veh = eec_vehicle(vehicle, set_, trailer=not no_trailer)
+    cyc = cycmod.load_cycle("eec")
+    with Progress(TextColumn("E&EC {task.description}"), BarColumn(), TextColumn("{task.percentage:>3.0f} %"),
+                  TimeRemainingColumn(), console=err, transient=True) as prog:
+        task = prog.add_task(veh.name, total=1.0)
+        res = simulate(veh, cyc, dt_s=dt, soc0=1.0, fault=flt,
+                       progress=lambda done, total: prog.update(task, completed=done / total))
+    m = eec_metrics(res, uf, factors)
+    if out_file is not None:
+        out_file.parent.mkdir(parents=True, exist_ok=True)
+        (res.timeseries.to_parquet if out_file.suffix.lower() == ".parquet" else
+         lambda p: res.timeseries.to_csv(p, index=False))(out_file)
+    if plot is not None:
+        from .plotting import plot_eec
+        plot_eec(res, m, plot)
+    if as_json:
+        emit_json(m)
+        return
+    t = Table(title=f"E&EC: {veh.name}" + (" (no trailer)" if no_trailer else " with trailer")
+              + (f", fault {fault}" if fault else ""))
+    t.add_column("metric")
+    t.add_column("value", justify="right")
+    t.add_column("unit")
+    for k, label, unit in EEC_ROWS:
+        t.add_row(label, fmt(m.get(k)), unit)
+    out.print(t)
+    p = Table(title="per segment")
+    for c in ("segment", "SOC used [%]", "trace miss [%]", "distance [km]", "fuel [L]", "motor max [°C]"):
+        p.add_column(c)
+    for r in m["periods"]:
+        p.add_row(r["segment"], f"{r['soc_used_pct']:.1f}", f"{r['trace_miss_pct']:.2f}", f"{r['distance_km']:.2f}",
+                  f"{r['fuel_l']:.2f}", f"{r['motor_max_temp_c']:.0f}")
+    out.print(p)
+    for q in (plot, out_file):
+        if q is not None:
+            out.print(f"wrote {q}")
+
+
+@app.command("four-cycle")
+@guarded
+def four_cycle_cmd(vehicle: str = VehicleOpt, set_: Optional[List[str]] = SetOpt, as_json: bool = JsonOpt):
+    """EcoCAR 4-cycle: 505, HWFET, US06 city, US06 highway weighted 0.29/0.12/0.14/0.45 (CD and CS)."""
+    from .eec import four_cycle
+    r = four_cycle(vehicle, set_)
+    if as_json:
+        emit_json(r)
+        return
+    t = Table(title=f"4-cycle: {r['vehicle']}")
+    for c in ("cycle", "weight", "CD Wh/km", "CD miss %", "CS Lge/100 km", "CS Wh/km", "CS miss %"):
+        t.add_column(c)
+    for row in r["cycles"]:
+        t.add_row(row["cycle"], f"{row['weight']:.2f}", f"{row['cd_electric_wh_per_km']:.1f}",
+                  f"{row['cd_trace_miss_pct']:.2f}", f"{row['cs_fuel_lge_per_100km']:.2f}",
+                  f"{row['cs_electric_wh_per_km']:.1f}", f"{row['cs_trace_miss_pct']:.2f}")
+    t.add_row("weighted", "1.00", f"{r['cd_electric_wh_per_km']:.1f}", "", f"{r['cs_fuel_lge_per_100km']:.2f}",
+              f"{r['cs_electric_wh_per_km']:.1f}", "")
+    out.print(t)
 
 
 @app.command()

@@ -111,17 +111,21 @@ def _deep_merge(base: dict, top: dict) -> dict:
     return out
 
 
+def _identity(name_or_path: str) -> str:
+    return name_or_path if name_or_path in preset_names() else str(Path(name_or_path).resolve())
+
+
 def _load_chain(name_or_path: str, seen=()) -> tuple[dict, str]:
     data, label = _read_yaml(name_or_path)
     base = data.pop("base", None)
     if base is not None:
-        if base in seen:
-            raise InputError(f"{label}: base {base!r} loops back on itself")
         if not isinstance(base, str):
             raise InputError(f"{label}: base must be a preset name or a file path")
         if name_or_path not in preset_names() and base not in preset_names():
             base = str(Path(name_or_path).parent / base)
-        base_data, _ = _load_chain(base, seen + (name_or_path,))
+        if _identity(base) in seen + (_identity(name_or_path),):
+            raise InputError(f"{label}: base {base!r} loops back on itself")
+        base_data, _ = _load_chain(base, seen + (_identity(name_or_path),))
         data = _deep_merge(base_data, data)
     return data, label
 

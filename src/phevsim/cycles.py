@@ -89,8 +89,9 @@ def concatenate(name: str, parts: list[Cycle], gap_s: float = 1.0, description: 
 
 
 def _read_table(text: str, label: str, speed_unit: str | None = None) -> Cycle:
-    rows = list(csv.reader(io.StringIO(text)))
-    rows = [r for r in rows if any(c.strip() for c in r)]
+    numbered = [(i + 1, r) for i, r in enumerate(csv.reader(io.StringIO(text))) if any(c.strip() for c in r)]
+    lines = [n for n, _ in numbered]
+    rows = [r for _, r in numbered]
     if not rows:
         raise InputError(f"{label}: the file is empty (expected a header row: time_s,speed_mps[,grade])")
     header = [h.strip().lower() for h in rows[0]]
@@ -121,7 +122,7 @@ def _read_table(text: str, label: str, speed_unit: str | None = None) -> Cycle:
     if len(rows) < 3:
         raise InputError(f"{label}: needs at least two data rows")
     data = {c: [] for c in [tcol, scol] + ([gcol] if gcol else []) + extra}
-    for lineno, r in enumerate(rows[1:], start=2):
+    for lineno, r in zip(lines[1:], rows[1:]):
         for c in data:
             i = cols[c]
             if i >= len(r) or not r[i].strip():
@@ -138,22 +139,22 @@ def _read_table(text: str, label: str, speed_unit: str | None = None) -> Cycle:
     bad = np.nonzero(np.diff(t) <= 0)[0]
     if len(bad):
         k = bad[0]
-        raise InputError(f"{label}: row {k + 3}: {tcol} {t[k + 1]:g} does not increase (previous {t[k]:g})")
+        raise InputError(f"{label}: row {lines[k + 2]}: {tcol} {t[k + 1]:g} does not increase (previous {t[k]:g})")
     neg = np.nonzero(v < 0)[0]
     if len(neg):
-        raise InputError(f"{label}: row {neg[0] + 2}: {scol} {data[scol][neg[0]]:g} is negative")
+        raise InputError(f"{label}: row {lines[neg[0] + 1]}: {scol} {data[scol][neg[0]]:g} is negative")
     if v.max() > 100.0:
         k = int(np.argmax(v))
-        raise InputError(f"{label}: row {k + 2}: speed {v[k]:.1f} m/s is beyond any road vehicle (wrong unit?)")
+        raise InputError(f"{label}: row {lines[k + 1]}: speed {v[k]:.1f} m/s is beyond any road vehicle (wrong unit?)")
     grade = np.asarray(data[gcol]) * gscale if gcol else None
     if grade is not None and np.any(np.abs(grade) > 0.5):
         k = int(np.argmax(np.abs(grade) > 0.5))
-        raise InputError(f"{label}: row {k + 2}: grade {grade[k]:g} is steeper than 50 % (use grade_pct for %)")
+        raise InputError(f"{label}: row {lines[k + 1]}: grade {grade[k]:g} is steeper than 50 % (use grade_pct for %)")
     kw = {}
     if "key" in data:
         kk = np.asarray(data["key"], int)
         if np.any((kk < 0) | (kk > 3)):
-            raise InputError(f"{label}: row {int(np.argmax((kk < 0) | (kk > 3))) + 2}: key must be 0-3")
+            raise InputError(f"{label}: row {lines[int(np.argmax((kk < 0) | (kk > 3))) + 1]}: key must be 0-3")
         kw["key"] = kk
     if "shifter" in data:
         kw["shifter"] = np.asarray(data["shifter"], int)
@@ -198,7 +199,7 @@ def _eec():
     ch = _shipped("eec_city_highway.csv", "city_highway")
     fr = _shipped("eec_from_track.csv", "from_track")
     # key-off soak (SPEC §9): shift to Park, key off, then accessory, run, crank, run, Drive
-    n = 1083
+    n = 1084  # samples 0..1083: 1083 s
     soak_t = np.arange(n, dtype=float)
     key = np.zeros(n, dtype=np.int64)
     key[-8:-5] = 1

@@ -24,6 +24,26 @@ ERR_NAMES = {ERR_SPEED: "chassis (vehicle speed)", ERR_BATTERY: "battery (SOC/cu
              ERR_ENGINE: "engine (fuel flow)", ERR_MOTOR: "motor (electrical power)",
              ERR_THERMAL: "thermal (temperatures)"}
 
+# loop state kept between chunks (so a long run can report progress)
+KS_V = 0
+KS_SOC = 1
+KS_X = 2
+KS_GEAR = 3
+KS_T_IN_GEAR = 4
+KS_SHIFTING = 5
+KS_M_EFF_PREV = 6
+KS_IN_STOP = 7
+KS_STOP_LEN = 8
+KS_STOP_MIN = 9
+KS_STOP_DRIFT = 10
+KS_RESTED = 11
+KS_FAULT_ON = 12
+KS_FAULT_DONE = 13
+KS_FAULT_SAW_OFF = 14
+KS_A_PREV = 15
+KS_N_OUT = 16
+N_KS = 17
+
 MPH2 = 2.0 * 0.44704
 STOP_REST_MPS = 0.1 * 0.44704
 
@@ -47,9 +67,10 @@ def _close_stop(acc, stop_len, stop_min, stop_drift):
 
 
 @kernel
-def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, n_steps, out_every, soc0, v0,
-        fault_t0, fault_t1, fault_until_key, out, acc, dr_s, ct_s, th_s):
-    """Simulate n_steps of dt. Returns (error code, time of the error, output rows written)."""
+def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_end, out_every,
+        fault_t0, fault_t1, fault_until_key, out, acc, ks, dr_s, ct_s, th_s):
+    """Simulate steps k_start..k_end-1 of dt, continuing from the loop state ``ks``.
+    Returns (error code, time of the error)."""
     ch = veh.chassis
     wh = veh.wheels
     br = veh.brakes
@@ -66,30 +87,32 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, n_steps, out_
     dr = veh.driver
     ct = veh.controller
     tc = veh.traction
-    a_prev = 0.0
     r_f = wh.front_radius_m
     r_r = wh.rear_radius_m
     n_cyc = c_key.shape[0]
-
-    v = v0
-    soc = soc0
-    x = 0.0
-    gear = 0
-    t_in_gear = 0.0
-    shifting = False
-    m_eff_prev = -1.0
-    in_stop = False
-    stop_len = 0.0
-    stop_min = 0.0
-    stop_drift = 0.0
-    rested = False
-    fault_on = False
-    fault_done = False
-    fault_saw_off = False
-    n_out = 0
     rear_ratio = red.ratio * rd.ratio
 
-    for k in range(n_steps):
+    v = ks[KS_V]
+    soc = ks[KS_SOC]
+    x = ks[KS_X]
+    gear = int(ks[KS_GEAR])
+    t_in_gear = ks[KS_T_IN_GEAR]
+    shifting = ks[KS_SHIFTING] > 0.0
+    m_eff_prev = ks[KS_M_EFF_PREV]
+    in_stop = ks[KS_IN_STOP] > 0.0
+    stop_len = ks[KS_STOP_LEN]
+    stop_min = ks[KS_STOP_MIN]
+    stop_drift = ks[KS_STOP_DRIFT]
+    rested = ks[KS_RESTED] > 0.0
+    fault_on = ks[KS_FAULT_ON] > 0.0
+    fault_done = ks[KS_FAULT_DONE] > 0.0
+    fault_saw_off = ks[KS_FAULT_SAW_OFF] > 0.0
+    a_prev = ks[KS_A_PREV]
+    n_out = int(ks[KS_N_OUT])
+    err_code = ERR_NONE
+    err_t = 0.0
+
+    for k in range(k_start, k_end):
         t = k * dt
         # ---- cycle
         vt = lookup1(0.0, cyc_dt, c_speed, t)
@@ -226,6 +249,11 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, n_steps, out_
         p_dc = inverter.dc_power(inv, p_elec)
         p_acc = dcdc.accessory_power(dc, key_on)
         p_dcdc = dcdc.input_power(dc, p_acc)
+        p_avail, _ = battery.power_limits(ba, soc)
+        if p_dc + p_dcdc > p_avail and p_dcdc > 0.0:
+            # an empty pack cannot carry the 12 V loads: the DC-DC gets what is left (brown-out)
+            p_dcdc = max(min(p_dcdc, p_avail - p_dc), 0.0)
+            p_acc = dcdc.output_power(dc, p_dcdc)
         i_b, clipped = battery.current(ba, soc, p_dc + p_dcdc)
         v_b = battery.terminal_voltage(ba, soc, i_b)
         p_b = v_b * i_b
@@ -266,6 +294,8 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, n_steps, out_
         _book(acc, ac.A_REQUIRED_POS, ac.A_REQUIRED_NEG, p_req, dt)
         if clipped:
             acc[ac.A_BATTERY_CLIPPED_S] += dt
+            # the pack could not deliver what the bus drew: booked, so the audit shows it
+            acc[ac.A_BATTERY_UNSERVED] += (p_dc + p_dcdc - p_b) * dt
         if engine_on:
             acc[ac.A_ENGINE_ON_S] += dt
         if fault_on:
@@ -317,15 +347,18 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, n_steps, out_
 
         # ---- non-finite guard: stop with the time and the component
         if not math.isfinite(v):
-            return ERR_SPEED, t, n_out
-        if not (math.isfinite(soc) and math.isfinite(i_b)):
-            return ERR_BATTERY, t, n_out
-        if not math.isfinite(p_fuel):
-            return ERR_ENGINE, t, n_out
-        if not math.isfinite(p_elec):
-            return ERR_MOTOR, t, n_out
-        if not math.isfinite(th_s[thermal.S_MOTOR] + th_s[thermal.S_INVERTER] + th_s[thermal.S_COOLANT]):
-            return ERR_THERMAL, t, n_out
+            err_code = ERR_SPEED
+        elif not (math.isfinite(soc) and math.isfinite(i_b)):
+            err_code = ERR_BATTERY
+        elif not math.isfinite(p_fuel):
+            err_code = ERR_ENGINE
+        elif not math.isfinite(p_elec):
+            err_code = ERR_MOTOR
+        elif not math.isfinite(th_s[thermal.S_MOTOR] + th_s[thermal.S_INVERTER] + th_s[thermal.S_COOLANT]):
+            err_code = ERR_THERMAL
+        if err_code != ERR_NONE:
+            err_t = t
+            break
 
         # ---- record
         if (k + 1) % out_every == 0 and n_out < out.shape[0]:
@@ -373,8 +406,31 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, n_steps, out_
             o[ac.C_SPORT_MODE] = ct_s[controller.S_SPORT]
             n_out += 1
 
-    if in_stop:
-        _close_stop(acc, stop_len, stop_min, stop_drift)
-    acc[ac.A_DISTANCE_M] = x
-    acc[ac.A_KE_END] = 0.5 * m_eff_prev * v * v if m_eff_prev > 0.0 else 0.0
-    return ERR_NONE, n_steps * dt, n_out
+    ks[KS_V] = v
+    ks[KS_SOC] = soc
+    ks[KS_X] = x
+    ks[KS_GEAR] = gear
+    ks[KS_T_IN_GEAR] = t_in_gear
+    ks[KS_SHIFTING] = 1.0 if shifting else 0.0
+    ks[KS_M_EFF_PREV] = m_eff_prev
+    ks[KS_IN_STOP] = 1.0 if in_stop else 0.0
+    ks[KS_STOP_LEN] = stop_len
+    ks[KS_STOP_MIN] = stop_min
+    ks[KS_STOP_DRIFT] = stop_drift
+    ks[KS_RESTED] = 1.0 if rested else 0.0
+    ks[KS_FAULT_ON] = 1.0 if fault_on else 0.0
+    ks[KS_FAULT_DONE] = 1.0 if fault_done else 0.0
+    ks[KS_FAULT_SAW_OFF] = 1.0 if fault_saw_off else 0.0
+    ks[KS_A_PREV] = a_prev
+    ks[KS_N_OUT] = n_out
+    return err_code, err_t
+
+
+@kernel
+def finish(acc, ks):
+    """Close the statistics at the end of the run."""
+    if ks[KS_IN_STOP] > 0.0:
+        _close_stop(acc, ks[KS_STOP_LEN], ks[KS_STOP_MIN], ks[KS_STOP_DRIFT])
+    acc[ac.A_DISTANCE_M] = ks[KS_X]
+    v = ks[KS_V]
+    acc[ac.A_KE_END] = 0.5 * ks[KS_M_EFF_PREV] * v * v if ks[KS_M_EFF_PREV] > 0.0 else 0.0

@@ -92,3 +92,37 @@ def plot_performance(result, figs: dict, path: str | Path):
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return Path(path)
+
+
+def plot_eec(result, metrics: dict, path: str | Path):
+    """Speed, SOC, mode, engine and motor power, temperatures over the whole event."""
+    df = result.timeseries
+    fig, axs = plt.subplots(5, 1, figsize=(14, 13), sharex=True, constrained_layout=True)
+    axs[0].plot(df.time_s, df.target_speed_mph, "k", lw=0.5, label="target")
+    axs[0].plot(df.time_s, df.speed_mph, "C0", lw=0.5, label="simulated")
+    axs[0].set_ylabel("speed [mph]")
+    axs[0].set_title(f"E&EC: {result.vehicle.name}, CD range {metrics['cd_range_km']:.1f} km, "
+                     f"CS fuel {metrics['cs_fuel_lge_per_100km'] or float('nan'):.2f} Lge/100 km")
+    axs[0].legend(loc="upper right")
+    for name, a, b in result.cycle.segments:
+        axs[0].axvline(a, color="0.7", lw=0.5)
+    axs[1].plot(df.time_s, 100 * df.soc, "C4")
+    axs[1].set_ylabel("SOC [%]")
+    axs[2].step(df.time_s, df["mode"], "k", where="post", label="mode (0 CD, 1 CS)")
+    axs[2].step(df.time_s, df.motor_available, "C3", where="post", label="motor available")
+    axs[2].set_ylabel("mode")
+    axs[2].legend(loc="upper right")
+    axs[3].plot(df.time_s, df.engine_power_kw, "C1", lw=0.5, label="engine")
+    axs[3].plot(df.time_s, df.motor_mech_power_kw, "C0", lw=0.5, label="motor")
+    axs[3].set_ylabel("power [kW]")
+    axs[3].legend(loc="upper right")
+    axs[4].plot(df.time_s, df.motor_temp_c, "C3", label="motor")
+    axs[4].plot(df.time_s, df.inverter_temp_c, "C1", label="inverter")
+    axs[4].plot(df.time_s, df.coolant_temp_c, "C0", label="coolant")
+    axs[4].set_ylabel("temperature [°C]")
+    axs[4].set_xlabel("time [s]")
+    axs[4].legend(loc="upper right")
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return Path(path)

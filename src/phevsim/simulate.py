@@ -110,8 +110,10 @@ def _uniform_cycle(c: cyc.Cycle):
 
 def simulate(vehicle="thesis", cycle="udds", dt_s: float = 0.01, output_dt_s: float = 0.1,
              soc0: float | None = None, fault: Fault | str | None = None, v0_mps: float = 0.0,
-             thermal_start_c: float | None = None) -> Result:
-    """Run the forward simulation of ``vehicle`` on ``cycle`` at a fixed step ``dt_s``."""
+             thermal_start_c: float | None = None, progress=None) -> Result:
+    """Run the forward simulation of ``vehicle`` on ``cycle`` at a fixed step ``dt_s``.
+
+    ``progress``: optional callable ``progress(steps_done, steps_total)``, called between chunks."""
     veh_cfg = vehicle if isinstance(vehicle, cfgmod.VehicleConfig) else load_vehicle(vehicle)
     c = cycle if isinstance(cycle, cyc.Cycle) else load_cycle(cycle)
     if not (0.0005 <= dt_s <= 0.5):
@@ -135,20 +137,35 @@ def simulate(vehicle="thesis", cycle="udds", dt_s: float = 0.01, output_dt_s: fl
     th_s = thermal.initial_state(veh.thermal, thermal_start_c if thermal_start_c is not None
                                  else veh_cfg.thermal.initial_c)
     f0, f1, fk = (math.inf, math.inf, False) if fault is None else (fault.start_s, fault.end_s, fault.until_key_cycle)
-    err, t_err, n_out = kernel.run(veh, cyc_dt, np.ascontiguousarray(sp, float), np.ascontiguousarray(gr, float),
-                                   np.ascontiguousarray(key, np.int64), np.ascontiguousarray(sh, np.int64),
-                                   np.ascontiguousarray(hold, np.int64), float(dt_s), n_steps, out_every, soc0,
-                                   float(v0_mps), f0, f1, fk, out, acc, dr_s, ct_s, th_s)
-    if err != kernel.ERR_NONE:
-        raise SimulationError(f"the simulation went non-finite at t = {t_err:.2f} s in the "
-                              f"{kernel.ERR_NAMES[err]}")
-    # first row: the initial state
-    first = np.zeros((1, ac.N_CHANNELS))
+    ks = np.zeros(kernel.N_KS)
+    ks[kernel.KS_V] = v0_mps
+    ks[kernel.KS_SOC] = soc0
+    ks[kernel.KS_M_EFF_PREV] = -1.0
+    args = (np.ascontiguousarray(sp, float), np.ascontiguousarray(gr, float), np.ascontiguousarray(key, np.int64),
+            np.ascontiguousarray(sh, np.int64), np.ascontiguousarray(hold, np.int64))
+    n_chunks = max(1, min(200, n_steps // 20000)) if progress is not None else 1
+    bounds = np.linspace(0, n_steps, n_chunks + 1).astype(np.int64)
+    for k0, k1 in zip(bounds[:-1], bounds[1:]):
+        err, t_err = kernel.run(veh, cyc_dt, *args, float(dt_s), int(k0), int(k1), out_every, f0, f1, fk,
+                                out, acc, ks, dr_s, ct_s, th_s)
+        if err != kernel.ERR_NONE:
+            raise SimulationError(f"the simulation went non-finite at t = {t_err:.2f} s in the "
+                                  f"{kernel.ERR_NAMES[err]}")
+        if progress is not None:
+            progress(int(k1), n_steps)
+    kernel.finish(acc, ks)
+    n_out = int(ks[kernel.KS_N_OUT])
+    # first row: the initial state (slow states from the first sample, motion from the start values)
+    first = out[:1].copy() if n_out > 0 else np.zeros((1, ac.N_CHANNELS))
+    first[0, ac.C_TIME_S] = 0.0
     first[0, ac.C_TARGET_SPEED_MPS] = sp[0]
     first[0, ac.C_SPEED_MPS] = v0_mps
+    first[0, ac.C_DISTANCE_M] = 0.0
     first[0, ac.C_SOC] = soc0
-    first[0, ac.C_MODE] = ct_s[controller.S_MODE] if n_out == 0 else out[0, ac.C_MODE]
-    first[0, ac.C_MOTOR_TEMP_C] = th_s[thermal.S_MOTOR] if n_out == 0 else out[0, ac.C_MOTOR_TEMP_C]
+    for ch in ("accel_pedal", "brake_pedal", "engine_torque_nm", "engine_power_kw", "fuel_rate_gps",
+               "motor_torque_nm", "motor_mech_power_kw", "motor_elec_power_kw", "inverter_dc_power_kw",
+               "battery_power_kw", "battery_current_a", "friction_brake_force_n", "front_force_n", "rear_force_n"):
+        first[0, ac.C[ch]] = 0.0
     df = pd.DataFrame(np.vstack([first, out[:n_out]]), columns=ac.CHANNELS)
     for col in ("mode", "gear", "key", "engine_on", "regen_enabled", "fan_state", "motor_available", "sport_mode"):
         df[col] = df[col].round().astype(np.int64)

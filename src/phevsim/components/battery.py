@@ -38,7 +38,7 @@ class BatteryConfig(Section):
     resistance_low_soc_factor: float = Field(1.5, ge=0)
     resistance_low_soc_width: float = Field(0.10, gt=0)
     coulombic_efficiency: float = Field(0.99, gt=0.5, le=1.0)
-    max_discharge_current_a: float = Field(500.0, gt=0, description="pack, peak")
+    max_discharge_current_a: float = Field(600.0, gt=0, description="pack, peak (10 s; about 10 C)")
     max_charge_current_a: float = Field(300.0, gt=0, description="pack, peak")
     continuous_discharge_current_a: float = Field(300.0, gt=0)
     cell_voltage_min_v: float = Field(2.5, gt=0)

@@ -8,7 +8,7 @@
 * Accelerator: the pedal asks for a fraction of the wheel force available in the mode (CD: motor;
   CS: engine in the present gear + motor). Sport mode (performance events): each axle at the pedal
   fraction of its own full torque.
-* Braking: regeneration first, within the motor's torque curve, the battery's charge power and the
+* Braking: regeneration first, within ``regen_torque_fraction`` of the motor's torque curve, the battery's charge power and the
   regeneration speed window (off below ``regen_cut_off_rpm``, back on above ``regen_resume_rpm``);
   friction brakes for the rest.
 * Creep: in Drive with the accelerator released and the brake-light switch open, the motor gives a
@@ -56,6 +56,7 @@ class ControllerConfig(Section):
     cs_charge_power_per_soc_w: float = Field(300000.0, ge=0, description="charge power per unit SOC deficit")
     cs_max_charge_power_kw: float = Field(20.0, ge=0)
     cs_min_charge_speed_mps: float = Field(3.0, ge=0)
+    regen_torque_fraction: float = Field(1.0, ge=0, le=1, description="share of the motor curve used to regenerate when braking")
     creep_force_n: float = Field(500.0, ge=0)
     creep_speed_mps: float = Field(1.5, gt=0)
     sport_mode: bool = Field(False, description="start in sport mode (else enabled by the pedal pulse)")
@@ -72,6 +73,7 @@ class Controller(NamedTuple):
     k_charge: float
     p_charge_max: float
     v_charge_min: float
+    regen_fraction: float
     creep_force_n: float
     creep_speed_mps: float
     sport_mode: bool
@@ -84,7 +86,8 @@ class Controller(NamedTuple):
 def pack(cfg: ControllerConfig) -> Controller:
     mode = {"auto": -1, "cd": MODE_CD, "cs": MODE_CS}[cfg.mode]
     return Controller(mode, cfg.cs_switch_soc, cfg.cs_target_soc, cfg.cs_charge_power_per_soc_w,
-                      cfg.cs_max_charge_power_kw * 1e3, cfg.cs_min_charge_speed_mps, cfg.creep_force_n,
+                      cfg.cs_max_charge_power_kw * 1e3, cfg.cs_min_charge_speed_mps, cfg.regen_torque_fraction,
+                      cfg.creep_force_n,
                       cfg.creep_speed_mps, cfg.sport_mode, cfg.sport_pulse_enable, cfg.sport_pulse_max_s,
                       cfg.sport_pulse_max_speed_mps, cfg.motor_enabled)
 
@@ -153,7 +156,7 @@ def motor_torque_limits(mo, inv, ba, dc, soc, w, p_aux_w, derate):
     derate and the battery's discharge/charge power (less the DC-DC load)."""
     t_curve = motor.max_torque(mo, w) * derate
     p_dis, p_chg = battery.power_limits(ba, soc)
-    p_dis -= p_aux_w
+    p_dis = 0.95 * p_dis - p_aux_w   # keep a 5 % reserve: the limit is estimated at the step's start
     p_chg += p_aux_w
     t_mot = t_curve
     t_gen = t_curve
@@ -215,7 +218,7 @@ def split(ct, br, mo, inv, ba, dc, en, tr, fd, rd, rr, r_front, r_rear, s, mode,
     f_friction = 0.0
     f_b = brakes.demand_force(br, brake)
     if f_b > 0.0:
-        f_regen = min(f_b, f_gen_max)
+        f_regen = min(f_b, f_gen_max * ct.regen_fraction)
         f_motor = -f_regen
         f_friction = f_b - f_regen
     elif propel:

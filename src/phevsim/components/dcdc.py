@@ -36,3 +36,8 @@ def accessory_power(dc, key_on):
 @kernel
 def input_power(dc, p_out):
     return p_out / dc.efficiency
+
+
+@kernel
+def output_power(dc, p_in):
+    return p_in * dc.efficiency

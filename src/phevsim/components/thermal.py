@@ -50,7 +50,7 @@ class ThermalConfig(Section):
     feed_pump_full_at_c: list[float] = Field([40.0, 90.0], min_length=2, max_length=2,
                                              description="feed-pump duty ramps min -> 100 % over this motor temperature")
     inverter_pump_full_at_c: list[float] = Field([35.0, 70.0], min_length=2, max_length=2)
-    scavenge_pump_duty: float = Field(0.15, ge=0, le=1)
+    scavenge_pump_duty: float = Field(0.10, ge=0, le=1, description="the scavenge pump runs at its minimum duty")
     motor_cooled_by: str = Field("feed", pattern="^(feed|scavenge)$")
 
 

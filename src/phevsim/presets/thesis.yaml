@@ -15,7 +15,7 @@ chassis:
 trailer:
   enabled: false
   rolling_coefficient: 0.010
-  delta_cda_m2: 0.0
+  delta_cda_m2: 0.2432   # tuned: with/without-trailer energy ratio 523.1/434.7 (docs/calibration.md)
 engine:
   displacement_l: 2.4
   idle_speed_rpm: 750
@@ -32,7 +32,6 @@ motor:
   continuous_power_kw: 95
   max_speed_rpm: 12000
 reducer:
-  ratio: 2.474
   inertia_in_kgm2: 0.004
   inertia_out_kgm2: 0.01
 rear_differential:
@@ -43,7 +42,7 @@ inverter: {}
 battery:
   cells_series: 103
   cells_parallel: 3
-  cell_capacity_ah: 20.0
+  cell_capacity_ah: 20.84   # tuned: CD range 48.7 km and 15.85 kWh over CD (docs/calibration.md)
 dcdc:
   efficiency: 0.90
 charger:

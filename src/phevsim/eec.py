@@ -1,0 +1,184 @@
+"""The on-road Emissions & Energy Consumption event (SPEC §9-§10; issue #4) and its metrics.
+
+The event (cycle ``eec``): to-track, 3 city/highway periods, an 1083 s key-off soak, 4 periods,
+from-track; 10 875 s; started at 100 % SOC with the emissions trailer, CD until the SOC reaches the
+CS switch, then CS. Metric definitions (all per km of distance driven in the phase):
+
+* ``cd_range_km``: distance driven until the CD -> CS switch (the whole event if it never switches).
+* ``cd_battery_energy_kwh``: net battery (terminal) energy out over CD; ``cd_fuel_l``: fuel over CD.
+* ``cs_fuel_lge_per_100km``: CS fuel energy in litres of gasoline equivalent (8.90 kWh/Lge) per 100 km.
+* ``total_range_km`` = CD range + CS range on the tank, CS range = tank [Lge] / CS fuel [Lge/km].
+* UF = SAE J2841 utility factor of the CD range in miles (fleet or multi-day curve).
+* ``uf_fuel_lge_per_100km`` = UF * CD fuel + (1 - UF) * CS fuel (Lge/100 km), also in Wh/km.
+* AC electric energy = battery energy / charger efficiency (73 %); ``uf_ac_electric_wh_per_km`` =
+  UF * CD AC Wh/km + (1 - UF) * CS AC Wh/km (CS net battery energy is usually negative: the pack was
+  recharged by the engine, a credit).
+* ``uf_total_wh_per_km`` = UF-weighted fuel Wh/km + UF-weighted AC electric Wh/km.
+* ``uf_wtw_petroleum_wh_per_km`` = fuel Wh/km x petroleum factor of the fuel + AC Wh/km x grid factor;
+  ``uf_wtw_ghg_g_per_km`` likewise with the g CO2e/kWh factors (data/energy_factors.yaml).
+* per city/highway period: SOC used (percentage points), trace miss (% of the period's driving time
+  with |v - v_target| > 2 mph), distance.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import config as cfgmod
+from .components.charger import ac_energy_j
+from .cycles import load_cycle
+from .metrics import energy_factors, uf_weighted, utility_factor
+from .simulate import load_vehicle, simulate
+from .units import J_PER_KWH, J_PER_LGE, MPH_TO_MPS, km_to_mi
+
+TANK_L = 34.2
+EEC_SOC0 = 1.0
+
+
+def eec_vehicle(vehicle="thesis", overrides=None, trailer: bool = True) -> cfgmod.VehicleConfig:
+    veh = load_vehicle(vehicle, overrides)
+    return load_vehicle(veh, {"trailer.enabled": bool(trailer)})
+
+
+def period_table(result) -> list[dict]:
+    df = result.timeseries
+    t = df.time_s.to_numpy()
+    rows = []
+    for name, a, b in result.cycle.segments:
+        m = (t >= a) & (t <= b)
+        seg = df[m]
+        if seg.empty:
+            continue
+        drive = seg.target_speed_mps > 0
+        miss = drive & ((seg.speed_mps - seg.target_speed_mps).abs() > 2 * MPH_TO_MPS)
+        rows.append({"segment": name, "start_s": a, "end_s": b,
+                     "soc_used_pct": 100.0 * float(seg.soc.iloc[0] - seg.soc.iloc[-1]),
+                     "trace_miss_pct": 100.0 * float(miss.sum()) / max(int(drive.sum()), 1),
+                     "distance_km": float(seg.distance_m.iloc[-1] - seg.distance_m.iloc[0]) / 1000.0,
+                     "fuel_l": float(seg.fuel_rate_gps.sum()) * result.output_dt_s / 1000.0
+                     / result.vehicle.engine.fuel.density_kg_per_l,
+                     "motor_max_temp_c": float(seg.motor_temp_c.max()),
+                     "mode_end": int(seg["mode"].iloc[-1])})
+    return rows
+
+
+def eec_metrics(result, uf_curve: str = "fleet", factors: str = "ecocar_reference", tank_l: float = TANK_L) -> dict:
+    s = result.summary
+    a = result.account
+    veh = result.vehicle
+    fuel = veh.engine.fuel
+    total_km = s["distance_km"]
+    switched = s["cd_cs_switch_distance_km"] is not None
+    cd_km = s["cd_cs_switch_distance_km"] if switched else total_km
+    cs_km = a("cs_distance_m") / 1000.0
+    cd_batt_j = a("cd_battery_net")
+    cs_batt_j = a("cs_battery_net")
+    cd_fuel_j, cs_fuel_j = a("cd_fuel"), a("cs_fuel")
+    lge = lambda j: j / J_PER_LGE  # noqa: E731
+    cd_fuel_lge_100 = 100.0 * lge(cd_fuel_j) / cd_km if cd_km > 0 else 0.0
+    cs_fuel_lge_100 = 100.0 * lge(cs_fuel_j) / cs_km if cs_km > 0 else None
+    tank_lge = tank_l * fuel.density_kg_per_l * fuel.lower_heating_value_j_per_kg / J_PER_LGE
+    cs_range = tank_lge / (cs_fuel_lge_100 / 100.0) if cs_fuel_lge_100 else None
+    uf = utility_factor(km_to_mi(cd_km), uf_curve)
+    chg = veh.charger
+    wh_km = lambda j, km: j / 3600.0 / km if km > 0 else 0.0  # noqa: E731
+    cd_ac = wh_km(ac_energy_j(chg, cd_batt_j), cd_km)
+    cs_ac = wh_km(ac_energy_j(chg, cs_batt_j), cs_km)
+    cd_fuel_wh = wh_km(cd_fuel_j, cd_km)
+    cs_fuel_wh = wh_km(cs_fuel_j, cs_km)
+    f = energy_factors(factors)
+    fk = "e85" if fuel.name.upper().startswith("E85") else "gasoline"
+    uf_fuel_wh = uf_weighted(uf, cd_fuel_wh, cs_fuel_wh)
+    uf_ac = uf_weighted(uf, cd_ac, cs_ac)
+    periods = period_table(result)
+    ch = [p for p in periods if p["segment"].startswith("city_highway")]
+    m = {
+        "vehicle": veh.name,
+        "trailer": veh.trailer.enabled,
+        "distance_km": total_km,
+        "distance_mi": km_to_mi(total_km),
+        "cycle_distance_km": s["cycle_distance_km"],
+        "trace_miss_pct": s["trace_miss_pct"],
+        "trace_miss_s": s["trace_miss_s"],
+        "mean_abs_speed_error_cd_mph": s["mean_abs_speed_error_cd_mph"],
+        "mean_abs_speed_error_cs_mph": s["mean_abs_speed_error_cs_mph"],
+        "cd_cs_switch_time_s": s["cd_cs_switch_time_s"],
+        "cd_cs_switch_soc": veh.controller.cs_switch_soc if switched else None,
+        "cd_range_km": cd_km,
+        "cd_range_mi": km_to_mi(cd_km),
+        "cd_battery_energy_kwh": cd_batt_j / J_PER_KWH,
+        "cd_battery_wh_per_mi": cd_batt_j / 3600.0 / km_to_mi(cd_km) if cd_km > 0 else None,
+        "cd_fuel_l": cd_fuel_j / (fuel.lower_heating_value_j_per_kg * fuel.density_kg_per_l),
+        "cd_fuel_lge_per_100km": cd_fuel_lge_100,
+        "cs_distance_km": cs_km,
+        "cs_fuel_l": cs_fuel_j / (fuel.lower_heating_value_j_per_kg * fuel.density_kg_per_l),
+        "cs_fuel_lge_per_100km": cs_fuel_lge_100,
+        "cs_battery_net_kwh": cs_batt_j / J_PER_KWH,
+        "tank_l": tank_l,
+        "tank_lge": tank_lge,
+        "cs_range_km": cs_range,
+        "total_range_km": cd_km + cs_range if cs_range is not None else None,
+        "uf_curve": uf_curve,
+        "utility_factor": uf,
+        "uf_fuel_lge_per_100km": 100.0 * uf_fuel_wh * 1000.0 / (J_PER_LGE / 3600.0) / 1000.0,
+        "uf_fuel_wh_per_km": uf_fuel_wh,
+        "uf_ac_electric_wh_per_km": uf_ac,
+        "uf_total_wh_per_km": uf_fuel_wh + uf_ac,
+        "uf_wtw_petroleum_wh_per_km": uf_fuel_wh * f[fk]["petroleum_wh_per_wh"] + uf_ac * f["grid"]["petroleum_wh_per_wh"],
+        "uf_wtw_ghg_g_per_km": (uf_fuel_wh * f[fk]["ghg_g_per_kwh"] + uf_ac * f["grid"]["ghg_g_per_kwh"]) / 1000.0,
+        "energy_factors": factors,
+        "soc_used_pct": [p["soc_used_pct"] for p in ch],
+        "trace_miss_pct_per_period": [p["trace_miss_pct"] for p in ch],
+        "periods": periods,
+        "fuel_total_l": s["fuel_l"],
+        "motor_max_temp_c": s["motor_max_temp_c"],
+        "inverter_max_temp_c": s["inverter_max_temp_c"],
+        "motor_derated_s": s["motor_derated_s"],
+        "motor_shutdowns": s["motor_shutdowns"],
+        "motor_fault_s": s["motor_fault_s"],
+        "audit_residual_pct": s["audit_residual_pct"],
+    }
+    return m
+
+
+def run_eec(vehicle="thesis", overrides=None, fault=None, trailer: bool = True, uf_curve: str = "fleet",
+            factors: str = "ecocar_reference", dt_s: float = 0.01, progress=None):
+    """Simulate the whole E&EC event; returns (metrics, result)."""
+    veh = eec_vehicle(vehicle, overrides, trailer)
+    res = simulate(veh, load_cycle("eec"), dt_s=dt_s, soc0=EEC_SOC0, fault=fault, progress=progress)
+    return eec_metrics(res, uf_curve, factors), res
+
+
+def cd_part(result):
+    """Battery Wh per mile over the CD part of an E&EC result."""
+    m = eec_metrics(result)
+    return m["cd_battery_wh_per_mi"]
+
+
+FOUR_CYCLE = (("505", 0.29), ("hwfet", 0.12), ("us06_city", 0.14), ("us06_highway", 0.45))
+
+
+def four_cycle(vehicle="thesis", overrides=None, dt_s: float = 0.01) -> dict:
+    """EcoCAR 4-cycle: 505, HWFET, US06 city, US06 highway weighted 0.29/0.12/0.14/0.45, for CD
+    (electric, from 90 % SOC) and CS (from the CS target SOC, controller forced to CS)."""
+    veh = load_vehicle(vehicle, overrides)
+    cs_veh = load_vehicle(veh, {"controller.mode": "cs"})
+    rows = []
+    cd_wh = cs_lge = cs_wh = 0.0
+    for name, w in FOUR_CYCLE:
+        c = load_cycle(name)
+        rcd = simulate(veh, c, dt_s=dt_s, soc0=0.9)
+        rcs = simulate(cs_veh, c, dt_s=dt_s, soc0=veh.controller.cs_target_soc)
+        d_cd, d_cs = rcd.summary["distance_km"], rcs.summary["distance_km"]
+        row = {"cycle": name, "weight": w,
+               "cd_electric_wh_per_km": rcd.summary["battery_net_kwh"] * 1000.0 / d_cd,
+               "cd_trace_miss_pct": rcd.summary["trace_miss_pct"],
+               "cs_fuel_lge_per_100km": 100.0 * rcs.summary["fuel_lge"] / d_cs,
+               "cs_electric_wh_per_km": rcs.summary["battery_net_kwh"] * 1000.0 / d_cs,
+               "cs_trace_miss_pct": rcs.summary["trace_miss_pct"]}
+        rows.append(row)
+        cd_wh += w * row["cd_electric_wh_per_km"]
+        cs_lge += w * row["cs_fuel_lge_per_100km"]
+        cs_wh += w * row["cs_electric_wh_per_km"]
+    return {"vehicle": veh.name, "cycles": rows, "cd_electric_wh_per_km": cd_wh,
+            "cd_ac_electric_wh_per_km": cd_wh / veh.charger.efficiency,
+            "cs_fuel_lge_per_100km": cs_lge, "cs_electric_wh_per_km": cs_wh}

@@ -1,0 +1,801 @@
+"""Property tests of the component models (SPEC §1-§7), called one by one through their kernel functions.
+
+Every test asserts a physical invariant over many inputs (hypothesis) or a figure the SPEC gives;
+the component functions are the numba-compiled ones the simulation loop calls.
+"""
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
+import phevsim
+from phevsim.components import battery, brakes, chassis, dcdc, driver, engine, gearing, inverter, motor
+from phevsim.components import transmission, wheels
+from phevsim.components.transmission import TransmissionConfig
+from phevsim.units import MPH_TO_MPS, RPM_TO_RADPS
+from phevsim.vehicle import build
+
+PROPS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+FEW = settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+finite = dict(allow_nan=False, allow_infinity=False)
+
+
+@pytest.fixture(scope="module")
+def thesis_cfg():
+    return phevsim.load_vehicle("thesis")
+
+
+@pytest.fixture(scope="module")
+def thesis(thesis_cfg):
+    return build(thesis_cfg)
+
+
+_THESIS = build(phevsim.load_vehicle("thesis"))
+_ORIGINAL = build(phevsim.load_vehicle("original"))
+
+
+# ------------------------------------------------------------------------------------------------ gearing
+ratios = st.floats(0.2, 15.0, **finite)
+effs = st.floats(0.5, 1.0, **finite)
+torques = st.floats(-2000.0, 2000.0, **finite).filter(lambda t: abs(t) > 1e-6)
+speeds_in = st.floats(1.0, 1500.0, **finite)
+
+
+@PROPS
+@given(ratio=ratios, eff=effs, t_in=torques, w_in=speeds_in)
+def test_gear_stage_losses_never_negative(ratio, eff, t_in, w_in):
+    """With reverse_flow_loss the stage removes energy both ways (SPEC §3)."""
+    t_out = gearing.output_torque(ratio, eff, True, t_in)
+    p_in = t_in * w_in                 # source side
+    p_out = t_out * (w_in / ratio)     # wheel side
+    tol = 1e-9 * abs(p_in)
+    if t_in > 0:   # driving: source -> wheels
+        assert p_out > 0
+        assert p_in >= p_out - tol
+        assert p_out == pytest.approx(eff * p_in, rel=1e-12)
+    else:          # back-driven: wheels -> source; the wheel side gives more than the source receives
+        assert p_out < 0
+        assert abs(p_out) >= abs(p_in) - tol
+        assert abs(p_in) == pytest.approx(eff * abs(p_out), rel=1e-12)
+    assert p_in - p_out >= -tol  # loss >= 0 whichever way power flows
+
+
+@PROPS
+@given(ratio=ratios, eff=effs, t_in=torques, flag=st.booleans())
+def test_gear_stage_input_torque_inverts_output_torque(ratio, eff, t_in, flag):
+    t_out = gearing.output_torque(ratio, eff, flag, t_in)
+    assert gearing.input_torque(ratio, eff, flag, t_out) == pytest.approx(t_in, rel=1e-12, abs=1e-12)
+    t_back = gearing.input_torque(ratio, eff, flag, t_in)
+    assert gearing.output_torque(ratio, eff, flag, t_back) == pytest.approx(t_in, rel=1e-12, abs=1e-12)
+
+
+@PROPS
+@given(ratio=ratios, eff=st.floats(0.5, 0.999, **finite), t_in=st.floats(-2000.0, -1e-3, **finite),
+       w_in=speeds_in)
+def test_gear_stage_original_bug_backdriven_efficiency_above_one(ratio, eff, t_in, w_in):
+    """reverse_flow_loss False: ratio*eff*T both ways, so back-driven 'efficiency' is 1/eff > 1."""
+    t_out = gearing.output_torque(ratio, eff, False, t_in)
+    p_source = t_in * w_in
+    p_wheel = t_out * w_in / ratio
+    backdriven_eff = p_source / p_wheel  # share of the wheel-side energy that reaches the source
+    assert backdriven_eff == pytest.approx(1.0 / eff, rel=1e-12)
+    assert backdriven_eff > 1.0
+
+
+def test_gear_stage_kernel_wrappers_match_the_rule(thesis):
+    fd = thesis.front_differential
+    assert gearing.stage_out(fd, 100.0) == pytest.approx(fd.ratio * fd.efficiency * 100.0)
+    assert gearing.stage_out(fd, -100.0) == pytest.approx(-fd.ratio * 100.0 / fd.efficiency)
+    assert gearing.stage_in(fd, gearing.stage_out(fd, -37.0)) == pytest.approx(-37.0)
+    j = gearing.stage_inertia(fd, 0.3)
+    assert j == pytest.approx(fd.inertia_out_kgm2 + fd.ratio ** 2 * (fd.inertia_in_kgm2 + 0.3))
+
+
+def test_rear_driveline_ratio_and_efficiency_spec(thesis):
+    """SPEC §4: reducer 2.474 x rear diff 2.77 = 6.853 at 94.1 %."""
+    red, rd = thesis.reducer, thesis.rear_differential
+    assert red.ratio * rd.ratio == pytest.approx(6.853, abs=0.002)
+    assert red.efficiency * rd.efficiency == pytest.approx(0.941, abs=0.001)
+
+
+# ------------------------------------------------------------------------------------------ transmission
+TR = _THESIS.transmission
+FD = _THESIS.front_differential
+R_F = _THESIS.wheels.front_radius_m
+
+
+def _w_out(v):
+    """Transmission output speed for a vehicle speed, as the kernel computes it."""
+    return v / R_F * FD.ratio
+
+
+def _drive_schedule(tr, gear, v, pedal, steps, dt=0.25):
+    """Call select_gear as the kernel does for constant pedal and speed; return the gear sequence."""
+    t_in_gear = 5.0
+    seq = [gear]
+    for _ in range(steps):
+        new = transmission.select_gear(tr, gear, t_in_gear, True, v, pedal, _w_out(v))
+        t_in_gear = 0.0 if new != gear else t_in_gear + dt
+        gear = new
+        seq.append(gear)
+    return seq
+
+
+@PROPS
+@given(v=st.floats(0.0, 60.0, **finite), pedal=st.floats(0.0, 1.0, **finite), g0=st.integers(0, 6))
+def test_shift_schedule_does_not_chatter(v, pedal, g0):
+    """Constant pedal and speed: the gear moves one way only, then settles (hysteresis)."""
+    seq = _drive_schedule(TR, g0, v, pedal, steps=60)
+    moving = [g for g in seq if g > 0]
+    steps = np.diff(moving)
+    assert not (np.any(steps > 0) and np.any(steps < 0)), f"up and down shifts at constant input: {seq}"
+    assert len(set(seq[-20:])) == 1, f"gear does not settle: {seq}"
+    assert all(1 <= g <= TR.n_gears for g in seq[1:])
+
+
+@PROPS
+@given(v=st.floats(0.5, 60.0, **finite), pedal=st.floats(0.0, 0.89, **finite), g0=st.integers(0, 6),
+       frac=st.floats(0.0, 0.95, **finite))
+def test_shift_schedule_hysteresis_small_speed_drop(v, pedal, g0, frac):
+    """In a gear reached past its upshift speed, a speed drop smaller than the down-shift offset
+    does not shift back down (the band between the up- and down-shift lines)."""
+    g = _drive_schedule(TR, g0, v, pedal, steps=40)[-1]
+    if g <= 1 or v <= transmission.upshift_speed(TR, g - 1, pedal):
+        return
+    v2 = v - frac * TR.down_offset_mps
+    assert set(_drive_schedule(TR, g, v2, pedal, steps=12)) == {g}
+
+
+@PROPS
+@given(v=st.floats(0.0, 60.0, **finite), pedal=st.floats(0.0, 1.0, **finite), g=st.integers(0, 6),
+       t_in_gear=st.floats(0.0, 10.0, **finite))
+def test_neutral_when_engine_off(v, pedal, g, t_in_gear):
+    assert transmission.select_gear(TR, g, t_in_gear, False, v, pedal, _w_out(v)) == 0
+
+
+def test_light_throttle_upshift_speeds_match_spec():
+    """SPEC §3: light-throttle upshifts at about 12 / 20 / 28 / 37 / 45 mph."""
+    spec = [12.0, 20.0, 28.0, 37.0, 45.0]
+    for g, mph in enumerate(spec, start=1):
+        assert transmission.upshift_speed(TR, g, 0.1) / MPH_TO_MPS == pytest.approx(mph, abs=1.5)
+        below = transmission.schedule_gear(TR, (mph - 1.0) * MPH_TO_MPS, 0.1)
+        above = transmission.schedule_gear(TR, (mph + 1.0) * MPH_TO_MPS, 0.1)
+        assert (below, above) == (g, g + 1)
+
+
+def test_full_pedal_upshifts_near_red_line():
+    """SPEC §3: at full pedal each upshift happens near the 6500 rpm limit."""
+    for g in range(1, TR.n_gears):
+        v_up = transmission.upshift_speed(TR, g, 1.0)
+        rpm = _w_out(v_up) * TR.ratios[g - 1] / RPM_TO_RADPS
+        if v_up > transmission.upshift_speed(TR, g, 0.0) + 1e-9:  # not clamped to the light schedule
+            assert rpm == pytest.approx(6500.0, rel=0.02)
+        assert rpm <= 6700.0 + 1e-6
+    # upshift speed rises with the pedal
+    for g in range(1, TR.n_gears):
+        vals = [transmission.upshift_speed(TR, g, p) for p in np.linspace(0, 1, 11)]
+        assert np.all(np.diff(vals) >= -1e-12)
+
+
+def test_downshift_three_to_five_mph_below_upshift():
+    for g in range(2, TR.n_gears + 1):
+        up = transmission.upshift_speed(TR, g - 1, 0.1)
+        stay = transmission.select_gear(TR, g, 5.0, True, up - 2.9 * MPH_TO_MPS, 0.1, _w_out(up - 2.9 * MPH_TO_MPS))
+        down = transmission.select_gear(TR, g, 5.0, True, up - 5.1 * MPH_TO_MPS, 0.1, _w_out(up - 5.1 * MPH_TO_MPS))
+        assert stay == g
+        assert down == g - 1
+
+
+def test_min_gear_time_blocks_shifts():
+    v = 40.0 * MPH_TO_MPS  # far above the 1-2 upshift
+    assert transmission.select_gear(TR, 1, 0.0, True, v, 0.1, _w_out(v)) == 1
+    assert transmission.select_gear(TR, 1, TR.min_gear_time_s + 0.01, True, v, 0.1, _w_out(v)) == 2
+
+
+def _isolated_kickdown_tr(**kw):
+    """Thesis transmission whose ordinary down-shifts never fire, so a down-shift is a kick-down."""
+    cfg = TransmissionConfig(downshift_offset_mph=1000.0, **kw)
+    return transmission.pack(cfg, FD.ratio, R_F)
+
+
+def test_kickdown_at_high_pedal():
+    tr = _isolated_kickdown_tr()
+    v = 40.0 * MPH_TO_MPS
+    # in 3rd at 40 mph the engine turns well below the kick-down limit
+    assert _w_out(v) * tr.ratios[2] < tr.kickdown_max_radps
+    assert transmission.select_gear(tr, 4, 5.0, True, v, 0.95, _w_out(v)) == 3
+    assert transmission.select_gear(tr, 4, 5.0, True, v, tr.kickdown_pedal, _w_out(v)) == 3
+    # below the kick-down pedal nothing happens
+    assert transmission.select_gear(tr, 4, 5.0, True, v, tr.kickdown_pedal - 0.05, _w_out(v)) == 4
+    # not within the minimum time in gear
+    assert transmission.select_gear(tr, 4, 0.0, True, v, 0.95, _w_out(v)) == 4
+
+
+def test_no_kickdown_that_would_overspeed_the_engine():
+    tr = _isolated_kickdown_tr()
+    v = 45.0 * MPH_TO_MPS
+    assert _w_out(v) * tr.ratios[0] > tr.kickdown_max_radps
+    assert transmission.select_gear(tr, 2, 5.0, True, v, 1.0, _w_out(v)) == 2
+
+
+def test_full_pedal_at_cruise_downshifts_with_the_thesis_schedule():
+    """With the shipped schedule a full-pedal request at cruise drops gears, within the engine's limit."""
+    v = 40.0 * MPH_TO_MPS
+    seq = _drive_schedule(TR, 5, v, 1.0, steps=40)
+    assert seq[-1] < 5
+    rpm = _w_out(v) * TR.ratios[seq[-1] - 1] / RPM_TO_RADPS
+    assert rpm <= 6500.0
+
+
+@PROPS
+@given(j=st.floats(0.0, 2.0, **finite), g=st.integers(1, 6))
+def test_output_inertia_engine_only_in_gear(j, g):
+    assert transmission.output_inertia(TR, 0, j) == TR.inertia_out_kgm2
+    assert transmission.output_inertia(TR, 0, j) == transmission.output_inertia(TR, 0, 0.0)
+    r = TR.ratios[g - 1]
+    assert transmission.output_inertia(TR, g, j) == pytest.approx(
+        TR.inertia_out_kgm2 + r * r * (TR.inertia_in_kgm2 + j))
+    assert transmission.output_inertia(TR, g, j + 0.1) > transmission.output_inertia(TR, g, j)
+
+
+@PROPS
+@given(t=torques, g=st.integers(1, 6), w=speeds_in)
+def test_transmission_torque_and_losses(t, g, w):
+    assert transmission.output_torque(TR, 0, t) == 0.0
+    assert transmission.input_torque(TR, 0, t) == 0.0
+    t_out = transmission.output_torque(TR, g, t)
+    assert transmission.input_torque(TR, g, t_out) == pytest.approx(t)
+    r = transmission.ratio(TR, g)
+    assert t * w - t_out * w / r >= -1e-9 * abs(t * w)
+    assert transmission.ratio(TR, 0) == 0.0
+
+
+def test_transmission_ratios_spec():
+    assert list(TR.ratios) == pytest.approx([4.58, 2.96, 1.91, 1.45, 1.00, 0.75])
+    assert TR.efficiency == pytest.approx(0.945)
+
+
+# ------------------------------------------------------------------------------------------------ engine
+EN = _THESIS.engine
+
+
+def _grid_efficiency(en):
+    best = 0.0
+    for w in np.linspace(1000 * RPM_TO_RADPS, 6500 * RPM_TO_RADPS, 56):
+        tmax = engine.max_torque(en, w)
+        for t in np.linspace(5.0, tmax, 40):
+            m = engine.fuel_rate(en, w, t)
+            best = max(best, t * w / (m * en.lhv_j_per_kg))
+    return best
+
+
+def test_peak_brake_efficiency_realistic():
+    assert 0.35 <= _grid_efficiency(EN) <= 0.37
+
+
+def test_idle_fuel_flow_plausible(thesis_cfg):
+    mdot = engine.fuel_rate(EN, EN.idle_radps, 0.0)
+    l_per_h = mdot * 3600.0 / thesis_cfg.engine.fuel.density_kg_per_l
+    assert 0.5 <= l_per_h <= 1.6, l_per_h
+    assert EN.idle_radps / RPM_TO_RADPS == pytest.approx(750.0, abs=50)
+
+
+@PROPS
+@given(w=st.floats(750 * RPM_TO_RADPS, 6600 * RPM_TO_RADPS, **finite), a=st.floats(0.0, 1.0, **finite),
+       b=st.floats(0.0, 1.0, **finite))
+def test_fuel_flow_increases_with_torque(w, a, b):
+    tmax = engine.max_torque(EN, w)
+    t1, t2 = sorted((a * tmax, b * tmax))
+    assume(t2 - t1 > 0.5)
+    assert engine.fuel_rate(EN, w, t2) > engine.fuel_rate(EN, w, t1)
+
+
+@PROPS
+@given(w=st.floats(750 * RPM_TO_RADPS, 6700 * RPM_TO_RADPS, **finite), t=st.floats(-100.0, 240.0, **finite))
+def test_fuel_flow_positive_wherever_the_engine_runs(w, t):
+    m = engine.fuel_rate(EN, w, min(t, engine.max_torque(EN, w)))
+    assert math.isfinite(m) and m > 0.0
+    # a brake torque below zero (closed throttle) burns the zero-torque flow, not less
+    assert engine.fuel_rate(EN, w, -abs(t)) == pytest.approx(engine.fuel_rate(EN, w, 0.0))
+
+
+def test_fuel_map_model_matches_kernel(thesis_cfg):
+    """The packed table the kernel interpolates is the documented model."""
+    for rpm, t in [(1000, 50), (2000, 120), (3000, 180), (4500, 200)]:
+        ref = float(engine.fuel_map_model(thesis_cfg.engine, rpm, t))
+        assert engine.fuel_rate(EN, rpm * RPM_TO_RADPS, t) == pytest.approx(ref, rel=0.01)
+
+
+def test_wot_curve_spec():
+    """SPEC §3: about 165 N m at 1000 rpm, about 230 at 4900, about 185 at 6700; about 130 kW."""
+    assert engine.max_torque(EN, 1000 * RPM_TO_RADPS) == pytest.approx(165, rel=0.05)
+    assert engine.max_torque(EN, 4900 * RPM_TO_RADPS) == pytest.approx(230, rel=0.05)
+    assert engine.max_torque(EN, 6690 * RPM_TO_RADPS) == pytest.approx(185, rel=0.05)
+    w = np.linspace(EN.idle_radps, EN.max_radps * 0.999, 400)
+    p = max(engine.max_torque(EN, x) * x for x in w)
+    assert p / 1e3 == pytest.approx(130, rel=0.05)
+    assert engine.max_torque(EN, EN.max_radps * 1.01) == 0.0
+
+
+@PROPS
+@given(p_mech=st.floats(-2e5, 2e5, **finite), p_fuel=st.floats(-1e3, 5e5, **finite))
+def test_engine_efficiency_bounded(p_mech, p_fuel):
+    e = engine.efficiency(EN, p_mech, p_fuel)
+    assert 0.0 <= e <= 1.0
+    if p_fuel > 0 and 0 <= p_mech <= p_fuel:
+        assert e == pytest.approx(p_mech / p_fuel)
+
+
+def test_engine_efficiency_original_goes_negative():
+    en = _ORIGINAL.engine
+    assert not en.efficiency_bound
+    assert engine.efficiency(en, -1000.0, 5000.0) < 0.0
+    assert engine.efficiency(EN, -1000.0, 5000.0) == 0.0
+
+
+# ------------------------------------------------------------------------------------------------- motor
+MO = _THESIS.motor
+motor_w = st.floats(0.0, 12000 * RPM_TO_RADPS, **finite)
+
+
+@PROPS
+@given(a=motor_w, b=motor_w)
+def test_motor_peak_torque_non_increasing(a, b):
+    w1, w2 = sorted((a, b))
+    assert motor.max_torque(MO, w2) <= motor.max_torque(MO, w1) + 1e-9
+
+
+@PROPS
+@given(w=st.floats(1.0, 13000 * RPM_TO_RADPS, **finite))
+def test_motor_peak_torque_within_power_limit(w):
+    t = motor.max_torque(MO, w)
+    assert 0.0 <= t <= MO.peak_torque_nm
+    assert t * w <= MO.max_power_w * (1 + 1e-9)
+
+
+def test_motor_torque_curve_shape(thesis_cfg):
+    c = thesis_cfg.motor
+    assert motor.max_torque(MO, 0.0) == pytest.approx(c.peak_torque_nm)
+    assert motor.max_torque(MO, 0.5 * MO.base_radps) == pytest.approx(c.peak_torque_nm)
+    assert motor.max_torque(MO, MO.max_radps * 1.001) == 0.0
+    ref = motor.peak_torque_curve_nm(c, [500, 2000, 4000, 8000, 11000])
+    got = [motor.max_torque(MO, r * RPM_TO_RADPS) for r in (500, 2000, 4000, 8000, 11000)]
+    assert got == pytest.approx(list(ref), rel=1e-9)
+
+
+@PROPS
+@given(scale=st.floats(0.31, 1.0, **finite))
+def test_motor_efficiency_map_bounds(scale, thesis_cfg):
+    cfg = thesis_cfg.motor.model_copy(update={"efficiency_scale": scale})
+    mo = motor.pack(cfg)
+    assert np.all(mo.eff > 0.0)
+    assert np.all(mo.eff <= scale + 1e-12)
+    assert mo.eff.max() > 0.8 * scale  # a real map, not the floor
+
+
+def test_motor_efficiency_map_shipped_bounds(thesis_cfg):
+    for veh in (_THESIS, _ORIGINAL):
+        assert np.all(veh.motor.eff > 0.0)
+    assert _THESIS.motor.eff.max() <= thesis_cfg.motor.efficiency_scale + 1e-12
+    assert thesis_cfg.motor.efficiency_scale < 1.0  # the thesis scaled the map down (SPEC §4)
+    assert _ORIGINAL.motor.eff.max() <= 1.0
+
+
+@PROPS
+@given(w=motor_w, t=st.floats(-400.0, 400.0, **finite), which=st.sampled_from(["thesis", "original", "lossmap"]))
+def test_motor_losses_always_positive(w, t, which):
+    mo = {"thesis": MO, "original": _ORIGINAL.motor, "lossmap": MO._replace(use_loss_map=True)}[which]
+    t = max(min(t, motor.max_torque(mo, w)), -motor.max_torque(mo, w))
+    p_mech = t * w
+    p_elec = motor.electrical_power(mo, w, t)
+    assert math.isfinite(p_elec)
+    assert p_elec >= p_mech - 1e-9 * abs(p_mech)   # loss = p_elec - p_mech >= 0
+    if p_mech > 0:
+        assert p_elec >= p_mech
+    elif p_mech < 0 and not mo.use_loss_map:
+        assert p_elec <= 0.0
+        assert abs(p_elec) <= abs(p_mech)
+
+
+def test_motor_speed_at_60_mph_kinematics(thesis):
+    """SPEC §4: 5439 rpm at 60 mph (90.7 rpm per mph) through the rear driveline."""
+    v = 60 * MPH_TO_MPS
+    w = v / thesis.wheels.rear_radius_m * thesis.reducer.ratio * thesis.rear_differential.ratio
+    assert w / RPM_TO_RADPS == pytest.approx(5439, rel=0.02)
+
+
+# ---------------------------------------------------------------------------------------------- inverter
+@PROPS
+@given(eff=st.floats(0.31, 1.0, **finite), p_ac=st.floats(-2e5, 2e5, **finite))
+def test_inverter_losses_always_positive(eff, p_ac):
+    inv = inverter.Inverter(eff, True)
+    p_dc = inverter.dc_power(inv, p_ac)
+    assert p_dc - p_ac >= -1e-9 * abs(p_ac)
+    assert abs(p_dc - p_ac) == pytest.approx(abs(p_ac) * (1 / eff - 1) if p_ac >= 0 else abs(p_ac) * (1 - eff),
+                                             rel=1e-9, abs=1e-9)
+
+
+@PROPS
+@given(eff=st.floats(0.31, 0.999, **finite), p_ac=st.floats(-2e5, -1.0, **finite))
+def test_inverter_original_accounting_regen_above_ac(eff, p_ac):
+    inv = inverter.Inverter(eff, False)
+    p_dc = inverter.dc_power(inv, p_ac)
+    assert abs(p_dc) > abs(p_ac)           # more DC power back than the motor delivered
+    assert p_dc - p_ac < 0.0               # i.e. a negative loss
+
+
+def test_inverter_presets():
+    assert _THESIS.inverter.efficiency == pytest.approx(0.92) and _THESIS.inverter.loss_always_positive
+    assert _ORIGINAL.inverter.efficiency == pytest.approx(0.97) and not _ORIGINAL.inverter.loss_always_positive
+
+
+# ----------------------------------------------------------------------------------------------- battery
+BA = _THESIS.battery
+socs = st.floats(0.0, 1.0, **finite)
+
+
+@PROPS
+@given(soc=st.floats(0.04, 0.96, **finite), p=st.floats(-1.2e5, 1.6e5, **finite))
+def test_battery_current_solves_power(soc, p):
+    i, clipped = battery.current(BA, soc, p)
+    v = battery.terminal_voltage(BA, soc, i)
+    i_dis, i_chg = battery.current_limits(BA, soc)
+    assert -i_chg - 1e-9 <= i <= i_dis + 1e-9
+    if not clipped:
+        assert v * i == pytest.approx(p, rel=1e-9, abs=1e-6)
+        assert np.sign(i) == np.sign(p) or p == 0
+    else:
+        assert abs(v * i) <= abs(p) + 1e-6
+        assert abs(i) == pytest.approx(i_dis if p > 0 else i_chg)
+
+
+@PROPS
+@given(soc=socs, i=st.floats(1e-3, 500.0, **finite))
+def test_terminal_voltage_sides_of_ocv(soc, i):
+    e = battery.ocv(BA, soc)
+    assert battery.terminal_voltage(BA, soc, i) < e      # discharging
+    assert battery.terminal_voltage(BA, soc, -i) > e     # charging
+    assert battery.terminal_voltage(BA, soc, 0.0) == e
+
+
+@PROPS
+@given(soc=socs, i=st.floats(-400.0, 500.0, **finite))
+def test_battery_loss_and_energy_balance(soc, i):
+    loss = battery.loss_power(BA, soc, i)
+    assert loss >= 0.0
+    # energy out of (into) the chemistry = terminal power + internal loss
+    chem = -battery.ocv(BA, soc) * battery.soc_rate(BA, i) * BA.capacity_c
+    assert chem == pytest.approx(battery.terminal_voltage(BA, soc, i) * i + loss, rel=1e-9, abs=1e-9)
+
+
+@PROPS
+@given(i=st.floats(1e-3, 500.0, **finite))
+def test_soc_rate_sign(i):
+    assert battery.soc_rate(BA, i) < 0.0      # discharging lowers SOC
+    assert battery.soc_rate(BA, -i) > 0.0     # charging raises it
+    assert battery.soc_rate(BA, 0.0) == 0.0
+    # coulombic efficiency: a charge stores less than the same discharge removes
+    assert abs(battery.soc_rate(BA, -i)) < abs(battery.soc_rate(BA, i))
+
+
+def test_battery_power_limits_taper_to_zero():
+    p_dis0, p_chg0 = battery.power_limits(BA, 0.0)
+    p_dis1, p_chg1 = battery.power_limits(BA, 1.0)
+    assert p_dis0 == 0.0 and p_chg1 == 0.0
+    assert p_chg0 > 0.0 and p_dis1 > 0.0
+    mid_dis, mid_chg = battery.power_limits(BA, 0.5)
+    for s in np.linspace(0.0, 1.0, 201):
+        d, c = battery.power_limits(BA, s)
+        assert d >= 0.0 and c >= 0.0
+    lo = [battery.power_limits(BA, s)[0] for s in np.linspace(0.0, BA.taper, 10)]
+    hi = [battery.power_limits(BA, s)[1] for s in np.linspace(1.0 - BA.taper, 1.0, 10)]
+    assert np.all(np.diff(lo) >= 0) and np.all(np.diff(hi) <= 0)
+    assert battery.power_limits(BA, 0.001)[0] < 0.1 * mid_dis
+    assert battery.power_limits(BA, 0.999)[1] < 0.1 * mid_chg
+
+
+def test_ocv_increasing_in_soc(thesis_cfg):
+    assert np.all(np.diff(BA.ocv_v) > 0)
+    s = np.linspace(0, 1, 2001)
+    assert np.all(np.diff(battery.cell_ocv_v(thesis_cfg.battery, s)) > 0)
+    vals = [battery.ocv(BA, x) for x in np.linspace(0, 1, 301)]
+    assert np.all(np.diff(vals) > 0)
+
+
+def test_battery_pack_spec(thesis_cfg):
+    """SPEC §5: nominal 340 V, 19-20 kWh, 60 Ah."""
+    c = thesis_cfg.battery
+    assert battery.ocv(BA, 0.5) == pytest.approx(340.0, rel=0.02)
+    assert BA.capacity_c / 3600.0 == pytest.approx(c.cells_parallel * c.cell_capacity_ah)
+    assert 55.0 <= BA.capacity_c / 3600.0 <= 66.0  # about 60 Ah (the SPEC lets the capacity absorb the +4 %)
+    kwh = np.trapezoid(BA.ocv_v, np.linspace(0.0, 1.0, len(BA.ocv_v))) * BA.capacity_c / 3.6e6
+    assert 18.5 <= kwh <= 22.0
+    assert BA.coulombic_efficiency == pytest.approx(0.99)
+
+
+def test_battery_resistance_charging_and_low_soc():
+    assert battery.resistance(BA, 0.5, True) > 0 and battery.resistance(BA, 0.5, False) > 0
+    assert battery.resistance(BA, 0.02, True) > battery.resistance(BA, 0.5, True)
+
+
+# ------------------------------------------------------------------------------------------------ driver
+DR = _THESIS.driver
+DR_ORIG = _ORIGINAL.driver
+step_dt = st.sampled_from([0.005, 0.01, 0.02])
+mps = st.floats(0.0, 40.0, **finite)
+
+
+@PROPS
+@given(seq=st.lists(st.tuples(mps, mps, mps), min_size=1, max_size=40), dt=step_dt,
+       which=st.sampled_from(["thesis", "original"]), p0=st.floats(-1.0, 1.0, **finite),
+       i0=st.floats(-15.0, 15.0, **finite))
+def test_driver_pedals_exclusive_and_rate_limited(seq, dt, which, p0, i0):
+    dr = DR if which == "thesis" else DR_ORIG
+    s = driver.initial_state()
+    s[driver.S_PEDAL] = p0
+    s[driver.S_INTEGRAL] = i0
+    prev = p0
+    for vt, va, v in seq:
+        acc, brk = driver.step(dr, s, vt, va, v, dt)
+        assert 0.0 <= acc <= 1.0 and 0.0 <= brk <= 1.0
+        assert acc == 0.0 or brk == 0.0, "both pedals pressed"
+        signed = acc - brk
+        assert abs(signed - prev) <= dt * dr.rate + 1e-12, "pedal moved faster than full travel allows"
+        assert abs(signed - s[driver.S_PEDAL]) < 1e-12
+        prev = signed
+
+
+def test_driver_full_travel_time():
+    cfg = phevsim.load_vehicle("thesis").driver
+    assert cfg.pedal_full_travel_s == pytest.approx(0.3)
+    s = driver.initial_state()
+    n = 0
+    while s[driver.S_PEDAL] < 1.0 - 1e-12 and n < 1000:
+        driver.step(DR, s, 30.0, 30.0, 0.0, 0.01)
+        n += 1
+    assert n * 0.01 == pytest.approx(0.3, abs=0.011)
+
+
+@PROPS
+@given(frac=st.floats(-0.99, 0.99, **finite), v=st.floats(0.0, 30.0, **finite))
+def test_driver_dead_zone(frac, v):
+    """|command| below the dead zone (1 %) gives no pedal at all; just above it the pedal moves."""
+    dr = DR._replace(ki=0.0, kff=0.0, hold_at_stop=False)
+    gain = dr.kp + dr.kla
+    e = frac * dr.dead_zone / gain
+    s = driver.initial_state()
+    acc, brk = driver.step(dr, s, v + e, v + e, v, 0.01)
+    assert (acc, brk) == (0.0, 0.0)
+    s = driver.initial_state()
+    big = 1.5 * dr.dead_zone / gain  # 1.5 % command
+    acc, brk = driver.step(dr, s, v + big, v + big, v, 0.01)
+    assert acc > 0.0
+
+
+def test_driver_dead_zone_is_one_percent():
+    assert DR.dead_zone == pytest.approx(1.0)
+    assert DR_ORIG.dead_zone == 0.0
+
+
+def test_driver_holds_the_vehicle_at_stops():
+    s = driver.initial_state()
+    s[driver.S_PEDAL] = -1.0
+    for _ in range(200):  # stopped, target zero now and ahead: full brake held
+        acc, brk = driver.step(DR, s, 0.0, 0.0, 0.0, 0.01)
+        assert (acc, brk) == (0.0, 1.0)
+    # without the hold the PI (zero error at rest) lets the brake off
+    s = driver.initial_state()
+    s[driver.S_PEDAL] = -1.0
+    dr = DR._replace(hold_at_stop=False)
+    for _ in range(50):
+        acc, brk = driver.step(dr, s, 0.0, 0.0, 0.0, 0.01)
+    assert brk < 0.5
+    # the hold ends when the target moves off 0.35 s ahead; the pedal then moves at the rate limit
+    s = driver.initial_state()
+    s[driver.S_PEDAL] = -1.0
+    driver.step(DR, s, 0.0, 0.0, 0.0, 0.01)
+    acc, brk = driver.step(DR, s, 0.0, 1.0, 0.0, 0.01)
+    assert s[driver.S_HOLD] == 0.0
+    assert brk == pytest.approx(1.0 - 0.01 * DR.rate)
+
+
+def test_driver_hold_engages_near_rest_even_without_full_brake():
+    s = driver.initial_state()
+    s[driver.S_PEDAL] = -0.2
+    driver.step(DR, s, 0.0, 0.0, 0.3 * DR.v_hold, 0.01)
+    assert s[driver.S_HOLD] == 1.0
+    s = driver.initial_state()
+    s[driver.S_PEDAL] = -0.2
+    driver.step(DR, s, 0.0, 0.0, 3.0 * max(DR.v_hold, 0.1), 0.01)  # still rolling, brake not full
+    assert s[driver.S_HOLD] == 0.0
+
+
+@PROPS
+@given(errs=st.lists(st.floats(-40.0, 40.0, **finite), min_size=1, max_size=80),
+       which=st.sampled_from(["thesis", "original"]))
+def test_driver_integral_limit(errs, which):
+    dr = DR if which == "thesis" else DR_ORIG
+    s = driver.initial_state()
+    for e in errs:
+        for _ in range(20):
+            driver.step(dr, s, 20.0 + e, 20.0 + e, 20.0, 0.05)
+            assert abs(s[driver.S_INTEGRAL]) <= dr.i_lim + 1e-12
+    assert DR.i_lim == pytest.approx(15.0)
+    assert DR_ORIG.i_lim == pytest.approx(100.0)
+
+
+def test_driver_integral_reset_when_stopped_not_when_target_zero():
+    # thesis: stopped -> reset (then this step's increment)
+    s = driver.initial_state()
+    s[driver.S_INTEGRAL] = 10.0
+    driver.step(DR, s, 0.0, 0.0, 0.0, 0.01)
+    assert s[driver.S_INTEGRAL] == pytest.approx(0.0)
+    # thesis: target zero but still rolling -> no reset
+    s = driver.initial_state()
+    s[driver.S_INTEGRAL] = 10.0
+    driver.step(DR, s, 0.0, 0.0, 5.0, 0.01)
+    assert s[driver.S_INTEGRAL] == pytest.approx(10.0 - DR.ki * 5.0 * 0.01)
+    # original: reset on a zero target, even while rolling; not when stopped with a target
+    s = driver.initial_state()
+    s[driver.S_INTEGRAL] = 10.0
+    driver.step(DR_ORIG, s, 0.0, 0.0, 5.0, 0.01)
+    assert s[driver.S_INTEGRAL] == pytest.approx(-DR_ORIG.ki * 5.0 * 0.01)
+    s = driver.initial_state()
+    s[driver.S_INTEGRAL] = 10.0
+    driver.step(DR_ORIG, s, 1.0, 1.0, 0.0, 0.01)
+    assert s[driver.S_INTEGRAL] == pytest.approx(10.0 + DR_ORIG.ki * 1.0 * 0.01)
+
+
+def test_driver_gains_spec():
+    """SPEC §7: 50 + 100 + 1.1 v (thesis) vs 65 (original); ki 0.3 vs 1."""
+    assert (DR.kp, DR.kla, DR.kff, DR.ki) == pytest.approx((50.0, 100.0, 1.1, 0.3))
+    assert (DR_ORIG.kp, DR_ORIG.kla, DR_ORIG.kff, DR_ORIG.ki) == pytest.approx((65.0, 0.0, 0.0, 1.0))
+    assert DR.lookahead_s == pytest.approx(0.35)
+    assert 1.0 / DR_ORIG.rate == pytest.approx(0.1)
+
+
+# ----------------------------------------------------------------------------------------------- chassis
+CH = _THESIS.chassis
+
+
+@PROPS
+@given(m=st.floats(500.0, 5000.0, **finite), v=st.floats(0.0, 60.0, **finite),
+       f_drive=st.floats(-2e4, 2e4, **finite), f_res=st.floats(0.0, 3e4, **finite), dt=step_dt)
+def test_chassis_step_never_reverses(m, v, f_drive, f_res, dt):
+    v_new, share = chassis.step(m, v, f_drive, f_res, dt)
+    assert v_new >= 0.0
+    assert 0.0 <= share <= 1.0
+    # resistive forces alone never accelerate the vehicle, in either direction
+    v_r, share_r = chassis.step(m, v, 0.0, f_res, dt)
+    assert 0.0 <= v_r <= v + 1e-12
+    # momentum balance whenever the resistive forces did the stopping
+    if v > 0.0 and (v_new > 0.0 or f_drive + m * v / dt > 0.0):
+        tol = 1e-6 * (abs(f_drive) + f_res + 1.0)
+        assert m * (v_new - v) / dt == pytest.approx(f_drive - share * f_res, rel=1e-6, abs=tol)
+
+
+@PROPS
+@given(m=st.floats(500.0, 5000.0, **finite), f_res=st.floats(0.0, 3e4, **finite), frac=st.floats(0.0, 1.0, **finite),
+       dt=step_dt)
+def test_chassis_stays_at_rest_below_resistance(m, f_res, frac, dt):
+    assert chassis.step(m, 0.0, frac * f_res, f_res, dt) == (0.0, 0.0)
+    assert chassis.step(m, 0.0, -1000.0 * frac, f_res, dt)[0] == 0.0   # e.g. uphill: held, no roll-back
+    if f_res > 0:
+        v_new, share = chassis.step(m, 0.0, 1.5 * f_res + 1.0, f_res, dt)
+        assert v_new == pytest.approx((0.5 * f_res + 1.0) / m * dt)
+
+
+def test_road_load_spec(thesis_cfg):
+    c = thesis_cfg.chassis
+    f_roll, f_aero, f_grade = chassis.road_load(CH, 20.0, 0.0)
+    assert f_roll == pytest.approx(0.010 * c.mass_kg * 9.81)
+    assert f_aero == pytest.approx(0.5 * 1.225 * 0.295 * 2.295 * 400.0)
+    assert f_grade == 0.0
+    f_roll4, _, f_grade4 = chassis.road_load(CH, 20.0, 0.04)
+    alpha = math.atan(0.04)
+    assert f_grade4 == pytest.approx(c.mass_kg * 9.81 * math.sin(alpha))
+    assert f_roll4 == pytest.approx(f_roll * math.cos(alpha))
+    assert chassis.road_load(CH, 20.0, -0.04)[2] == pytest.approx(-f_grade4)
+
+
+def _m_eff(veh, gear, locked=True):
+    """Effective mass exactly as kernel.run composes it."""
+    wh, fd, tr, en, rd, red, mo = (veh.wheels, veh.front_differential, veh.transmission, veh.engine,
+                                   veh.rear_differential, veh.reducer, veh.motor)
+    j_front = wh.axle_inertia_kgm2 + gearing.stage_inertia(
+        fd, transmission.output_inertia(tr, gear, en.inertia_kgm2 if locked else 0.0))
+    j_rear = wh.axle_inertia_kgm2 + gearing.stage_inertia(rd, gearing.stage_inertia(red, mo.inertia_kgm2))
+    return chassis.effective_mass(veh.chassis, j_front, wh.front_radius_m, j_rear, wh.rear_radius_m)
+
+
+@pytest.mark.parametrize("gear, spec_pct", [(1, 16.8), (0, 3.6), (6, 3.9)])
+def test_effective_mass_spec(gear, spec_pct):
+    """SPEC §1: with the trailer, 1st gear adds about +16.8 % over static mass, neutral +3.6 %, 6th +3.9 %."""
+    cfg = phevsim.load_vehicle("thesis", {"trailer.enabled": True})
+    veh = build(cfg)
+    static = cfg.chassis.mass_kg + cfg.trailer.mass_kg
+    assert static == pytest.approx(2250.0 + 344.0)
+    pct = 100.0 * (_m_eff(veh, gear) / static - 1.0)
+    assert pct == pytest.approx(spec_pct, abs=1.5)
+
+
+def test_effective_mass_falls_with_gear_and_neutral_excludes_engine():
+    veh = build(phevsim.load_vehicle("thesis", {"trailer.enabled": True}))
+    m = [_m_eff(veh, g) for g in range(1, 7)]
+    assert np.all(np.diff(m) < 0)
+    assert _m_eff(veh, 0) < m[-1]
+    assert _m_eff(veh, 0, locked=True) == _m_eff(veh, 0, locked=False)
+    heavier = veh._replace(engine=veh.engine._replace(inertia_kgm2=veh.engine.inertia_kgm2 * 4))
+    assert _m_eff(heavier, 0) == _m_eff(veh, 0)
+    assert _m_eff(heavier, 1) > _m_eff(veh, 1)
+
+
+def test_original_leaves_trailer_out_of_inertia():
+    cfg = phevsim.load_vehicle("original", {"trailer.enabled": True})
+    veh = build(cfg)
+    assert veh.chassis.mass_kg == pytest.approx(cfg.chassis.mass_kg + cfg.trailer.mass_kg)
+    assert veh.chassis.inertial_mass_kg == pytest.approx(cfg.chassis.mass_kg)
+    assert _m_eff(veh, 0) < cfg.chassis.mass_kg + cfg.trailer.mass_kg
+
+
+def test_trailer_adds_road_load():
+    off = build(phevsim.load_vehicle("thesis")).chassis
+    on = build(phevsim.load_vehicle("thesis", {"trailer.enabled": True, "trailer.delta_cda_m2": 0.3})).chassis
+    r0, a0, _ = chassis.road_load(off, 20.0, 0.0)
+    r1, a1, _ = chassis.road_load(on, 20.0, 0.0)
+    assert r1 == pytest.approx(r0 + 0.010 * 344.0 * 9.81)
+    assert a1 == pytest.approx(a0 + 0.5 * 1.225 * 0.3 * 400.0)
+
+
+# ---------------------------------------------------------------------------------------- wheels, brakes
+def test_wheels_spec_and_kinematics():
+    wh = _THESIS.wheels
+    assert (wh.front_radius_m, wh.rear_radius_m) == pytest.approx((0.3281, 0.3262))
+    assert wh.axle_inertia_kgm2 == pytest.approx(2 * 1.60)
+    assert wheels.force(100.0, 0.5) == pytest.approx(200.0)
+    assert wheels.speed(10.0, 0.5) == pytest.approx(20.0)
+    assert _ORIGINAL.wheels.front_radius_m == pytest.approx(0.343)
+
+
+@PROPS
+@given(a=st.floats(0.0, 1.0, **finite), b=st.floats(0.0, 1.0, **finite))
+def test_brake_demand_monotone_and_bounded(a, b):
+    br = _THESIS.brakes
+    p1, p2 = sorted((a, b))
+    f1, f2 = brakes.demand_force(br, p1), brakes.demand_force(br, p2)
+    assert 0.0 <= f1 <= f2 <= br.max_force_n
+    if p1 <= br.pedal_free_travel:
+        assert f1 == 0.0 and not brakes.switch_on(br, p1)
+
+
+def test_brake_full_pedal_and_split():
+    br = _THESIS.brakes
+    assert brakes.demand_force(br, 1.0) == pytest.approx(20115.0)
+    f_f, f_r = brakes.wheel_forces(br, 10000.0, 0.3281, 0.3262)
+    assert (f_f, f_r) == pytest.approx((6000.0, 4000.0))
+    ob = _ORIGINAL.brakes
+    assert brakes.demand_force(ob, 1.0) == pytest.approx(15600.0)
+    f_f, f_r = brakes.wheel_forces(ob, 10000.0, 0.343, 0.343)
+    # the original passed the force as a torque: the tyre sees force / r, all on the front
+    assert f_r == 0.0
+    assert f_f == pytest.approx(10000.0 / 0.343)
+    assert f_f / 10000.0 == pytest.approx(2.9, abs=0.15)
+
+
+# ------------------------------------------------------------------------------------------------- dcdc
+@PROPS
+@given(p=st.floats(0.0, 5000.0, **finite))
+def test_dcdc_draws_more_than_it_delivers(p):
+    dc = _THESIS.dcdc
+    assert dcdc.input_power(dc, p) >= p
+    assert dcdc.input_power(dc, p) == pytest.approx(p / 0.90)
+
+
+def test_accessories_only_with_key_on():
+    dc = _THESIS.dcdc
+    assert dcdc.accessory_power(dc, True) == pytest.approx(1150.0)
+    assert dcdc.accessory_power(dc, False) == 0.0
+    assert dcdc.accessory_power(_ORIGINAL.dcdc, True) == pytest.approx(900.0)

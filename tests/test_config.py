@@ -1,0 +1,310 @@
+"""Vehicle files: presets, advancements, overrides, validation (README "Vehicles, presets and advancements")."""
+import pytest
+import yaml
+
+import phevsim
+from phevsim import InputError
+from phevsim import config as cfgmod
+from phevsim.advancements import ADVANCEMENTS
+
+META = {"name", "description", "advancements"}
+
+
+def flat(cfg) -> dict:
+    """{dotted.path: value} of a resolved vehicle (lists kept whole)."""
+    out = {}
+
+    def walk(d, prefix):
+        for k, v in d.items():
+            if isinstance(v, dict) and k != "advancements":
+                walk(v, prefix + k + ".")
+            else:
+                out[prefix + k] = v
+    walk(cfg.model_dump(mode="json"), "")
+    return out
+
+
+def changed_paths(a, b):
+    fa, fb = flat(a), flat(b)
+    assert fa.keys() == fb.keys()
+    return {k for k in fa if fa[k] != fb[k]} - META
+
+
+def governed(name, *, differing=True):
+    return {p for p, (o, t) in ADVANCEMENTS[name].params.items() if not differing or o != t}
+
+
+ALL_GOVERNED = set().union(*(governed(n) for n in ADVANCEMENTS))
+
+
+@pytest.fixture(scope="module")
+def thesis():
+    return phevsim.load_vehicle("thesis")
+
+
+@pytest.fixture(scope="module")
+def original():
+    return phevsim.load_vehicle("original")
+
+
+def write(tmp_path, name, text):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+# ------------------------------------------------------------------------------------------------ presets
+def test_presets_listed_and_load():
+    names = phevsim.preset_names()
+    assert {"thesis", "original"} <= set(names)
+    for n in names:
+        v = phevsim.load_vehicle(n)
+        assert isinstance(v, phevsim.VehicleConfig)
+        assert v.name == n
+        assert v.description
+
+
+def test_thesis_has_every_advancement_on(thesis, original):
+    for name in ADVANCEMENTS:
+        assert thesis.advancement_on(name), name
+        assert not original.advancement_on(name), name
+
+
+def test_original_differs_from_thesis_exactly_in_the_advancement_parameters(thesis, original):
+    assert changed_paths(thesis, original) == ALL_GOVERNED
+
+
+@pytest.mark.parametrize("name", list(ADVANCEMENTS))
+def test_governed_values_in_both_presets(name, thesis, original):
+    ft, fo = flat(thesis), flat(original)
+    for path, (orig, th) in ADVANCEMENTS[name].params.items():
+        assert ft[path] == th, f"thesis {path}"
+        assert fo[path] == orig, f"original {path}"
+
+
+@pytest.mark.parametrize("name", list(ADVANCEMENTS))
+def test_each_advancement_switches_alone(name, thesis):
+    v = phevsim.load_vehicle("thesis", {f"advancements.{name}": False})
+    assert not v.advancement_on(name)
+    assert all(v.advancement_on(n) for n in ADVANCEMENTS if n != name)
+    assert changed_paths(thesis, v) == governed(name)
+    fv = flat(v)
+    for path, (orig, _) in ADVANCEMENTS[name].params.items():
+        assert fv[path] == orig, path
+
+
+@pytest.mark.parametrize("name", list(ADVANCEMENTS))
+def test_each_advancement_applies_alone_to_the_original(name, original):
+    v = phevsim.load_vehicle("original", [f"advancements.{name}=true"])
+    assert changed_paths(original, v) == governed(name)
+    fv = flat(v)
+    for path, (_, th) in ADVANCEMENTS[name].params.items():
+        assert fv[path] == th, path
+
+
+SPEC_THESIS = {
+    "chassis.mass_kg": 2250.0, "trailer.mass_kg": 344.0, "chassis.rolling_coefficient": 0.010,
+    "chassis.air_density_kgpm3": 1.225, "chassis.drag_coefficient": 0.295, "chassis.frontal_area_m2": 2.295,
+    "wheels.front_radius_m": 0.3281, "wheels.rear_radius_m": 0.3262, "wheels.inertia_per_wheel_kgm2": 1.60,
+    "brakes.max_force_n": 20115.0, "brakes.front_share": 0.60, "engine.inertia_kgm2": 0.25,
+    "front_differential.ratio": 2.64, "front_differential.efficiency": 0.97,
+    "reducer.ratio": 2.474, "reducer.efficiency": 0.97, "rear_differential.ratio": 2.77,
+    "rear_differential.efficiency": 0.97, "inverter.efficiency": 0.92,
+    "battery.coulombic_efficiency": 0.99, "accessories.load_w": 1150.0, "charger.efficiency": 0.73,
+    "driver.ki_pct_per_m": 0.3, "driver.pedal_full_travel_s": 0.3, "driver.integral_limit_pct": 15.0,
+    "transmission.efficiency": 0.945, "dcdc.efficiency": 0.90,
+}
+SPEC_ORIGINAL = {
+    "chassis.mass_kg": 2240.0, "trailer.mass_kg": 334.0, "wheels.front_radius_m": 0.343,
+    "wheels.rear_radius_m": 0.343, "wheels.inertia_per_wheel_kgm2": 1.2, "brakes.max_force_n": 15600.0,
+    "brakes.front_share": 1.0, "engine.inertia_kgm2": 0.10, "front_differential.efficiency": 0.99,
+    "reducer.ratio": 2.57, "reducer.efficiency": 1.0, "rear_differential.efficiency": 0.99,
+    "inverter.efficiency": 0.97, "motor.efficiency_scale": 1.0, "battery.coulombic_efficiency": 1.0,
+    "accessories.load_w": 900.0, "charger.efficiency": 0.87, "driver.kp_pct_per_mps": 65.0,
+    "driver.ki_pct_per_m": 1.0, "driver.pedal_full_travel_s": 0.1, "driver.integral_limit_pct": 100.0,
+    "trailer.include_in_inertia": False, "brakes.force_to_torque": False,
+    "inverter.loss_always_positive": False, "engine.efficiency_bound": False,
+}
+
+
+@pytest.mark.parametrize("preset, table", [("thesis", SPEC_THESIS), ("original", SPEC_ORIGINAL)])
+def test_preset_values_match_the_spec(preset, table):
+    f = flat(phevsim.load_vehicle(preset))
+    wrong = {k: (f[k], v) for k, v in table.items() if f[k] != pytest.approx(v)}
+    assert not wrong, f"{preset}: (found, SPEC) {wrong}"
+
+
+def test_rear_total_ratio_spec(thesis, original):
+    """SPEC §4: total 6.853 (thesis) vs 7.12 (original)."""
+    assert thesis.reducer.ratio * thesis.rear_differential.ratio == pytest.approx(6.853, abs=0.005)
+    assert original.reducer.ratio * original.rear_differential.ratio == pytest.approx(7.12, abs=0.005)
+
+
+# ---------------------------------------------------------------------------------------------- overrides
+def test_override_forms_agree(thesis):
+    a = phevsim.load_vehicle("thesis", {"inverter.efficiency": 0.95})
+    b = phevsim.load_vehicle("thesis", inverter__efficiency=0.95)
+    c = phevsim.load_vehicle("thesis", ["inverter.efficiency=0.95"])
+    assert a.inverter.efficiency == b.inverter.efficiency == c.inverter.efficiency == 0.95
+    assert changed_paths(thesis, a) == {"inverter.efficiency"}
+    assert a == b == c
+
+
+def test_override_beats_advancement():
+    v = phevsim.load_vehicle("original", {"inverter.efficiency": 0.95})
+    assert v.inverter.efficiency == 0.95
+    v = phevsim.load_vehicle("thesis", {"advancements.inverter_efficiency": False, "inverter.efficiency": 0.9})
+    assert v.inverter.efficiency == 0.9
+
+
+def test_override_all_advancements_off_gives_original(original):
+    v = phevsim.load_vehicle("thesis", {"advancements.all": False})
+    assert changed_paths(original, v) == set()
+
+
+def test_override_value_parsed_as_yaml_scalar():
+    v = phevsim.load_vehicle("thesis", ["trailer.enabled=true", "chassis.mass_kg=2300", "controller.mode=cs"])
+    assert v.trailer.enabled is True
+    assert v.chassis.mass_kg == 2300.0
+    assert v.controller.mode == "cs"
+
+
+@pytest.mark.parametrize("overrides", [
+    {"no.such.field": 1},
+    {"chassis.nope": 1},
+    {"chasis.mass_kg": 2000},
+    {"chassis.mass_kg.extra": 1},
+    {"advancements.no_such_advancement": False},
+    ["no.such.field=1"],
+    ["chassis.mass_kg"],          # no '='
+])
+def test_override_of_missing_path_is_an_input_error(overrides):
+    with pytest.raises(InputError) as e:
+        phevsim.load_vehicle("thesis", overrides)
+    assert str(e.value).strip() and "\n" not in str(e.value)
+
+
+def test_override_error_names_the_field():
+    with pytest.raises(InputError, match="masss_kg"):
+        phevsim.load_vehicle("thesis", {"chassis.masss_kg": 1})
+    with pytest.raises(InputError, match="bogus"):
+        phevsim.load_vehicle("thesis", chassis__bogus=1)
+
+
+@pytest.mark.parametrize("path, value", [
+    ("chassis.mass_kg", -5.0), ("chassis.mass_kg", 0.0), ("inverter.efficiency", 1.5),
+    ("inverter.efficiency", 0.0), ("battery.cells_series", 0), ("motor.efficiency_scale", 1.2),
+    ("wheels.front_radius_m", 3.0), ("brakes.front_share", 1.1), ("transmission.efficiency", -0.1),
+    ("chassis.mass_kg", "heavy"), ("controller.mode", "turbo"), ("driver.pedal_full_travel_s", 0.0),
+])
+def test_values_out_of_range_rejected(path, value):
+    with pytest.raises(InputError) as e:
+        phevsim.load_vehicle("thesis", {path: value})
+    assert path.split(".")[-1] in str(e.value)
+
+
+# ------------------------------------------------------------------------------------------- user files
+def test_user_yaml_with_base_thesis(tmp_path, thesis):
+    p = write(tmp_path, "mine.yaml", "base: thesis\nname: mine\nchassis:\n  mass_kg: 2300\n")
+    v = phevsim.load_vehicle(str(p))
+    assert v.name == "mine"
+    assert v.chassis.mass_kg == 2300.0
+    assert changed_paths(thesis, v) == {"chassis.mass_kg"}
+    # the file wins over the advancement that governs the same parameter
+    assert v.advancement_on("vehicle_mass")
+
+
+def test_user_yaml_base_original_with_one_advancement(tmp_path, original):
+    p = write(tmp_path, "o.yaml", "base: original\nadvancements:\n  brake_split: true\n")
+    v = phevsim.load_vehicle(p)
+    assert v.brakes.front_share == pytest.approx(0.6)
+    assert changed_paths(original, v) == {"brakes.front_share"}
+
+
+def test_user_yaml_sets_a_governed_parameter(tmp_path):
+    p = write(tmp_path, "g.yaml", "base: thesis\nadvancements: {all: false}\ninverter:\n  efficiency: 0.95\n")
+    v = phevsim.load_vehicle(str(p))
+    assert v.inverter.efficiency == 0.95
+    assert v.chassis.mass_kg == 2240.0  # the other advancements are off
+
+
+def test_user_yaml_relative_base_chain(tmp_path, thesis):
+    write(tmp_path, "a.yaml", "base: thesis\nchassis:\n  mass_kg: 2100\n")
+    sub = tmp_path / "sub"
+    sub.mkdir()
+    write(sub, "b.yaml", "base: ../a.yaml\nbattery:\n  cells_parallel: 4\n")
+    v = phevsim.load_vehicle(str(sub / "b.yaml"))
+    assert v.chassis.mass_kg == 2100.0
+    assert v.battery.cells_parallel == 4
+    assert changed_paths(thesis, v) == {"chassis.mass_kg", "battery.cells_parallel"}
+
+
+@pytest.mark.parametrize("files", [{"a.yaml": "base: b.yaml\n", "b.yaml": "base: a.yaml\n"},
+                                   {"a.yaml": "base: a.yaml\n"}])
+def test_base_loop_is_an_input_error(tmp_path, files):
+    for name, text in files.items():
+        write(tmp_path, name, text)
+    with pytest.raises(InputError, match="loop"):
+        phevsim.load_vehicle(str(tmp_path / "a.yaml"))
+
+
+@pytest.mark.parametrize("text, field", [
+    ("chassis:\n  masss_kg: 2000\n", "masss_kg"),
+    ("base: thesis\nchassis:\n  masss_kg: 2000\n", "masss_kg"),
+    ("base: thesis\nchasis:\n  mass_kg: 2000\n", "chasis"),
+    ("base: thesis\nmotor:\n  peak_torque: 300\n", "peak_torque"),
+    ("base: thesis\nengine:\n  fuel:\n    lhv: 1\n", "lhv"),
+    ("base: thesis\nadvancements:\n  warp_drive: true\n", "warp_drive"),
+])
+def test_unknown_field_in_yaml_named(tmp_path, text, field):
+    p = write(tmp_path, "bad.yaml", text)
+    with pytest.raises(InputError) as e:
+        phevsim.load_vehicle(str(p))
+    msg = str(e.value)
+    assert field in msg
+    assert str(p) in msg
+
+
+@pytest.mark.parametrize("text, what", [
+    ("base: thesis\nchassis:\n  mass_kg: -1\n", "mass_kg"),
+    ("base: thesis\ninverter:\n  efficiency: 2\n", "efficiency"),
+    ("base: thesis\nadvancements:\n  brake_split: maybe\n", "brake_split"),
+    ("base: thesis\ntransmission:\n  upshift_light_mph: [12, 20]\n", "transmission"),
+    ("base: thesis\nengine:\n  wot_speed_rpm: [1000, 900]\n  wot_torque_nm: [100, 120]\n", "engine"),
+    ("chassis: [1, 2\n", "YAML"),
+    ("- a\n- b\n", "mapping"),
+    ("base: no_such_preset_or_file\n", "no_such_preset_or_file"),
+])
+def test_bad_yaml_content_rejected(tmp_path, text, what):
+    p = write(tmp_path, "bad.yaml", text)
+    with pytest.raises(InputError, match=what):
+        phevsim.load_vehicle(str(p))
+
+
+def test_unknown_preset_or_missing_file():
+    with pytest.raises(InputError, match="no_such_preset"):
+        phevsim.load_vehicle("no_such_preset")
+    with pytest.raises(InputError):
+        phevsim.load_vehicle("/nonexistent/dir/vehicle.yaml")
+
+
+@pytest.mark.parametrize("preset", ["thesis", "original"])
+def test_dumped_yaml_round_trips(tmp_path, preset):
+    v = phevsim.load_vehicle(preset)
+    p = write(tmp_path, "dump.yaml", cfgmod.dump_yaml(v))
+    assert isinstance(yaml.safe_load(p.read_text()), dict)
+    w = phevsim.load_vehicle(str(p))
+    assert flat(w) == flat(v)
+
+
+def test_empty_yaml_needs_required_sections(tmp_path):
+    """A file without base lacks the required gear stages: an error naming one, not a crash."""
+    p = write(tmp_path, "empty.yaml", "")
+    with pytest.raises(InputError, match="differential"):
+        phevsim.load_vehicle(str(p))
+
+
+def test_resolved_config_validates_on_assignment(thesis):
+    v = thesis.model_copy(deep=True)
+    with pytest.raises(Exception):
+        v.chassis.mass_kg = -1.0

@@ -1,0 +1,116 @@
+"""Issue #4: the E&EC event, CD -> CS, thermal, faults, metrics, UF curves and unit conversions."""
+import functools
+
+import pytest
+
+from phevsim import units
+from phevsim.eec import four_cycle, run_eec
+from phevsim.metrics import utility_factor, uf_weighted
+
+
+@functools.lru_cache(maxsize=None)
+def eec(vehicle="thesis", fault=None, trailer=True):
+    return run_eec(vehicle, fault=fault, trailer=trailer)
+
+
+def test_calibrated_figures_in_band():
+    m, _ = eec()
+    assert m["cd_range_km"] == pytest.approx(48.7, rel=0.03)
+    assert m["cd_battery_energy_kwh"] == pytest.approx(15.85, rel=0.03)
+    assert m["soc_used_pct"][0] == pytest.approx(36.9, abs=3.0)
+    assert m["soc_used_pct"][1] == pytest.approx(38.9, abs=3.0)
+    assert m["cd_fuel_l"] == 0.0
+    assert len(m["soc_used_pct"]) == 7
+
+
+def test_thesis_no_overtemperature_and_follows_the_trace():
+    m, _ = eec()
+    assert m["motor_derated_s"] == 0 and m["motor_shutdowns"] == 0
+    assert m["trace_miss_pct_per_period"][0] <= 0.5
+    assert m["trace_miss_pct_per_period"][6] <= 1.0
+
+
+def test_original_overheats_and_misses_the_trace():
+    o, ro = eec("original")
+    t, _ = eec()
+    assert o["motor_derated_s"] > 0 or o["motor_shutdowns"] > 0
+    assert ro.timeseries.motor_derate.min() < 1.0
+    assert o["trace_miss_pct"] >= 3 * max(t["trace_miss_pct"], 0.05)
+
+
+def test_cs_behaviour():
+    m, r = eec()
+    df = r.timeseries
+    sw = m["cd_cs_switch_time_s"]
+    assert sw is not None
+    assert df[df.time_s < sw - 1].engine_on.sum() == 0, "engine off in CD"
+    cs = df[(df.time_s > sw + 5) & (df.key == 2)]
+    assert cs.engine_on.mean() > 0.99, "engine runs in CS (idles at stops)"
+    assert df.soc.min() >= 0.19
+    assert 0.36 <= df.soc.iloc[-1] <= 0.41, "charged toward the CS target"
+    stopped = cs[(cs.speed_mps < 0.01)]
+    assert (stopped.engine_speed_rpm.between(700, 800)).mean() > 0.95, "idles at stops"
+
+
+def test_key_off_soak():
+    m, r = eec()
+    df = r.timeseries
+    name, a, b = r.cycle.segments[4]
+    assert name == "key_off_soak"
+    off = df[(df.time_s > a + 2) & (df.time_s < b - 10)]
+    assert (off.key == 0).all()
+    assert (off.accessory_power_kw == 0).all() and (off.motor_torque_nm == 0).all()
+    assert (off.engine_on == 0).all()
+    assert off.motor_temp_c.iloc[-1] < off.motor_temp_c.iloc[0], "thermal states cool"
+
+
+def test_fault_disables_motor_until_next_key_cycle():
+    m, r = eec(fault="inverter@7922")
+    df = r.timeseries
+    assert df.time_s.iloc[-1] == pytest.approx(r.cycle.duration_s, abs=0.2), "the event completes"
+    next_key_off = min(a for n, a, b in r.cycle.segments if a > 7922)
+    during = df[(df.time_s >= 7922.1) & (df.time_s < next_key_off)]
+    assert (during.motor_torque_nm == 0).all() and (during.motor_available == 0).all()
+    assert m["motor_fault_s"] > 1000
+    after = df[df.time_s > next_key_off + 60]
+    assert (after.motor_torque_nm != 0).any(), "back after the key cycle"
+    m2, r2 = run_eec("thesis", fault="inverter@7922!")
+    late = r2.timeseries[r2.timeseries.time_s >= 7922.1]
+    assert (late.motor_torque_nm == 0).all(), "with '!' it stays off for the rest of the event"
+
+
+def test_audit_closes_over_the_event():
+    m, _ = eec()
+    assert abs(m["audit_residual_pct"]) < 0.1
+
+
+def test_trailer_option():
+    with_t, _ = eec()
+    without, _ = eec(trailer=False)
+    assert without["cd_range_km"] > with_t["cd_range_km"] * 1.1
+
+
+def test_utility_factor_curves():
+    assert utility_factor(10) == pytest.approx(0.228, abs=0.002)
+    assert utility_factor(30) == pytest.approx(0.523, abs=0.002)
+    assert utility_factor(50) == pytest.approx(0.689, abs=0.002)
+    assert 0 < utility_factor(30, "multiday") < 1
+    assert utility_factor(0) == 0.0
+    assert uf_weighted(0.25, 4.0, 8.0) == pytest.approx(7.0)
+
+
+def test_energy_units():
+    assert units.KWH_PER_LGE == pytest.approx(8.90, abs=0.005)
+    # E85 as configured: about 6.33 kWh per litre, so the 34.2 L tank holds about 24.3 Lge
+    from phevsim.components.engine import FuelConfig
+    f = FuelConfig()
+    kwh_per_l = f.lower_heating_value_j_per_kg * f.density_kg_per_l / units.J_PER_KWH
+    assert kwh_per_l == pytest.approx(6.33, abs=0.02)
+    assert 34.2 * kwh_per_l / units.KWH_PER_LGE == pytest.approx(24.3, abs=0.1)
+
+
+def test_four_cycle_runs():
+    r = four_cycle("thesis")
+    assert [c["cycle"] for c in r["cycles"]] == ["505", "hwfet", "us06_city", "us06_highway"]
+    assert sum(c["weight"] for c in r["cycles"]) == pytest.approx(1.0)
+    assert r["cd_electric_wh_per_km"] > 100 and r["cs_fuel_lge_per_100km"] > 3
