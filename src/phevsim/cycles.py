@@ -221,6 +221,11 @@ def _eec():
     return concatenate("eec", parts, description="EcoCAR on-road Emissions & Energy Consumption event")
 
 
+def _performance():
+    from .performance import performance_cycle
+    return performance_cycle()
+
+
 BUILTIN = {
     "udds": ("EPA Urban Dynamometer Driving Schedule", _udds),
     "hwfet": ("EPA Highway Fuel Economy Test", lambda: _shipped("hwfet.csv", "hwfet")),
@@ -234,6 +239,7 @@ BUILTIN = {
                          lambda: _shipped("eec_city_highway.csv", "eec_city_highway")),
     "eec_from_track": ("E&EC segment: track to garage", lambda: _shipped("eec_from_track.csv", "eec_from_track")),
     "eec": ("E&EC on-road energy event, assembled (SPEC §9)", _eec),
+    "performance": ("Performance events: sport pulse, 0-60 launch, 50-70 pass, 60-0 stop", _performance),
 }
 
 

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .cycles import Cycle, register
+from .cycles import Cycle
 from .errors import InputError
 from .simulate import load_vehicle, simulate
 from .units import MPH_TO_MPS, m_to_ft
@@ -70,9 +70,6 @@ def performance_cycle() -> Cycle:
     tt = np.arange(0.0, t_pts[-1] + 1e-9, dt)
     vv = np.interp(tt, t_pts, v_pts)
     return Cycle("performance", tt, vv, description="performance events: launch, 50-70 pass, 60-0 stop")
-
-
-register("performance", "Performance events: sport pulse, 0-60 launch, 50-70 pass, 60-0 stop", performance_cycle)
 
 
 def event_times(cyc: Cycle):
