@@ -5,9 +5,12 @@ road load split into positive and negative energy; and the closure
     sources - sinks - losses - change of stored energy = residual   (reported in % of the positive
     tractive energy the cycle required at the wheels)
 
-Sources are fuel and the battery's stored energy; sinks are aerodynamic drag, rolling resistance,
-friction brakes, accessories and heat rejected; stored energy is kinetic (with the rotating parts),
-potential (grade) and battery.
+Sources are fuel and the battery's stored energy (plus, booked separately so that it shows, any
+energy the bus drew beyond the pack's limit); sinks are aerodynamic drag, rolling resistance,
+friction brakes and accessories; losses are every component's (in - out) and the battery's internal
+loss; stored energy is kinetic (with the rotating parts) and potential (grade). The heat rejected by
+the thermal model is the same energy as the motor and inverter losses, so it is kept as its own
+account and not counted again.
 """
 from __future__ import annotations
 

@@ -15,7 +15,7 @@ pressure model (documented in docs/model.md, reproduced by ``fuel_map_model``):
   (no deceleration fuel cut-off in the reference model).
 
 With the defaults the map gives a peak brake efficiency of 35-36 % near 2000-3000 rpm at 85 % load and
-an idle fuel flow of about 0.9 L/h of E85 (figures checked in tests/test_engine.py).
+an idle fuel flow of about 0.9 L/h of E85 (figures checked in tests/test_components.py).
 """
 import math
 from typing import NamedTuple
