@@ -326,7 +326,7 @@ def test_vehicle_show_output_loads_back(tmp_path):
 
 
 def test_advancements_json():
-    r = invoke("advancements", "--json")
+    r = invoke("vehicle", "advancements", "--json")
     assert r.exit_code == 0
     rows = json.loads(r.stdout)["advancements"]
     assert [x["name"] for x in rows] == list(ADVANCEMENTS)
@@ -337,7 +337,7 @@ def test_advancements_json():
 
 
 @pytest.mark.parametrize("cmd", [[], ["run"], ["audit"], ["cycles"], ["vehicle"], ["vehicle", "show"],
-                                 ["advancements"]])
+                                 ["vehicle", "advancements"], ["performance"], ["eec"], ["four-cycle"]])
 def test_help(cmd):
     r = invoke(*cmd, "--help")
     assert r.exit_code == 0

@@ -232,10 +232,7 @@ def vehicle_show(vehicle: str = typer.Argument("thesis"), set_: Optional[List[st
         sys.stdout.write(cfgmod.dump_yaml(v))
 
 
-@app.command("advancements")
-@guarded
-def advancements_cmd(as_json: bool = JsonOpt,
-                     list_: bool = typer.Option(True, "--list", help="list the named advancements")):
+def list_advancements(as_json: bool = False):
     """The named model advancements (switches) and the parameters each governs."""
     rows = [{"name": n, "title": a.title,
              "params": {p: {"original": o, "thesis": t} for p, (o, t) in a.params.items()}}
@@ -416,6 +413,13 @@ def calibrate(what: str = typer.Argument(..., help="performance | eec"), vehicle
         out.print_json(json.dumps(_clean(result)))
 
 
+@vehicle_app.command("advancements")
+@guarded
+def vehicle_advancements(as_json: bool = JsonOpt):
+    """List the named advancements (switches) and the parameters each governs (original -> thesis)."""
+    list_advancements(as_json)
+
+
 def main():
     try:
         app()
@@ -426,3 +430,7 @@ def main():
 
 if __name__ == "__main__":
     main()
+
+
+# commands of the validation workflow (issue #5) live in their own module and register on `app`
+from . import cli_validation  # noqa: E402,F401

@@ -164,7 +164,7 @@ def _check_override_path(path: str):
         if part == "advancements":
             if i + 1 < len(parts) and parts[i + 1] not in adv.ADVANCEMENTS and parts[i + 1] != "all":
                 raise InputError(f"--set {path}: no advancement {parts[i + 1]!r} "
-                                 f"(see `phevsim advancements --list`)")
+                                 f"(see `phevsim vehicle advancements`)")
             return
         model = ann if isinstance(ann, type) and issubclass(ann, Section) else None
         if model is None and i + 1 < len(parts):
