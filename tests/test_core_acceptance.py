@@ -45,6 +45,7 @@ def test_original_driver_faults(sim):
     o = sim("original", "udds").summary
     assert o["stop_creep_mph"] >= 0.3, "the original driver creeps at stops"
     assert o["mean_abs_speed_error_mph"] > 3 * t["mean_abs_speed_error_mph"]
+    assert o["trace_miss_pct"] >= 3 * max(t["trace_miss_pct"], 0.05), "and misses the trace"
 
 
 def test_motor_speed_at_60_mph():

@@ -138,3 +138,29 @@ def calibrate_eec(vehicle="thesis", iterations=2):
         "reference_model_motoring_regen": (0.760, 0.795),
         "positive_tractive_wh_per_km": r.audit.as_dict()["positive_tractive_wh_per_km"],
         "reference_positive_tractive_wh_per_km": 227.6}}
+
+
+# ---- driver / pedal map ---------------------------------------------------------------------------
+REFERENCE_ORIGINAL_MISS_PCT = (7.6, 9.5)   # the reference's original model, E&EC periods 1 and 7
+
+
+def original_period_miss(pedal_exponent: float, period: int = 1) -> float:
+    """Trace miss [%] of the original preset in one E&EC city/highway period (with the trailer)."""
+    from .cycles import load_cycle
+    from .simulate import simulate
+    c = load_cycle("eec")
+    name, a, b = [s for s in c.segments if s[0] == f"city_highway_{period}"][0]
+    veh = load_vehicle("original", {"controller.pedal_exponent": pedal_exponent, "trailer.enabled": True,
+                                    "controller.mode": "cd"})
+    return simulate(veh, c.slice(a, b, name), soc0=0.95).summary["trace_miss_pct"]
+
+
+def calibrate_pedal_map(lo=1.0, hi=2.0):
+    """Progressive accelerator map exponent k (torque demand = pedal^k x available) such that the
+    original driver misses the trace 7.6 % of period 1, as the reference reports for its original
+    model. (The thesis driver is insensitive to k.)"""
+    f = lambda k: original_period_miss(k) - REFERENCE_ORIGINAL_MISS_PCT[0]  # noqa: E731
+    k = brentq(f, lo, hi, xtol=0.01)
+    return {"controller.pedal_exponent": k, "original_period_1_miss_pct": f(k) + REFERENCE_ORIGINAL_MISS_PCT[0],
+            "original_period_7_miss_pct": original_period_miss(k, 7),
+            "reference_original_miss_pct": REFERENCE_ORIGINAL_MISS_PCT}

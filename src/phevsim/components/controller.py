@@ -56,6 +56,7 @@ class ControllerConfig(Section):
     cs_charge_power_per_soc_w: float = Field(300000.0, ge=0, description="charge power per unit SOC deficit")
     cs_max_charge_power_kw: float = Field(20.0, ge=0)
     cs_min_charge_speed_mps: float = Field(3.0, ge=0)
+    pedal_exponent: float = Field(1.46, ge=0.5, le=3.0, description="torque demand = accelerator^k x available (progressive pedal map; tuned)")
     regen_torque_fraction: float = Field(1.0, ge=0, le=1, description="share of the motor curve used to regenerate when braking")
     creep_force_n: float = Field(500.0, ge=0)
     creep_speed_mps: float = Field(1.5, gt=0)
@@ -73,6 +74,7 @@ class Controller(NamedTuple):
     k_charge: float
     p_charge_max: float
     v_charge_min: float
+    pedal_exponent: float
     regen_fraction: float
     creep_force_n: float
     creep_speed_mps: float
@@ -86,7 +88,7 @@ class Controller(NamedTuple):
 def pack(cfg: ControllerConfig) -> Controller:
     mode = {"auto": -1, "cd": MODE_CD, "cs": MODE_CS}[cfg.mode]
     return Controller(mode, cfg.cs_switch_soc, cfg.cs_target_soc, cfg.cs_charge_power_per_soc_w,
-                      cfg.cs_max_charge_power_kw * 1e3, cfg.cs_min_charge_speed_mps, cfg.regen_torque_fraction,
+                      cfg.cs_max_charge_power_kw * 1e3, cfg.cs_min_charge_speed_mps, cfg.pedal_exponent, cfg.regen_torque_fraction,
                       cfg.creep_force_n,
                       cfg.creep_speed_mps, cfg.sport_mode, cfg.sport_pulse_enable, cfg.sport_pulse_max_s,
                       cfg.sport_pulse_max_speed_mps, cfg.motor_enabled)
@@ -222,6 +224,8 @@ def split(ct, br, mo, inv, ba, dc, en, tr, fd, rd, rr, r_front, r_rear, s, mode,
         f_motor = -f_regen
         f_friction = f_b - f_regen
     elif propel:
+        if ct.pedal_exponent != 1.0 and accel > 0.0:
+            accel = accel ** ct.pedal_exponent
         sport = s[S_SPORT] > 0.0
         if sport:
             f_motor = accel * f_mot_max

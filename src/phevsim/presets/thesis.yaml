@@ -15,7 +15,7 @@ chassis:
 trailer:
   enabled: false
   rolling_coefficient: 0.010
-  delta_cda_m2: 0.2432   # tuned: with/without-trailer energy ratio 523.1/434.7 (docs/calibration.md)
+  delta_cda_m2: 0.2443   # tuned: with/without-trailer energy ratio 523.1/434.7 (docs/calibration.md)
 engine:
   displacement_l: 2.4
   idle_speed_rpm: 750
