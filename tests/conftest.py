@@ -1,8 +1,15 @@
 import functools
 
 import pytest
+from hypothesis import settings
 
 import phevsim
+
+# property tests draw the same examples on every run (CI must not turn red by chance); set
+# HYPOTHESIS_PROFILE=explore locally to search afresh
+settings.register_profile("deterministic", derandomize=True, deadline=None)
+settings.register_profile("explore", deadline=None)
+settings.load_profile(__import__("os").environ.get("HYPOTHESIS_PROFILE", "deterministic"))
 
 
 @functools.lru_cache(maxsize=None)

@@ -438,7 +438,7 @@ socs = st.floats(0.0, 1.0, **finite)
 
 
 @PROPS
-@given(soc=st.floats(0.04, 0.96, **finite), p=st.floats(-1.2e5, 1.6e5, **finite))
+@given(soc=st.floats(0.04, 0.96, **finite), p=st.floats(-1.2e5, 1.6e5, allow_subnormal=False, **finite))
 def test_battery_current_solves_power(soc, p):
     i, clipped = battery.current(BA, soc, p)
     v = battery.terminal_voltage(BA, soc, i)

@@ -99,6 +99,14 @@ SUMMARY_ROWS = [
 ]
 
 
+def write_timeseries(df, path: Path):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if path.suffix.lower() == ".parquet":
+        df.to_parquet(path)
+    else:
+        df.to_csv(path, index=False)
+
+
 def print_summary(s: dict, title: str):
     t = Table(title=title)
     t.add_column("metric")
@@ -130,11 +138,7 @@ def run(vehicle: str = VehicleOpt,
     cyc = cycmod.load_cycle(cycle, speed_unit)
     res = simulate(veh, cyc, dt_s=dt, output_dt_s=output_dt, soc0=soc0, fault=fault)
     if out_file is not None:
-        out_file.parent.mkdir(parents=True, exist_ok=True)
-        if out_file.suffix.lower() == ".parquet":
-            res.timeseries.to_parquet(out_file)
-        else:
-            res.timeseries.to_csv(out_file, index=False)
+        write_timeseries(res.timeseries, out_file)
     if plot is not None:
         from .plotting import plot_run
         plot_run(res, plot)
@@ -345,9 +349,7 @@ def eec(vehicle: str = VehicleOpt, set_: Optional[List[str]] = SetOpt,
                        progress=lambda done, total: prog.update(task, completed=done / total))
     m = eec_metrics(res, uf, factors)
     if out_file is not None:
-        out_file.parent.mkdir(parents=True, exist_ok=True)
-        (res.timeseries.to_parquet if out_file.suffix.lower() == ".parquet" else
-         lambda p: res.timeseries.to_csv(p, index=False))(out_file)
+        write_timeseries(res.timeseries, out_file)
     if plot is not None:
         from .plotting import plot_eec
         plot_eec(res, m, plot)

@@ -38,32 +38,32 @@ class Figure:
     measured: float
     group: str              # performance | steady | eec | parameter
     source: str             # where the simulated value comes from
-    points: bool = False    # a percentage of SOC: the error is also given in points
+    points: bool = False    # a percentage (SOC used, efficiency): the error is in percentage points
 
 
 FIGURES: tuple[Figure, ...] = (
-    Figure("accel_0_60_hybrid_s", "0-60 mph, hybrid (both axles, sport mode)", "s", 6.4, "performance",
+    Figure("accel_0_60_hybrid_s", "0-60 mph, hybrid (sport mode)", "s", 6.4, "performance",
            "performance --mode hybrid: accel_0_60_mph_s"),
-    Figure("accel_0_60_motor_s", "0-60 mph, electric motor only", "s", 11.3, "performance",
+    Figure("accel_0_60_motor_s", "0-60 mph, motor only", "s", 11.3, "performance",
            "performance --mode motor: accel_0_60_mph_s"),
     Figure("motor_speed_at_60_mph_rpm", "motor speed at 60 mph", "rpm", 5439.0, "steady",
            "steady 60 mph run: motor_speed_rpm"),
-    Figure("cd_range_km", "CD range on the energy event, with trailer", "km", 48.7, "eec", "eec: cd_range_km"),
-    Figure("cd_range_mi", "CD range on the energy event, with trailer", "mi", 30.3, "eec", "eec: cd_range_mi"),
+    Figure("cd_range_km", "CD range (E&EC, trailer)", "km", 48.7, "eec", "eec: cd_range_km"),
+    Figure("cd_range_mi", "CD range (E&EC, trailer)", "mi", 30.3, "eec", "eec: cd_range_mi"),
     Figure("cd_cs_switch_time_s", "CD -> CS switch", "s", 2986.0, "eec", "eec: cd_cs_switch_time_s"),
-    Figure("cd_battery_energy_kwh", "battery energy discharged over CD", "kWh", 15.85, "eec",
+    Figure("cd_battery_energy_kwh", "battery energy over CD", "kWh", 15.85, "eec",
            "eec: cd_battery_energy_kwh"),
-    Figure("cd_battery_wh_per_mi", "battery energy discharged over CD", "Wh/mi", 523.1, "eec",
+    Figure("cd_battery_wh_per_mi", "battery energy over CD", "Wh/mi", 523.1, "eec",
            "eec: cd_battery_wh_per_mi"),
-    Figure("soc_used_period_1_pct", "SOC used, city/highway period 1", "%", 36.9, "eec", "eec: soc_used_pct[0]",
+    Figure("soc_used_period_1_pct", "SOC used, period 1", "%", 36.9, "eec", "eec: soc_used_pct[0]",
            points=True),
-    Figure("soc_used_period_2_pct", "SOC used, city/highway period 2", "%", 38.9, "eec", "eec: soc_used_pct[1]",
+    Figure("soc_used_period_2_pct", "SOC used, period 2", "%", 38.9, "eec", "eec: soc_used_pct[1]",
            points=True),
-    Figure("distance_mi", "distance driven on the energy event", "mi", 102.7, "eec", "eec: distance_mi"),
+    Figure("distance_mi", "distance driven (E&EC)", "mi", 102.7, "eec", "eec: distance_mi"),
     Figure("accessory_load_w", "accessory load (night)", "W", 1150.0, "parameter",
            "parameter accessories.load_w"),
     Figure("charger_efficiency_pct", "AC charging efficiency", "%", 73.0, "parameter",
-           "parameter charger.efficiency x 100"),
+           "parameter charger.efficiency x 100", points=True),
 )
 FIGURE = {f.key: f for f in FIGURES}
 GROUPS = ("performance", "steady", "eec", "parameter")
@@ -176,7 +176,7 @@ def simulate_figures(vehicle="thesis", overrides=None, groups=GROUPS, dt_s: floa
 
 def scoreboard_frame(values: dict, keys=None) -> pd.DataFrame:
     """compare_scalars of ``values`` against the measured figures, with the figure's group, the
-    source of the simulated value and, for SOC percentages, the error in points (``error_points``)."""
+    source of the simulated value and, for the percentage figures, the error in points (``error_points``)."""
     from .validation import compare_scalars
     keys = [k for k in FIGURE if k in values] if keys is None else list(keys)
     df = compare_scalars(values, measured(keys), keys)
@@ -188,7 +188,7 @@ def scoreboard_frame(values: dict, keys=None) -> pd.DataFrame:
 
 def scoreboard_rows(values: dict, keys=None) -> list[dict]:
     """JSON-ready rows: metric, label, unit, measured, simulated, error, error_pct, abs_error_pct,
-    group, source, error_points (None but for SOC used)."""
+    group, source, error_points (None but for the percentage figures: SOC used, charger)."""
     from .validation import as_records
     return as_records(scoreboard_frame(values, keys))
 
@@ -210,7 +210,7 @@ def fmt_value(x, unit: str | None = None) -> str:
 
 
 def fmt_error(row: dict) -> str:
-    """'+0.10 points' for SOC rows, else the error in the figure's unit."""
+    """'+0.10 points' for the percentage figures, else the error in the figure's unit."""
     e = row.get("error")
     if e is None:
         return "-"
@@ -263,14 +263,14 @@ SEGMENT_MODES = ("auto", "none", "global", "cycle", "eec")
 def compare_log(vehicle="thesis", overrides=None, data=None, channel_map=None, cycle: str | None = None,
                 segments: str = "auto", filter: str | None = None, offset_s: float | None = None,
                 segment_offsets: dict | None = None, signals=None, soc0: float | None = None,
-                dt_s: float = 0.01, progress=None) -> LogComparison:
+                dt_s: float = 0.01, progress=None, result=None) -> LogComparison:
     """Import ``data`` (load_measured with ``channel_map``), simulate the matching cycle (the E&EC
     event with the trailer from 100 % SOC by default, or ``cycle``), filter the measured data
     (``filter``, e.g. "moving_average:21"), align it by cross-correlating speed (globally, or per
     segment of the cycle: ``segments`` auto = per segment when the cycle has segments, none/global
     = one offset, cycle/eec = per segment), and compare every shared signal (compare_signals).
     ``offset_s`` sets the global offset by hand, ``segment_offsets`` {segment name or index: s}
-    some segment offsets."""
+    some segment offsets. ``result``: an already simulated run of that cycle to reuse."""
     from . import cycles as cycmod
     from . import validation as v
     from .eec import EEC_SOC0, eec_vehicle
@@ -286,7 +286,9 @@ def compare_log(vehicle="thesis", overrides=None, data=None, channel_map=None, c
         raise InputError(f"{data}: no speed_mps column (map the log's vehicle speed to speed_mps); "
                          "the alignment cross-correlates speed")
     name = cycle or "eec"
-    if name == "eec":
+    if result is not None:
+        res, cyc = result, result.cycle
+    elif name == "eec":
         veh = eec_vehicle(vehicle, overrides, trailer=True)
         cyc = cycmod.load_cycle("eec")
         res = simulate(veh, cyc, dt_s=dt_s, soc0=EEC_SOC0 if soc0 is None else soc0)
@@ -294,8 +296,6 @@ def compare_log(vehicle="thesis", overrides=None, data=None, channel_map=None, c
         veh = load_vehicle(vehicle, overrides)
         cyc = cycmod.load_cycle(name)
         res = simulate(veh, cyc, dt_s=dt_s, soc0=soc0)
-    if segments == "eec" and name != "eec" and not cyc.segments:
-        raise InputError(f"--segments eec: the cycle {name!r} has no E&EC periods")
     if segments in ("cycle", "eec") and not cyc.segments:
         raise InputError(f"--segments {segments}: the cycle {name!r} has no segments")
     if segment_offsets and (segments in ("none", "global") or not cyc.segments):

@@ -16,6 +16,11 @@ KWH_PER_LGE = KWH_PER_GAL_GASOLINE_EQUIVALENT / L_PER_GAL
 J_PER_LGE = KWH_PER_LGE * J_PER_KWH
 FT_PER_M = 1.0 / 0.3048
 BAR_PA = 1.0e5
+KNOT_TO_MPS = 1852.0 / 3600.0           # international knot
+FTPS_TO_MPS = 0.3048
+LBFFT_TO_NM = 1.3558179483314004        # pound-force foot
+PERCENT = 0.01
+ZERO_C_K = 273.15                       # 0 degC in K
 
 
 def mph_to_mps(x):

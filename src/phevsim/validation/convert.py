@@ -6,10 +6,8 @@ The *target* unit of a column is read from its name's suffix (``speed_mps`` -> m
 A unit string is looked up within the dimension of the target, so ``kn`` means knots for a
 speed and kilonewton for a force.
 
-Conversion factors come from :mod:`phevsim.units` where it has them. The ones it lacks are
-defined here (marked NEW below) so that they can be moved into ``phevsim.units`` later:
-knots, ft/s, percent, mA/kA, mV/kV, W/kW factors, lbf·ft, temperature offsets, time units,
-kg/h and g/h.
+Every conversion factor comes from :mod:`phevsim.units`; this module only maps the spellings loggers
+use to them (SI prefixes such as mA or kW are written as powers of ten).
 """
 from __future__ import annotations
 
@@ -20,12 +18,11 @@ import numpy as np
 from .. import units as U
 from ..errors import InputError
 
-# --- NEW conversions (not in phevsim.units) -------------------------------------------------
-KNOT_TO_MPS = 1852.0 / 3600.0          # international knot
-FTPS_TO_MPS = 0.3048
-LBFFT_TO_NM = 1.3558179483314004       # pound-force foot
-PERCENT = 0.01
-ZERO_C_K = 273.15
+KNOT_TO_MPS = U.KNOT_TO_MPS
+FTPS_TO_MPS = U.FTPS_TO_MPS
+LBFFT_TO_NM = U.LBFFT_TO_NM
+PERCENT = U.PERCENT
+ZERO_C_K = U.ZERO_C_K
 
 # dimension -> {unit spelling (lower case, spaces removed): (factor to base, offset to base)}
 # value_base = value * factor + offset
