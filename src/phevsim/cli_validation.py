@@ -54,21 +54,31 @@ def _parse_segment_offsets(items) -> dict | None:
     return outd
 
 
+def _console(need: int):
+    """The output console, at least ``need`` columns wide when stdout is not a terminal (a pipe, a
+    file), so that wide tables are not squeezed to rich's default 80 columns."""
+    import sys
+
+    from rich.console import Console
+    return out if out.is_terminal or out.width >= need else Console(file=sys.stdout, width=need)
+
+
 def print_scoreboard(rows, title: str):
     from .scoreboard import fmt_error, fmt_pct, fmt_value
     t = Table(title=title)
     for c in ("figure", "unit", "measured", "simulated", "error", "% error"):
-        t.add_column(c, justify="left" if c in ("figure", "unit") else "right")
+        t.add_column(c, justify="left" if c in ("figure", "unit") else "right", no_wrap=c == "figure")
     for r in rows:
         a = r["abs_error_pct"]
         style = None if a is None else ("green" if a <= 5 else "red" if a > 10 else "yellow")
         pct = fmt_pct(r["error_pct"])
         t.add_row(r["label"], r["unit"] or "", fmt_value(r["measured"]), fmt_value(r["simulated"]), fmt_error(r),
                   f"[{style}]{pct}[/{style}]" if style else pct)
-    out.print(t)
+    _console(100).print(t)
 
 
 def print_log_comparison(cmp):
+    con = _console(150)
     d = cmp.alignment_dict()
     t = Table(title=f"alignment of {cmp.source.get('file', 'the log')} (offset = t_measured - t_simulated)")
     for c in ("segment", "start [s]", "end [s]", "offset [s]", "r", "method", "note"):
@@ -78,18 +88,18 @@ def print_log_comparison(cmp):
     for s in d["segments"]:
         t.add_row(s["name"], fmt(s["start_s"], 0), fmt(s["end_s"], 0), fmt(s["offset_s"]), fmt(s["correlation"], 4),
                   s["method"], s.get("note") or "")
-    out.print(t)
+    con.print(t)
     t = Table(title=f"{cmp.result.vehicle.name} on {cmp.cycle} against the log (error = simulated - measured)"
               + (f", measured filtered {cmp.filter}" if cmp.filter else ""))
     for c in ("signal", "n", "error min", "error max", "mean error", "MAE", "RMSE", "MAPE %", "R2", "integral err %",
               "trace miss %"):
-        t.add_column(c, justify="left" if c == "signal" else "right")
+        t.add_column(c, justify="left" if c == "signal" else "right", no_wrap=c == "signal")
     for k, c in cmp.signals.items():
         x = c.as_dict()
         t.add_row(k, str(x["n_samples"]), fmt(x["error_min"]), fmt(x["error_max"]), fmt(x["mean_error"]),
                   fmt(x["mae"]), fmt(x["rmse"]), fmt(x["mape_pct"], 2), fmt(x["r2"], 4),
                   fmt(x["integral_error_pct"], 2), fmt(x["trace_miss_pct"], 2))
-    out.print(t)
+    con.print(t)
     if cmp.segments:
         t = Table(title="per segment (speed)")
         cols = ["segment", "offset [s]", "method", "MAE [m/s]", "R2", "trace miss %"]
@@ -104,7 +114,7 @@ def print_log_comparison(cmp):
             if soc:
                 row += [fmt(r.get("soc_used_sim_pct"), 2), fmt(r.get("soc_used_meas_pct"), 2)]
             t.add_row(*row)
-        out.print(t)
+        con.print(t)
 
 
 @app.command()
@@ -163,9 +173,6 @@ def _cell(c: dict) -> str:
 
 
 def print_study(study):
-    import sys
-
-    from rich.console import Console
     t = Table(title="advancement study: did the advancement reduce the |error| against the measured figure?")
     t.add_column("advancement", no_wrap=True)
     t.add_column("where", no_wrap=True)
@@ -185,7 +192,7 @@ def print_study(study):
                   f"|e| {mean:.1f}" if mean is not None else "-")
     # one row per advancement and direction, wider than 80 columns: piped output gets the width it needs
     need = 46 + sum(max(len(SHORT.get(m, m)), 6) + 3 for m in study.metrics) + 12
-    con = out if out.is_terminal else Console(file=sys.stdout, width=max(out.width, need))
+    con = _console(need)
     con.print(t)
     con.print("metrics: " + ", ".join(f"{SHORT.get(m, m)} = {m}" for m in study.metrics))
     con.print(f"yes/no: |% error| with the advancement below/above the one without (on original: original + it "
@@ -257,6 +264,6 @@ def report(vehicle: str = VehicleOpt, set_: Optional[List[str]] = SetOpt,
             r = build_report(vehicle, set_, out_dir, force, data, map_, cycle, segments, filter_, offset, dt,
                              eec_progress=lambda d, n: prog.update(task, completed=d / n))
     if as_json:
-        emit_json({k: r[k] for k in ("report", "figures", "bytes", "vehicle")})
+        emit_json({k: r[k] for k in ("report", "figures", "bytes", "vehicle", "scoreboard")})
         return
     out.print(f"wrote {r['report']} ({r['figures']} figures, {r['bytes'] / 1e6:.1f} MB)")

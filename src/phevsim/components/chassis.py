@@ -58,11 +58,11 @@ def pack(cfg: ChassisConfig, trailer: TrailerConfig) -> Chassis:
 @kernel
 def road_load(ch, v, grade):
     """(F_roll magnitude, F_aero, F_grade) at speed v [m/s] on grade [rise/run]."""
-    alpha = math.atan(grade)
-    f_roll = ch.roll_weight_n * math.cos(alpha)
     f_aero = ch.aero_k * v * v
-    f_grade = ch.weight_n * math.sin(alpha)
-    return f_roll, f_aero, f_grade
+    if grade == 0.0:
+        return ch.roll_weight_n, f_aero, 0.0
+    alpha = math.atan(grade)
+    return ch.roll_weight_n * math.cos(alpha), f_aero, ch.weight_n * math.sin(alpha)
 
 
 @kernel

@@ -167,13 +167,17 @@ def motor_torque_limits(mo, inv, ba, dc, soc, w, p_aux_w, derate):
     if p_chg <= 0.0:
         t_gen = 0.0
     if w > 1.0:
+        # scale down only while the DC power at the limit torque exceeds what the pack gives
         for _ in range(3):
             p = inverter.dc_power(inv, motor.electrical_power(mo, w, t_mot))
-            if p > p_dis and p > 0.0:
-                t_mot *= p_dis / p
+            if p <= p_dis or p <= 0.0:
+                break
+            t_mot *= p_dis / p
+        for _ in range(3):
             p = -inverter.dc_power(inv, motor.electrical_power(mo, w, -t_gen))
-            if p > p_chg and p > 0.0:
-                t_gen *= p_chg / p
+            if p <= p_chg or p <= 0.0:
+                break
+            t_gen *= p_chg / p
     return t_mot, t_gen
 
 

@@ -108,7 +108,10 @@ def max_torque(mo, w):
         return 0.0
     t = mo.peak_torque_nm
     if w > mo.base_radps:
-        t = mo.peak_torque_nm * math.pow(mo.base_radps / w, mo.falloff)
+        if mo.falloff == 1.0:
+            t = mo.peak_torque_nm * mo.base_radps / w
+        else:
+            t = mo.peak_torque_nm * math.pow(mo.base_radps / w, mo.falloff)
     if w > 0.0 and t * w > mo.max_power_w:
         t = mo.max_power_w / w
     return t
