@@ -18,7 +18,7 @@ from . import cycles as cycmod
 from .errors import InputError, SimulationError
 from .simulate import load_vehicle, simulate
 
-app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False, rich_markup_mode=None,
                   help="phevsim: forward-looking PHEV simulator (PTTR reference vehicle).")
 vehicle_app = typer.Typer(add_completion=False, no_args_is_help=True, help="Vehicle presets and files.")
 app.add_typer(vehicle_app, name="vehicle")

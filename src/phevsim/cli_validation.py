@@ -28,7 +28,7 @@ SegmentsOpt = typer.Option("auto", "--segments",
                            help="alignment: auto (per segment if the cycle has segments), eec|cycle (per segment), "
                                 "none (one global offset)")
 FilterOpt = typer.Option(None, "--filter", help="filter the measured data, e.g. moving_average:21, rolling_mean:200s")
-OffsetOpt = typer.Option(None, "--offset", help="hand-set global offset t_measured - t_simulated [s]")
+OffsetOpt = typer.Option(None, "--offset", help="hand-set global offset t_measured - t_simulated, in s")
 
 
 def _eec_progress():
@@ -126,7 +126,7 @@ def validate(vehicle: str = VehicleOpt, set_: Optional[List[str]] = SetOpt,
                  None, "--segment-offset", help="hand-set a segment's offset: NAME=SECONDS (repeatable)"),
              signals: Optional[str] = typer.Option(None, "--signals", help="compare only these columns (a,b,c)"),
              soc0: Optional[float] = typer.Option(None, "--soc0", help="initial SOC of the simulated --cycle run"),
-             dt: float = typer.Option(0.01, "--dt", help="simulation time step [s]"),
+             dt: float = typer.Option(0.01, "--dt", help="simulation time step, in s"),
              as_json: bool = JsonOpt):
     """Scoreboard of every measured figure of SPEC §12 (measured, simulated, error); with --data, the
     comparison of a measured log with the simulated cycle (alignment offsets, per-signal metrics)."""
@@ -249,7 +249,7 @@ def report(vehicle: str = VehicleOpt, set_: Optional[List[str]] = SetOpt,
            force: bool = typer.Option(False, "--force", help="overwrite an existing DIR/index.html"),
            data: Optional[Path] = DataOpt, map_: Optional[Path] = MapOpt, cycle: Optional[str] = CycleOpt,
            segments: str = SegmentsOpt, filter_: Optional[str] = FilterOpt, offset: Optional[float] = OffsetOpt,
-           dt: float = typer.Option(0.01, "--dt", help="simulation time step [s]"),
+           dt: float = typer.Option(0.01, "--dt", help="simulation time step, in s"),
            as_json: bool = JsonOpt):
     """Self-contained HTML validation report (scoreboard, performance and E&EC tables, energy audit,
     trace-following plots, and the comparison with a measured log given with --data/--map)."""

@@ -5,8 +5,10 @@ Figures and the simulation that gives each one (``FIGURES``; group in brackets):
 
 * 0-60 mph, hybrid (both axles, sport mode): ``run_performance(vehicle, "hybrid")`` [performance]
 * 0-60 mph, electric motor only: ``run_performance(vehicle, "motor")`` [performance]
-* motor speed at 60 mph: a steady 60 mph run (60 s started at 60 mph, mean of the last 50 output
-  samples, as tests/test_core_acceptance.py) [steady]
+* motor speed at 60 mph: a steady 60 mph run (60 s started at 60 mph, as
+  tests/test_core_acceptance.py): 60 mph x mean motor speed / mean vehicle speed over the last 50
+  output samples (0.5 s), i.e. the driveline's rpm per mph at 60 mph, so that the driver's small
+  speed error at the cruise (the original driver droops to 59.7 mph) does not count [steady]
 * CD range (km and mi), CD -> CS switch time, battery energy over CD (kWh and Wh/mi), SOC used in
   city/highway periods 1 and 2 (percentage points), distance driven on the event: the whole E&EC
   event with the trailer (``run_eec``) [eec]
@@ -47,7 +49,7 @@ FIGURES: tuple[Figure, ...] = (
     Figure("accel_0_60_motor_s", "0-60 mph, motor only", "s", 11.3, "performance",
            "performance --mode motor: accel_0_60_mph_s"),
     Figure("motor_speed_at_60_mph_rpm", "motor speed at 60 mph", "rpm", 5439.0, "steady",
-           "steady 60 mph run: motor_speed_rpm"),
+           "steady 60 mph run: 60 x motor rpm / mph"),
     Figure("cd_range_km", "CD range (E&EC, trailer)", "km", 48.7, "eec", "eec: cd_range_km"),
     Figure("cd_range_mi", "CD range (E&EC, trailer)", "mi", 30.3, "eec", "eec: cd_range_mi"),
     Figure("cd_cs_switch_time_s", "CD -> CS switch", "s", 2986.0, "eec", "eec: cd_cs_switch_time_s"),
@@ -147,7 +149,9 @@ def simulate_figures(vehicle="thesis", overrides=None, groups=GROUPS, dt_s: floa
         t0 = time.perf_counter()
         res = simulate(veh, steady_60_mph_cycle(), dt_s=dt_s, v0_mps=mph_to_mps(60.0), soc0=0.9)
         run.elapsed_s["steady"] = time.perf_counter() - t0
-        values["motor_speed_at_60_mph_rpm"] = _num(res.timeseries.motor_speed_rpm.iloc[-50:].mean())
+        tail = res.timeseries.iloc[-50:]
+        # per mph of the speed actually held, times 60: the driver's small speed error does not enter
+        values["motor_speed_at_60_mph_rpm"] = _num(60.0 * tail.motor_speed_rpm.mean() / tail.speed_mph.mean())
         if keep_results:
             run.results["steady"] = res
     if "eec" in groups:
@@ -281,34 +285,32 @@ def compare_log(vehicle="thesis", overrides=None, data=None, channel_map=None, c
         raise InputError(f"--segments {segments!r}: choose {', '.join(SEGMENT_MODES)}")
     if filter:
         v.filters.get(filter)                       # a bad spec fails before the simulation
+    name = cycle or "eec"
+    cyc = result.cycle if result is not None else cycmod.load_cycle(name)
+    if segments in ("cycle", "eec") and not cyc.segments:
+        raise InputError(f"--segments {segments}: the cycle {name!r} has no segments")
+    per_segment = bool(cyc.segments) and segments in ("auto", "cycle", "eec")
+    if segment_offsets and not per_segment:
+        raise InputError("--segment-offset: needs a per-segment alignment (a cycle with segments)")
+    names = {n for n, _, _ in cyc.segments}
+    for k in (segment_offsets or {}):
+        if k not in names and not (isinstance(k, int) and 0 <= k < len(cyc.segments)):
+            raise InputError(f"--segment-offset {k}: no segment of that name (choose {', '.join(sorted(names))})")
     meas = v.load_measured(data, channel_map, progress=progress)
     if "speed_mps" not in meas.columns:
         raise InputError(f"{data}: no speed_mps column (map the log's vehicle speed to speed_mps); "
                          "the alignment cross-correlates speed")
-    name = cycle or "eec"
     if result is not None:
-        res, cyc = result, result.cycle
+        res = result
     elif name == "eec":
-        veh = eec_vehicle(vehicle, overrides, trailer=True)
-        cyc = cycmod.load_cycle("eec")
-        res = simulate(veh, cyc, dt_s=dt_s, soc0=EEC_SOC0 if soc0 is None else soc0)
+        res = simulate(eec_vehicle(vehicle, overrides, trailer=True), cyc, dt_s=dt_s,
+                       soc0=EEC_SOC0 if soc0 is None else soc0)
     else:
-        veh = load_vehicle(vehicle, overrides)
-        cyc = cycmod.load_cycle(name)
-        res = simulate(veh, cyc, dt_s=dt_s, soc0=soc0)
-    if segments in ("cycle", "eec") and not cyc.segments:
-        raise InputError(f"--segments {segments}: the cycle {name!r} has no segments")
-    if segment_offsets and (segments in ("none", "global") or not cyc.segments):
-        raise InputError("--segment-offset: needs a per-segment alignment (a cycle with segments)")
+        res = simulate(load_vehicle(vehicle, overrides), cyc, dt_s=dt_s, soc0=soc0)
     if filter:
         meas = v.apply_filter(meas, filter)
     sim = res.timeseries
-    per_segment = bool(cyc.segments) and segments in ("auto", "cycle", "eec")
     if per_segment:
-        names = {n for n, _, _ in cyc.segments}
-        for k in (segment_offsets or {}):
-            if k not in names and not (isinstance(k, int) and 0 <= k < len(cyc.segments)):
-                raise InputError(f"--segment-offset {k}: no segment of that name (choose {', '.join(sorted(names))})")
         al = v.align_segments(sim, meas, cyc, global_offset=offset_s, offsets=segment_offsets or None)
     else:
         al = v.align(sim, meas, offset_s=offset_s)
