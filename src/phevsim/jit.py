@@ -36,4 +36,6 @@ numba.config.CACHE_DIR = _cache_dir()
 
 
 def kernel(fn):
-    return njit(cache=True, nogil=True)(fn)
+    # error_model="numpy": a float division by zero gives inf/nan, which the kernel's non-finite
+    # guard reports with the time and the component, instead of raising inside the compiled loop
+    return njit(cache=True, nogil=True, error_model="numpy")(fn)
