@@ -342,3 +342,21 @@ def test_help(cmd):
     r = invoke(*cmd, "--help")
     assert r.exit_code == 0
     assert "--help" in r.stdout or "Usage" in r.stdout
+
+
+def test_channel_selection(tmp_path):
+    import pandas as pd
+    out = tmp_path / "few.csv"
+    r = invoke("run", "--cycle", "505", "--out", str(out), "--channels", "speed_mps,soc")
+    assert r.exit_code == 0, r.stdout
+    df = pd.read_csv(out)
+    assert list(df.columns) == ["time_s", "speed_mps", "soc"]
+    bad = invoke("run", "--cycle", "505", "--channels", "speed_mps,warp")
+    assert bad.exit_code == 2
+
+
+def test_channel_selection_keeps_the_summary():
+    full = phevsim.simulate("thesis", "505")
+    few = phevsim.simulate("thesis", "505", channels=["speed_mps"])
+    assert few.summary == full.summary
+    assert list(few.timeseries.columns) == ["time_s", "speed_mps"]

@@ -128,15 +128,19 @@ def run(vehicle: str = VehicleOpt,
         speed_unit: Optional[str] = typer.Option(None, help="unit of a CSV 'speed' column: mps, mph, kmh"),
         fault: Optional[str] = typer.Option(None, help="inverter@T (until next key cycle), inverter@T1..T2, inverter@T!"),
         out_file: Optional[Path] = typer.Option(None, "--out", help="write the time series (.csv or .parquet)"),
+        channels: Optional[str] = typer.Option(None, "--channels", help="comma-separated time-series columns to keep in --out"),
         plot: Optional[Path] = typer.Option(None, "--plot", help="write a plot (.png/.pdf/.svg)"),
         force: bool = typer.Option(False, "--force", help="overwrite existing --out/--plot files"),
         as_json: bool = JsonOpt):
     """Simulate a vehicle on a drive cycle and print the summary."""
     check_new_file(out_file, force, "--out")
     check_new_file(plot, force, "--plot")
+    if channels is not None and plot is not None:
+        raise InputError("--channels and --plot: the plot needs every channel; leave --channels out")
     veh = load_vehicle(vehicle, set_)
     cyc = cycmod.load_cycle(cycle, speed_unit)
-    res = simulate(veh, cyc, dt_s=dt, output_dt_s=output_dt, soc0=soc0, fault=fault)
+    chan = [c.strip() for c in channels.split(",") if c.strip()] if channels else None
+    res = simulate(veh, cyc, dt_s=dt, output_dt_s=output_dt, soc0=soc0, fault=fault, channels=chan)
     if out_file is not None:
         write_timeseries(res.timeseries, out_file)
     if plot is not None:

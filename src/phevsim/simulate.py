@@ -110,10 +110,12 @@ def _uniform_cycle(c: cyc.Cycle):
 
 def simulate(vehicle="thesis", cycle="udds", dt_s: float = 0.01, output_dt_s: float = 0.1,
              soc0: float | None = None, fault: Fault | str | None = None, v0_mps: float = 0.0,
-             thermal_start_c: float | None = None, progress=None) -> Result:
+             thermal_start_c: float | None = None, progress=None, channels=None) -> Result:
     """Run the forward simulation of ``vehicle`` on ``cycle`` at a fixed step ``dt_s``.
 
-    ``progress``: optional callable ``progress(steps_done, steps_total)``, called between chunks."""
+    ``progress``: optional callable ``progress(steps_done, steps_total)``, called between chunks.
+    ``channels``: optional list of time-series columns to keep (``time_s`` always kept); the summary and
+    audit do not depend on it."""
     veh_cfg = vehicle if isinstance(vehicle, cfgmod.VehicleConfig) else load_vehicle(vehicle)
     c = cycle if isinstance(cycle, cyc.Cycle) else load_cycle(cycle)
     if not (0.0005 <= dt_s <= 0.5):
@@ -125,6 +127,11 @@ def simulate(vehicle="thesis", cycle="udds", dt_s: float = 0.01, output_dt_s: fl
         raise InputError(f"--soc0 {soc0}: SOC must be between 0 and 1")
     if isinstance(fault, str):
         fault = Fault.parse(fault)
+    if channels is not None:
+        known = set(ac.CHANNELS) | {"speed_mph", "target_speed_mph"}
+        bad = [c for c in channels if c not in known]
+        if bad:
+            raise InputError(f"--channels: unknown channel {bad[0]!r} (see the README's time-series columns)")
     veh = build(veh_cfg)
     cyc_dt, sp, gr, key, sh, hold = _uniform_cycle(c)
     n_steps = int(round(c.duration_s / dt_s))
@@ -171,6 +178,11 @@ def simulate(vehicle="thesis", cycle="udds", dt_s: float = 0.01, output_dt_s: fl
         df[col] = df[col].round().astype(np.int64)
     df["speed_mph"] = df["speed_mps"] / MPH_TO_MPS
     df["target_speed_mph"] = df["target_speed_mps"] / MPH_TO_MPS
+    if channels is not None:
+        keep = ["time_s"] + [c for c in channels if c != "time_s"]
+        full_last_soc = float(df["soc"].iloc[-1])
+        df = df[keep].copy()
+        df.attrs["soc_end"] = full_last_soc
     return Result(veh_cfg, c, dt_s, out_every * dt_s, acc, df, ct_s, th_s, soc0)
 
 
@@ -185,7 +197,7 @@ def make_summary(r: Result) -> dict:
     mode_time = a("time_cd") + a("time_cs")
     ct = r.controller_state
     th = r.thermal_state
-    soc_end = float(r.timeseries["soc"].iloc[-1])
+    soc_end = float(r.timeseries["soc"].iloc[-1]) if "soc" in r.timeseries else float(r.timeseries.attrs["soc_end"])
     s = {
         "vehicle": r.vehicle.name,
         "cycle": r.cycle.name,
