@@ -39,18 +39,6 @@ def calibrate_motor_curve(vehicle="thesis", lo=300.0, hi=ENVELOPE_PEAK_TORQUE_NM
             "residual_s": t - MEASURED_0_60_MOTOR_S}
 
 
-def calibrate_launch_speed(motor_overrides: dict, vehicle="thesis", lo=800.0, hi=3000.0):
-    def f(rpm):
-        return zero_to_sixty("hybrid", {**motor_overrides, "engine.launch_speed_rpm": rpm}, vehicle) \
-            - MEASURED_0_60_HYBRID_S
-    if f(lo) * f(hi) > 0:
-        return {"launch_speed_rpm": None, "note": "no launch speed in range reaches the measured figure",
-                "at_lo": f(lo) + MEASURED_0_60_HYBRID_S, "at_hi": f(hi) + MEASURED_0_60_HYBRID_S}
-    rpm = brentq(f, lo, hi, xtol=5.0)
-    t = zero_to_sixty("hybrid", {**motor_overrides, "engine.launch_speed_rpm": rpm}, vehicle)
-    return {"launch_speed_rpm": rpm, "accel_0_60_hybrid_s": t, "residual_s": t - MEASURED_0_60_HYBRID_S}
-
-
 def calibrate_performance(vehicle="thesis"):
     """Tune the motor peak torque (base speed follows at 115 kW) to the motor-only 0-60 mph, then
     report the hybrid 0-60 mph that the engine side gives with the shift execution and launch speed

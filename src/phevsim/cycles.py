@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError
-from .units import MPH_TO_MPS, SPEED_UNITS
+from .units import SPEED_UNITS
 
 KEY_RUN = 2
 SHIFT_DRIVE = 4
@@ -267,6 +267,3 @@ def load_cycle(name_or_path, speed_unit: str | None = None) -> Cycle:
         return read_csv(p, speed_unit)
     raise InputError(f"cycle {key!r}: not a shipped cycle ({', '.join(BUILTIN)}) nor a CSV file")
 
-
-def stop_speed_threshold_mps():
-    return 0.1 * MPH_TO_MPS

@@ -21,7 +21,6 @@ CS switch, then CS. Metric definitions (all per km of distance driven in the pha
 """
 from __future__ import annotations
 
-import numpy as np
 
 from . import config as cfgmod
 from .components.charger import ac_energy_j
@@ -146,12 +145,6 @@ def run_eec(vehicle="thesis", overrides=None, fault=None, trailer: bool = True, 
     veh = eec_vehicle(vehicle, overrides, trailer)
     res = simulate(veh, load_cycle("eec"), dt_s=dt_s, soc0=EEC_SOC0, fault=fault, progress=progress)
     return eec_metrics(res, uf_curve, factors), res
-
-
-def cd_part(result):
-    """Battery Wh per mile over the CD part of an E&EC result."""
-    m = eec_metrics(result)
-    return m["cd_battery_wh_per_mi"]
 
 
 FOUR_CYCLE = (("505", 0.29), ("hwfet", 0.12), ("us06_city", 0.14), ("us06_highway", 0.45))

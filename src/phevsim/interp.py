@@ -1,20 +1,6 @@
 """Table look-ups used inside the compiled loop: uniform grids, clamped at the edges, O(1)."""
-import numpy as np
 
 from .jit import kernel
-
-
-class UniformGrid:
-    """Helper on the Python side: the (start, step, count) of a uniform axis."""
-
-    def __init__(self, start, stop, count):
-        self.start = float(start)
-        self.count = int(count)
-        self.step = (float(stop) - float(start)) / (self.count - 1)
-
-    @property
-    def values(self):
-        return self.start + self.step * np.arange(self.count)
 
 
 @kernel
@@ -56,9 +42,3 @@ def lookup2(x0, dx, y0, dy, table, x, y):
     wy = fy - j
     return ((table[i, j] * (1.0 - wx) + table[i + 1, j] * wx) * (1.0 - wy)
             + (table[i, j + 1] * (1.0 - wx) + table[i + 1, j + 1] * wx) * wy)
-
-
-def resample_uniform(xs, ys, start, stop, count):
-    """Resample a (possibly non-uniform) table onto a uniform grid (Python side)."""
-    grid = UniformGrid(start, stop, count)
-    return grid, np.interp(grid.values, np.asarray(xs, float), np.asarray(ys, float))
