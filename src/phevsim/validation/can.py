@@ -1,5 +1,6 @@
-"""CAN logs (.asc, .blf, candump .log) decoded with a DBC: python-can reads the frames, cantools
-gives the signal definitions, and the signals are decoded vectorised per message (numpy), which is
+"""CAN logs (.asc, .blf, candump .log) decoded with a DBC: python-can reads the frames (BLF; ASC
+and candump through a vectorised numpy parser that gives python-can's result, see read_frames),
+cantools gives the signal definitions, and the signals are decoded vectorised per message (numpy), which is
 checked against cantools' own decoder in the tests."""
 from __future__ import annotations
 
@@ -115,14 +116,35 @@ def _reader(path: Path, kind: str):
     return r, f, (lambda: w.pos)
 
 
-def read_frames(path, kind: str, wanted: set | None = None, channel=None, progress=None):
+def read_frames(path, kind: str, wanted: set | None = None, channel=None, progress=None, fast=None):
     """Frames of a CAN log grouped by (frame id, extended): {key: (timestamps, data uint8[N, L], dlc[N])}.
 
     ``wanted``: keys to keep (others are skipped, but still count for the first timestamp);
     ``channel``: keep only frames of this bus channel (as python-can reports it). Also returns the
     timestamp of the first frame of any kind and the number of frames read.
+
+    ``fast`` (default: the module's ``FAST_TEXT``, True): ASC and candump logs are parsed by a
+    vectorised numpy reader, chunk by chunk, instead of python-can's per-frame readers (BLF always
+    uses python-can). It gives python-can's result exactly:
+
+    - the lines it parses itself are plain classic data frames: ASC ``<t> <ch> <id>[x] Rx|Tx d <dlc>
+      <bytes>...`` (anything after the DLC's bytes ignored, as python-can does) and candump
+      ``(<t>) <iface> <id>#<hex data>[ R|T]``, time stamps ``digits.digits`` (read exactly as
+      ``float()`` does), ASCII only;
+    - every other non-blank line (ASC header/comment/statistics/trigger-block lines, error frames,
+      remote frames, CAN FD frames, candump error-flag ids, odd spacing or digits) is handed, one at
+      a time and in its place, to python-can's own reader: skipped, counted or kept as python-can
+      does (error and remote frames count as frames but are dropped; CAN FD data frames are kept);
+    - the whole file is read by python-can instead if python-can rejects one of those lines (so its
+      error is the one raised), if an ASC header says ``base dec`` or is longer than 64 KiB, or if a
+      lone CR (a line end for python-can's text mode) appears.
     """
     path = Path(path)
+    if kind in ("asc", "candump") and (FAST_TEXT if fast is None else fast):
+        try:
+            return _read_frames_fast(path, kind, wanted, channel, progress)
+        except _Fallback:
+            pass
     reader, fh, pos = _reader(path, kind)
     total = max(path.stat().st_size, 1)
     ts: dict = {}
@@ -265,3 +287,322 @@ def decode_signal(ref: SignalRef, frames) -> tuple[np.ndarray, np.ndarray]:
         keep &= np.isin(sel, np.asarray(sig.multiplexer_ids, dtype=float))
     phys = raw * float(sig.scale) + float(sig.offset)
     return t[keep], phys[keep]
+
+
+# ------------------------------------------------------------------------ fast text path (ASC, candump)
+#: Use the vectorised parser for ASC and candump logs (``read_frames(fast=None)``). False: python-can only.
+FAST_TEXT = True
+_CHUNK = 32 << 20          # bytes per parsing chunk (cut at a line end)
+_WS = np.zeros(256, bool)
+_WS[[9, 10, 13, 32]] = True
+_BAD = np.zeros(256, bool)  # bytes that make a line "unusual" (handed to python-can)
+_BAD[:32] = True
+_BAD[[9, 10, 13]] = False
+_BAD[127:] = True
+_HEX = np.full(256, -1, np.int16)
+for _i, _c in enumerate(b"0123456789"):
+    _HEX[_c] = _i
+for _i, _c in enumerate(b"abcdef"):
+    _HEX[_c] = 10 + _i
+    _HEX[_c - 32] = 10 + _i
+_POW10 = 10.0 ** np.arange(23)
+
+
+class _Fallback(Exception):
+    """The fast parser gives up: the file is read by python-can instead."""
+
+
+def _gather(b, s, L, W):
+    """Characters of substrings (start s, length L) as a uint8 matrix [n, W] and the mask of those inside."""
+    ar = np.arange(W)
+    idx = np.minimum(s[:, None] + ar, b.size - 1)
+    return b[idx], ar < L[:, None]
+
+
+def _hexnum(b, s, L, W):
+    """Hex integers (1..W digits) of substrings; (int64 values, ok)."""
+    m, valid = _gather(b, s, L, W)
+    h = _HEX[m]
+    ok = (L >= 1) & (L <= W) & np.all((h >= 0) | ~valid, axis=1)
+    val = np.zeros(s.size, np.int64)
+    for j in range(W):
+        val = np.where(valid[:, j], (val << 4) | np.maximum(h[:, j], 0), val)
+    return val, ok
+
+
+def _decnum(b, s, L, W=24):
+    """Decimal numbers ``digits.digits`` of substrings, exactly as float() reads them; (values, ok)."""
+    m, valid = _gather(b, s, L, W)
+    dig = (m >= 48) & (m <= 57) & valid
+    dot = (m == 46) & valid
+    ok = (L >= 3) & (L <= W) & np.all(dig | dot | ~valid, axis=1) & (dot.sum(axis=1) == 1) & dig[:, 0]
+    ok &= dig[np.arange(s.size), np.clip(L - 1, 0, W - 1)]
+    ok &= dig.sum(axis=1) <= 17
+    mant = np.zeros(s.size, np.int64)
+    for j in range(W):
+        mant = np.where(dig[:, j], mant * 10 + (m[:, j].astype(np.int64) - 48), mant)
+    ok &= mant < (1 << 53)                    # exact in a double: mant / 10**k is then float(text)
+    nfrac = L - 1 - np.argmax(dot, axis=1)
+    val = mant / _POW10[np.clip(nfrac, 0, 22)]
+    return val, ok
+
+
+class _LineFeed:
+    """Iterable of (index, text) lines for a python-can reader; remembers the index being parsed."""
+
+    def __init__(self, head, lines):
+        self.head, self.lines, self.idx = head, lines, -1
+
+    def __iter__(self):
+        for h in self.head:
+            yield h
+        for i, line in self.lines:
+            self.idx = i
+            yield line
+
+    def close(self):
+        pass
+
+
+def _asc_header(raw: bytes):
+    """python-can's ASC header logic: (byte offset of the body, base). The first line that is not a
+    header line is consumed without being read as a frame, as python-can does."""
+    import re
+
+    pos, base = 0, "hex"
+    while pos < len(raw):
+        end = raw.find(b"\n", pos)
+        end = len(raw) if end < 0 else end + 1
+        line = raw[pos:end].decode("utf-8", errors="replace").strip()
+        pos = end
+        if re.match(r"date\s+\w+\s+(?P<datetime_string>.+)", line, re.IGNORECASE):
+            continue
+        bm = re.match(r"base\s+(?P<base>hex|dec)(?:\s+timestamps\s+(?P<timestamp_format>absolute|relative))?",
+                      line, re.IGNORECASE)
+        if bm:
+            base = bm.group("base")
+            continue
+        if re.match(r"//.*", line):
+            continue
+        break
+    return pos, base
+
+
+def _parse_chunk(b, kind, line0):
+    """Vectorised parse of the plain classic data-frame lines of a chunk (ends with a newline).
+
+    Returns (line index, timestamp, id, extended, channel key, data[n, 8], dlc) of those lines, and
+    the (index, bytes) of every other non-blank line."""
+    counts = np.bincount(b, minlength=256)
+    if counts[13] and counts[13] != bytes(b).count(b"\r\n"):
+        raise _Fallback                                   # a lone CR is a line end for python-can
+    nlmask = b == 10
+    nl = np.flatnonzero(nlmask)
+    nlines = nl.size
+    anybad = bool(counts[_BAD].any())
+    wsp = np.empty(b.size + 1, bool)
+    wsp[0] = True
+    if anybad:
+        wsp[1:] = _WS[b]
+    else:
+        np.less_equal(b, 32, out=wsp[1:])                 # only tab, LF, CR, space are <= 32 here
+    edges = np.flatnonzero(np.diff(wsp.view(np.int8)))    # token starts and ends, alternating
+    ts_, te_ = edges[0::2], edges[1::2]
+    lstart = np.concatenate([[0], nl[:-1] + 1])
+    first = np.searchsorted(ts_, lstart)                  # first token of each line
+    ntok = np.diff(first, append=ts_.size)
+    bad = np.zeros(nlines, bool)
+    if anybad:
+        bad[np.searchsorted(nl, np.flatnonzero(_BAD[b]))] = True
+
+    def tok(lines, k):
+        i = first[lines] + k
+        return ts_[i], te_[i] - ts_[i]
+
+    if kind == "candump":
+        c3 = ntok == 3
+        c4 = ntok == 4
+        if c4.any():
+            l4 = np.flatnonzero(c4 & ~bad)
+            s3, L3 = tok(l4, 3)
+            ch = b[s3] | 32
+            okt = (L3 == 1) & ((ch == ord("r")) | (ch == ord("t"))) & (b[s3 - 1] == 32)
+            c4[:] = False
+            c4[l4[okt]] = True
+        lines = np.flatnonzero((c3 | c4) & ~bad)
+        s0, L0 = tok(lines, 0)
+        t, ok = _decnum(b, s0 + 1, L0 - 2)
+        s1, L1 = tok(lines, 1)
+        s2, L2 = tok(lines, 2)
+        m, valid = _gather(b, s2, L2, 26)
+        hashm = m == 35
+        ok &= (L2 <= 26) & (hashm.sum(axis=1) == 1)
+        hp = np.argmax(hashm, axis=1)                     # position of '#'
+        fid, okid = _hexnum(b, s2, hp, 8)
+        ok &= okid & ((fid & 0x20000000) == 0)            # error-flag ids: python-can decides
+        ext = hp > 3
+        fid = fid & 0x1FFFFFFF
+        nd = L2 - hp - 1
+        ok &= (nd % 2 == 0) & (nd <= 16)
+        dlc = nd // 2
+        data = np.zeros((lines.size, 8), np.uint8)
+        for j in range(8):
+            has = dlc > j
+            p = s2 + hp + 1 + 2 * j
+            p = np.where(has, p, 0)
+            hi, lo = _HEX[b[p]], _HEX[b[np.minimum(p + 1, b.size - 1)]]
+            ok &= ~has | ((hi >= 0) & (lo >= 0))
+            data[:, j] = np.where(has, (hi << 4) | np.maximum(lo, 0), 0)
+        # channel: python-can gives int(text) for digits, else the text; compare as str()
+        chm, chv = _gather(b, s1, L1, 16)
+        chm = np.where(chv, chm, np.uint8(0))              # zero-padded for the S16 view
+        ok &= L1 <= 16
+        isd = np.all(((chm >= 48) & (chm <= 57)) | ~chv, axis=1)
+        ok &= ~isd | (chm[:, 0] != 48) | (L1 == 1)       # leading zeros: python-can decides
+        chan = chm.view("S16").ravel()
+    else:
+        lines = np.flatnonzero((ntok >= 6) & ~bad)
+        s0, L0 = tok(lines, 0)
+        t, ok = _decnum(b, s0, L0)
+        s1, L1 = tok(lines, 1)
+        cm, cvalid = _gather(b, s1, L1, 9)
+        ok &= (L1 <= 9) & np.all(((cm >= 48) & (cm <= 57)) | ~cvalid, axis=1)
+        cn = np.zeros(lines.size, np.int64)
+        for j in range(9):
+            cn = np.where(cvalid[:, j], cn * 10 + (cm[:, j].astype(np.int64) - 48), cn)
+        chan = cn - 1                                     # python-can: channel = int(text) - 1
+        s2, L2 = tok(lines, 2)
+        last = b[s2 + L2 - 1] | 32
+        ext = last == ord("x")
+        fid, okid = _hexnum(b, s2, L2 - ext.astype(np.int64), 8)
+        ok &= okid
+        s3, L3 = tok(lines, 3)
+        d0, d1 = b[s3] | 32, b[np.minimum(s3 + 1, b.size - 1)] | 32
+        ok &= (L3 == 2) & ((d0 == ord("r")) | (d0 == ord("t"))) & (d1 == ord("x"))
+        s4, L4 = tok(lines, 4)
+        ok &= (L4 == 1) & ((b[s4] | 32) == ord("d"))
+        s5, L5 = tok(lines, 5)
+        code = _HEX[b[s5]]
+        ok &= (L5 == 1) & (code >= 0)
+        nb = np.minimum(np.maximum(code, 0), 8)           # dlc2len(code) >= 8 from code 8 on
+        dlc = np.minimum(nb, ntok[lines] - 6)
+        data = np.zeros((lines.size, 8), np.uint8)
+        for j in range(8):
+            has = dlc > j
+            i = np.where(has, first[lines] + 6 + j, 0)
+            s, L = ts_[i], te_[i] - ts_[i]
+            hi, lo = _HEX[b[s]], _HEX[b[np.minimum(s + 1, b.size - 1)]]
+            one = L == 1
+            ok &= ~has | ((L <= 2) & (hi >= 0) & (one | (lo >= 0)))
+            data[:, j] = np.where(has, np.where(one, hi, (hi << 4) | np.maximum(lo, 0)), 0)
+    good = np.zeros(nlines, bool)
+    good[lines[ok]] = True
+    other = np.flatnonzero(~good & (ntok > 0))
+    odd = [(int(line0 + i), bytes(b[lstart[i]:nl[i] + 1])) for i in other]
+    return (lines[ok] + line0, t[ok], fid[ok], ext[ok], chan[ok], data[ok], dlc[ok]), odd, nlines
+
+
+def _read_frames_fast(path: Path, kind: str, wanted, channel, progress):
+    """Vectorised ASC / candump reader; raises _Fallback where python-can must read the file."""
+    import can
+
+    size = path.stat().st_size
+    total = max(size, 1)
+    parts, odd = [], []
+    with open(path, "rb") as f, progress_bar(f"reading {path.name}", total, progress) as bar:
+        head = f.read(min(size, 1 << 16))
+        if kind == "asc":
+            body0, base = _asc_header(head)
+            if base != "hex" or (body0 >= len(head) and len(head) < size):   # dec, or a header > 64 KiB
+                raise _Fallback
+            f.seek(body0)
+        else:
+            f.seek(0)
+        line0, carry = 0, b""
+        while True:
+            block = f.read(_CHUNK)
+            buf = carry + block
+            if not block:
+                if not buf:
+                    break
+                if not buf.endswith(b"\n"):
+                    buf += b"\n"
+                carry = b""
+            else:
+                cut = buf.rfind(b"\n") + 1
+                if cut == 0:
+                    carry = buf
+                    continue
+                buf, carry = buf[:cut], buf[cut:]
+            arr = np.frombuffer(buf, np.uint8)
+            res, o, nlines = _parse_chunk(arr, kind, line0)
+            parts.append(res)
+            odd.extend(o)
+            line0 += nlines
+            bar.update(completed=min(f.tell(), total))
+            if not block:
+                break
+        bar.update(completed=total)
+    cols = [np.concatenate([p[k] for p in parts]) if parts else np.zeros(0) for k in range(7)]
+    lidx, t, fid, ext, chan, data, dlc = cols
+    n = lidx.size
+    first_line, t_first = (int(lidx[0]), float(t[0])) if n else (None, None)
+    # every other line goes through python-can's own reader, one at a time
+    extra: dict = {}
+    if odd:
+        feed = _LineFeed(["base hex  timestamps absolute\n", "internal events logged\n"] if kind == "asc" else [],
+                         ((i, ln.decode("utf-8", errors="replace")) for i, ln in odd))
+        reader = can.ASCReader(feed) if kind == "asc" else can.CanutilsLogReader(feed)
+        try:
+            for msg in reader:
+                i = feed.idx
+                n += 1
+                if first_line is None or i < first_line:
+                    first_line, t_first = i, msg.timestamp
+                if msg.is_error_frame or msg.is_remote_frame:
+                    continue
+                if channel is not None and str(msg.channel) != str(channel):
+                    continue
+                key = (msg.arbitration_id, bool(msg.is_extended_id))
+                if wanted is not None and key not in wanted:
+                    continue
+                extra.setdefault(key, []).append((i, msg.timestamp, bytes(msg.data)))
+        except Exception:
+            raise _Fallback from None
+    if n == 0:
+        return {}, None, 0
+    # channel filter and grouping by (id, extended)
+    sel = np.ones(lidx.size, bool)
+    if channel is not None:
+        c = str(channel)
+        if kind == "asc":
+            try:
+                ok = str(int(c)) == c
+            except ValueError:
+                ok = False
+            sel = (chan == int(c)) if ok else np.zeros(lidx.size, bool)
+        else:
+            sel = chan == c.encode("utf-8", errors="replace")[:16] if len(c.encode()) <= 16 else np.zeros(lidx.size, bool)
+    code = fid.astype(np.int64) | (ext.astype(np.int64) << 32)
+    keys = set() if not code.size else {(int(k) & 0xFFFFFFFF, bool(k >> 32)) for k in np.unique(code[sel])}
+    keys |= set(extra)
+    if wanted is not None:
+        keys &= set(wanted)
+    out = {}
+    for key in keys:
+        m = sel & (code == (key[0] | (int(key[1]) << 32)))
+        tk, dk, lk, ik = t[m], data[m], dlc[m], lidx[m]
+        if key in extra:
+            ex = extra[key]
+            w = max(8, max(len(d) for _, _, d in ex))
+            dx = np.zeros((len(ex), w), np.uint8)
+            for r, (_, _, d) in enumerate(ex):
+                dx[r, :len(d)] = np.frombuffer(d, np.uint8)
+            if w > 8:
+                dk = np.pad(dk, ((0, 0), (0, w - 8)))
+            order = np.argsort(np.concatenate([ik, [i for i, _, _ in ex]]), kind="stable")
+            tk = np.concatenate([tk, [x for _, x, _ in ex]])[order]
+            dk = np.concatenate([dk, dx])[order]
+            lk = np.concatenate([lk, [len(d) for _, _, d in ex]])[order]
+        out[key] = (np.asarray(tk, dtype=float), np.ascontiguousarray(dk), lk.astype(np.int64))
+    return out, t_first, n
