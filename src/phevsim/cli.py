@@ -76,6 +76,7 @@ def check_new_file(path: Optional[Path], force: bool, what: str):
 VehicleOpt = typer.Option("thesis", "--vehicle", "-v", help="preset name (thesis, original) or YAML file")
 SetOpt = typer.Option(None, "--set", "-s", help="override a parameter: section.field=value (repeatable)")
 JsonOpt = typer.Option(False, "--json", help="print the result as one JSON object")
+FaultOpt = typer.Option(None, "--fault", help="inverter@T (until the next key cycle), inverter@T1..T2, inverter@T!")
 
 
 def fmt(x, nd=3):
@@ -126,7 +127,7 @@ def run(vehicle: str = VehicleOpt,
         output_dt: float = typer.Option(0.1, "--output-dt", help="time-series output interval [s]"),
         set_: Optional[List[str]] = SetOpt,
         speed_unit: Optional[str] = typer.Option(None, help="unit of a CSV 'speed' column: mps, mph, kmh"),
-        fault: Optional[str] = typer.Option(None, help="inverter@T (until next key cycle), inverter@T1..T2, inverter@T!"),
+        fault: Optional[str] = FaultOpt,
         out_file: Optional[Path] = typer.Option(None, "--out", help="write the time series (.csv or .parquet)"),
         channels: Optional[str] = typer.Option(None, "--channels", help="comma-separated time-series columns to keep in --out"),
         plot: Optional[Path] = typer.Option(None, "--plot", help="write a plot (.png/.pdf/.svg)"),
@@ -323,7 +324,7 @@ EEC_ROWS = [("distance_km", "distance driven", "km"), ("trace_miss_pct", "trace 
 @app.command()
 @guarded
 def eec(vehicle: str = VehicleOpt, set_: Optional[List[str]] = SetOpt,
-        fault: Optional[str] = typer.Option(None, help="inverter@T (until the next key cycle), inverter@T1..T2, inverter@T!"),
+        fault: Optional[str] = FaultOpt,
         no_trailer: bool = typer.Option(False, "--no-trailer", help="drive without the emissions trailer"),
         uf: str = typer.Option("fleet", "--uf", help="utility factor curve: fleet or multiday"),
         factors: str = typer.Option("ecocar_reference", "--factors", help="well-to-wheel factor set"),

@@ -116,6 +116,19 @@ def _reader(path: Path, kind: str):
     return r, f, (lambda: w.pos)
 
 
+def _frame_key(msg, channel, wanted):
+    """(arbitration id, extended) of a data frame to keep, or None (error/remote frame, other
+    channel, or an id nobody asked for)."""
+    if msg.is_error_frame or msg.is_remote_frame:
+        return None
+    if channel is not None and str(msg.channel) != str(channel):
+        return None
+    key = (msg.arbitration_id, bool(msg.is_extended_id))
+    if wanted is not None and key not in wanted:
+        return None
+    return key
+
+
 def read_frames(path, kind: str, wanted: set | None = None, channel=None, progress=None, fast=None):
     """Frames of a CAN log grouped by (frame id, extended): {key: (timestamps, data uint8[N, L], dlc[N])}.
 
@@ -166,12 +179,8 @@ def read_frames(path, kind: str, wanted: set | None = None, channel=None, progre
                     t_first = msg.timestamp
                 if (n & 0x3FFF) == 0:
                     bar.update(completed=min(pos(), total))
-                if msg.is_error_frame or msg.is_remote_frame:
-                    continue
-                if channel is not None and str(msg.channel) != str(channel):
-                    continue
-                key = (msg.arbitration_id, bool(msg.is_extended_id))
-                if wanted is not None and key not in wanted:
+                key = _frame_key(msg, channel, wanted)
+                if key is None:
                     continue
                 lst = ts.get(key)
                 if lst is None:
@@ -559,12 +568,8 @@ def _read_frames_fast(path: Path, kind: str, wanted, channel, progress):
                 n += 1
                 if first_line is None or i < first_line:
                     first_line, t_first = i, msg.timestamp
-                if msg.is_error_frame or msg.is_remote_frame:
-                    continue
-                if channel is not None and str(msg.channel) != str(channel):
-                    continue
-                key = (msg.arbitration_id, bool(msg.is_extended_id))
-                if wanted is not None and key not in wanted:
+                key = _frame_key(msg, channel, wanted)
+                if key is None:
                     continue
                 extra.setdefault(key, []).append((i, msg.timestamp, bytes(msg.data)))
         except Exception:
