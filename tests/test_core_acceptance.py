@@ -76,3 +76,11 @@ def test_reverse_flow_bug_visible_in_original_audit(sim):
     rows = {r.component: r for r in sim("thesis", "udds").audit.rows}
     for name in ("rear_differential", "reducer", "inverter", "motor"):
         assert rows[name].efficiency_backdriven < 1.0, name
+
+
+def test_step_halving_converges_with_the_engine_running(sim):
+    a = sim("thesis", "udds", 0.01, 0.2).summary
+    b = sim("thesis", "udds", 0.005, 0.2).summary
+    assert a["fuel_kg"] > 0.5, "CS from 20 % SOC: the engine runs"
+    for k in ("fuel_kg", "distance_km", "battery_net_kwh"):
+        assert a[k] == pytest.approx(b[k], rel=0.01), k
