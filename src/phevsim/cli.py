@@ -22,7 +22,8 @@ app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_
                   help="phevsim: forward-looking PHEV simulator (PTTR reference vehicle).")
 vehicle_app = typer.Typer(add_completion=False, no_args_is_help=True, help="Vehicle presets and files.")
 app.add_typer(vehicle_app, name="vehicle")
-out = Console()
+# piped output (files, CI logs) gets 120 columns so that tables are not cut to rich's default 80
+out = Console() if sys.stdout.isatty() else Console(width=120)
 err = Console(stderr=True)
 
 
