@@ -405,16 +405,18 @@ def four_cycle_cmd(vehicle: str = VehicleOpt, set_: Optional[List[str]] = SetOpt
 
 @app.command()
 @guarded
-def calibrate(what: str = typer.Argument(..., help="performance | eec"), vehicle: str = VehicleOpt,
+def calibrate(what: str = typer.Argument(..., help="performance | eec | driver"), vehicle: str = VehicleOpt,
               as_json: bool = JsonOpt):
     """Re-run a calibration against the measured figures and print the tuned values and residuals."""
     from . import calibration
     if what == "performance":
         result = calibration.calibrate_performance(vehicle)
-    elif what == "eec" and hasattr(calibration, "calibrate_eec"):
+    elif what == "eec":
         result = calibration.calibrate_eec(vehicle)
+    elif what == "driver":
+        result = calibration.calibrate_pedal_map()
     else:
-        raise InputError(f"calibrate {what!r}: choose performance or eec")
+        raise InputError(f"calibrate {what!r}: choose performance, eec or driver")
     if as_json:
         emit_json(result)
     else:
