@@ -167,13 +167,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
         if engine_on:
             w_e = en.idle_radps
             if gear > 0:
-                w_coupled = w_tr_out * transmission.ratio(tr, gear)
-                w_slip = en.idle_radps + accel * max(en.launch_radps - en.idle_radps, 0.0)
-                if w_coupled >= w_slip:
-                    locked = True
-                    w_e = w_coupled
-                else:
-                    w_e = w_slip
+                w_e, locked = transmission.launch_clutch(tr, gear, w_tr_out, en.idle_radps, en.launch_radps, accel)
 
         # ---- torque requests and limits
         t_e_req, t_m_req, f_fric = controller.split(ct, br, mo, inv, ba, dc, en, tr, fd, red, rd, r_f, r_r, ct_s,
@@ -250,10 +244,8 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
         p_acc = dcdc.accessory_power(dc, key_on)
         p_dcdc = dcdc.input_power(dc, p_acc)
         p_avail, _ = battery.power_limits(ba, soc)
-        if p_dc + p_dcdc > p_avail and p_dcdc > 0.0:
-            # an empty pack cannot carry the 12 V loads: the DC-DC gets what is left (brown-out)
-            p_dcdc = max(min(p_dcdc, p_avail - p_dc), 0.0)
-            p_acc = dcdc.output_power(dc, p_dcdc)
+        if p_dc + p_dcdc > p_avail:
+            p_dcdc, p_acc = dcdc.brownout(dc, p_dcdc, p_avail, p_dc)
         i_b, clipped = battery.current(ba, soc, p_dc + p_dcdc)
         v_b = battery.terminal_voltage(ba, soc, i_b)
         p_b = v_b * i_b
@@ -290,7 +282,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
         _book(acc, ac.A_GRADE_POS, ac.A_GRADE_NEG, f_grade * v_avg, dt)
         acc[ac.A_KINETIC_STEPS] += 0.5 * m_eff * (v_new * v_new - v * v)
         _book(acc, ac.A_TRACTIVE_POS, ac.A_TRACTIVE_NEG, p_fd + p_rd, dt)
-        p_req = (m_eff * (v_new - v) / dt + f_aero + f_grade + share * f_roll) * v_avg
+        p_req = chassis.required_power(m_eff, v, v_new, dt, f_aero, f_grade, share * f_roll)
         _book(acc, ac.A_REQUIRED_POS, ac.A_REQUIRED_NEG, p_req, dt)
         if clipped:
             acc[ac.A_BATTERY_CLIPPED_S] += dt

@@ -90,3 +90,9 @@ def step(m_eff, v, f_drive, f_resist, dt):
     if f_drive > f_resist:
         return (f_drive - f_resist) / m_eff * dt, 1.0
     return 0.0, 0.0
+
+
+@kernel
+def required_power(m_eff, v, v_new, dt, f_aero, f_grade, f_roll_used):
+    """Wheel power the driven trace required over the step (at its mean speed): inertia + road load."""
+    return (m_eff * (v_new - v) / dt + f_aero + f_grade + f_roll_used) * 0.5 * (v + v_new)

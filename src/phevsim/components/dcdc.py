@@ -41,3 +41,12 @@ def input_power(dc, p_out):
 @kernel
 def output_power(dc, p_in):
     return p_in * dc.efficiency
+
+
+@kernel
+def brownout(dc, p_in, p_available_w, p_other_w):
+    """(DC-DC input, accessory output) when the pack can give only ``p_available_w`` in all and the
+    inverter already takes ``p_other_w``: an empty pack cannot carry the 12 V loads."""
+    if p_other_w + p_in > p_available_w and p_in > 0.0:
+        p_in = max(min(p_in, p_available_w - p_other_w), 0.0)
+    return p_in, output_power(dc, p_in)

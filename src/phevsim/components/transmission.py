@@ -161,3 +161,15 @@ def output_inertia(tr, gear, j_source):
     if gear <= 0:
         return tr.inertia_out_kgm2
     return reflected_inertia(tr.ratios[gear - 1], tr.inertia_in_kgm2, tr.inertia_out_kgm2, j_source)
+
+
+@kernel
+def launch_clutch(tr, gear, w_out, idle_radps, launch_radps, accel):
+    """Engine speed and lock state with a gear engaged. There is no torque converter (as in the
+    reference): below the slip speed ``idle + accel (launch - idle)`` a launch clutch slips with the
+    engine held at that speed, passing the engine torque; above it the clutch is locked."""
+    w_coupled = w_out * ratio(tr, gear)
+    w_slip = idle_radps + accel * max(launch_radps - idle_radps, 0.0)
+    if w_coupled >= w_slip:
+        return w_coupled, True
+    return w_slip, False
