@@ -360,3 +360,13 @@ def test_channel_selection_keeps_the_summary():
     few = phevsim.simulate("thesis", "505", channels=["speed_mps"])
     assert few.summary == full.summary
     assert list(few.timeseries.columns) == ["time_s", "speed_mps"]
+
+
+def test_unwritable_output_is_a_one_line_error(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    target = blocker / "sub" / "out.csv"   # a path under a regular file cannot be created
+    r = subprocess.run([sys.executable, "-m", "phevsim.cli", "run", "--cycle", "505", "--out", str(target)],
+                       capture_output=True, text=True)
+    assert r.returncode == 2
+    assert "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1

@@ -59,6 +59,10 @@ def guarded(fn):
         except SimulationError as e:
             sys.stderr.write(f"phevsim: simulation stopped: {' '.join(str(e).split())}\n")
             raise typer.Exit(1)
+        except OSError as e:  # a file the user named cannot be read or written
+            where = e.filename if e.filename is not None else ""
+            sys.stderr.write(f"phevsim: error: {where}: {e.strerror or e}\n")
+            raise typer.Exit(2)
     return wrapper
 
 
