@@ -136,9 +136,10 @@ def read_frames(path, kind: str, wanted: set | None = None, channel=None, progre
     ``channel``: keep only frames of this bus channel (as python-can reports it). Also returns the
     timestamp of the first frame of any kind and the number of frames read.
 
-    ``fast`` (default: the module's ``FAST_TEXT``, True): ASC and candump logs are parsed by a
-    vectorised numpy reader, chunk by chunk, instead of python-can's per-frame readers (BLF always
-    uses python-can). It gives python-can's result exactly:
+    ``fast`` (default: the module's ``FAST_TEXT`` for ASC / candump and ``FAST_BLF`` for BLF, both
+    True): ASC and candump logs are parsed by a vectorised numpy reader, chunk by chunk, and BLF logs
+    by a compiled (numba) object scanner, instead of python-can's per-frame readers. Both give
+    python-can's result exactly. ASC and candump:
 
     - the lines it parses itself are plain classic data frames: ASC ``<t> <ch> <id>[x] Rx|Tx d <dlc>
       <bytes>...`` (anything after the DLC's bytes ignored, as python-can does) and candump
@@ -151,11 +152,26 @@ def read_frames(path, kind: str, wanted: set | None = None, channel=None, progre
     - the whole file is read by python-can instead if python-can rejects one of those lines (so its
       error is the one raised), if an ASC header says ``base dec`` or is longer than 64 KiB, or if a
       lone CR (a line end for python-can's text mode) appears.
+
+    BLF: the file header and the top-level objects are read in Python, the LOG_CONTAINERs
+    (uncompressed or zlib) decompressed one call each and their payloads scanned, batch by batch,
+    as one object stream, the way python-can walks it (objects cut across containers, up to 4
+    padding bytes before an object, a cut object at the very end dropped). Time stamps are python-can's:
+    header flag 1 = units of 10 us, anything else 1 ns, plus the header's start time (UTC). Only
+    CAN_MESSAGE (1) and CAN_MESSAGE2 (86) objects are read; other objects python-can ignores too are
+    skipped. The whole file is read by python-can instead if it holds an error frame (CAN_ERROR_EXT)
+    or a CAN FD object, an unknown compression method or object header version, an object too
+    small for its headers, a malformed, truncated or corrupt structure, or a time stamp >= 2**53 units.
     """
     path = Path(path)
     if kind in ("asc", "candump") and (FAST_TEXT if fast is None else fast):
         try:
             return _read_frames_fast(path, kind, wanted, channel, progress)
+        except _Fallback:
+            pass
+    if kind == "blf" and (FAST_BLF if fast is None else fast):
+        try:
+            return _read_frames_blf(path, wanted, channel, progress)
         except _Fallback:
             pass
     reader, fh, pos = _reader(path, kind)
@@ -611,3 +627,200 @@ def _read_frames_fast(path: Path, kind: str, wanted, channel, progress):
             lk = np.concatenate([lk, [len(d) for _, _, d in ex]])[order]
         out[key] = (np.asarray(tk, dtype=float), np.ascontiguousarray(dk), lk.astype(np.int64))
     return out, t_first, n
+
+
+# ------------------------------------------------------------------------------- fast BLF path
+#: Use the compiled BLF scanner (``read_frames(kind="blf", fast=None)``). False: python-can only.
+FAST_BLF = True
+_BLF_BATCH = 32 << 20      # decompressed bytes scanned per call (whole containers, plus the carried tail)
+_BLF_SKIP = (73, 100, 101)  # CAN_ERROR_EXT, CAN_FD_MESSAGE(_64): python-can yields them -> whole-file fallback
+_scan_blf_jit = None
+
+
+def _blf_scanner():
+    """The numba-compiled object-stream scanner (compiled, or loaded from numba's cache, on first use)."""
+    global _scan_blf_jit
+    if _scan_blf_jit is not None:
+        return _scan_blf_jit
+    from numba import njit
+
+    @njit(cache=True, nogil=True)
+    def scan(b, ts, tu, ch, fl, dl, cid, data):
+        """Walk the objects of a decompressed stream as python-can's BLF reader does.
+
+        Returns (status, stop, count): status 0 = ok, 1 = unsupported / odd object (caller falls
+        back to python-can); stop = where the unparsed tail (an object cut by the batch end) starts."""
+        n = b.size
+        pos = 0
+        k = 0
+        while True:
+            # python-can: data.index(b"LOBJ", pos, pos + 8); the object may start up to 4 bytes on
+            end = min(pos + 8, n)
+            found = -1
+            for q in range(pos, end - 3):
+                if b[q] == 76 and b[q + 1] == 79 and b[q + 2] == 66 and b[q + 3] == 74:
+                    found = q
+                    break
+            if found < 0:
+                if pos + 8 > n:
+                    return 0, pos, k          # not enough data: tail
+                return 1, pos, k              # python-can raises "Could not find next object"
+            p = found
+            if p + 16 > n:
+                return 0, pos, k              # base header cut: tail
+            hver = np.int64(b[p + 6]) | (np.int64(b[p + 7]) << 8)
+            osz = np.int64(b[p + 8]) | (np.int64(b[p + 9]) << 8) | (np.int64(b[p + 10]) << 16) | (np.int64(b[p + 11]) << 24)
+            otype = np.int64(b[p + 12]) | (np.int64(b[p + 13]) << 8) | (np.int64(b[p + 14]) << 16) | (np.int64(b[p + 15]) << 24)
+            nxt = p + osz
+            if nxt > n:
+                return 0, pos, k              # object continues in the next container: tail
+            if hver == 1:
+                hl = 16
+            elif hver == 2:
+                hl = 24
+            else:
+                return 1, pos, k              # python-can warns and skips: not handled here
+            body = p + 16 + hl
+            iscan = otype == 1 or otype == 86
+            if body + (16 if iscan else 0) > nxt:
+                return 1, pos, k              # headers / message reach past the object: odd
+            if iscan:
+                h = p + 16
+                f = np.int64(b[h]) | (np.int64(b[h + 1]) << 8) | (np.int64(b[h + 2]) << 16) | (np.int64(b[h + 3]) << 24)
+                t = np.uint64(0)
+                for j in range(8):
+                    t |= np.uint64(b[h + 8 + j]) << np.uint64(8 * j)
+                ts[k] = t
+                tu[k] = 1 if f == 1 else 0
+                ch[k] = np.int64(b[body]) | (np.int64(b[body + 1]) << 8)
+                fl[k] = b[body + 2]
+                dl[k] = b[body + 3]
+                cid[k] = np.uint32(np.int64(b[body + 4]) | (np.int64(b[body + 5]) << 8) | (np.int64(b[body + 6]) << 16)
+                                   | (np.int64(b[body + 7]) << 24))
+                for j in range(8):
+                    data[k, j] = b[body + 8 + j]
+                k += 1
+            elif otype == 73 or otype == 100 or otype == 101:
+                return 1, pos, k              # error frame / CAN FD: python-can yields those
+            pos = nxt                        # any other object type: ignored, as python-can does
+
+    _scan_blf_jit = scan
+    return scan
+
+
+def _blf_start(header: tuple) -> float:
+    """The file's start time as python-can computes it (SYSTEMTIME as UTC; 0 if invalid)."""
+    import datetime
+
+    y, mo, _dow, d, h, mi, s, ms = header[14:22]
+    try:
+        return datetime.datetime(y, mo, d, h, mi, s, ms * 1000, tzinfo=datetime.timezone.utc).timestamp()
+    except ValueError:
+        return 0.0
+
+
+def _read_frames_blf(path: Path, wanted, channel, progress):
+    """Compiled BLF reader for files of classic CAN_MESSAGE / CAN_MESSAGE2 objects; raises _Fallback
+    where python-can must read the file."""
+    import struct
+    import zlib
+
+    fhs = struct.Struct("<4sLBBBBBBBBQQLL8H8H")
+    size = path.stat().st_size
+    total = max(size, 1)
+    scan = _blf_scanner()
+    cols = []
+    with open(path, "rb") as f, progress_bar(f"reading {path.name}", total, progress) as bar:
+        raw = f.read(fhs.size)
+        if len(raw) < fhs.size:
+            raise _Fallback
+        header = fhs.unpack(raw)
+        if header[0] != b"LOGG" or header[1] < fhs.size:
+            raise _Fallback
+        start = _blf_start(header)
+        f.seek(header[1])
+        carry = b""
+        pending, npend = [], 0
+
+        def run(final):
+            nonlocal carry, pending, npend
+            buf = b"".join([carry] + pending) if pending else carry
+            pending, npend = [], 0
+            b = np.frombuffer(buf, np.uint8)
+            cap = b.size // 48 + 1
+            out = (np.empty(cap, np.uint64), np.empty(cap, np.uint8), np.empty(cap, np.uint16),
+                   np.empty(cap, np.uint8), np.empty(cap, np.uint8), np.empty(cap, np.uint32),
+                   np.empty((cap, 8), np.uint8))
+            status, stop, k = scan(b, *out)
+            if status:
+                raise _Fallback
+            cols.append(tuple(a[:k] for a in out))
+            carry = b"" if final else buf[stop:]
+
+        while True:
+            base = f.read(16)
+            if not base:
+                break
+            if len(base) < 16:
+                raise _Fallback
+            sig, _, _, osz, otype = struct.unpack("<4sHHLL", base)
+            if sig != b"LOBJ" or osz < 16:
+                raise _Fallback
+            body = f.read(osz - 16)
+            if len(body) != osz - 16:
+                raise _Fallback
+            f.read(osz % 4)
+            if otype != 10:
+                continue                     # python-can ignores top-level objects other than containers
+            if len(body) < 16:
+                raise _Fallback
+            method = struct.unpack_from("<H", body)[0]
+            if method == 0:
+                chunk = body[16:]
+            elif method == 2:
+                z = zlib.decompressobj()
+                try:
+                    chunk = z.decompress(body[16:])
+                except zlib.error:
+                    raise _Fallback from None
+            else:
+                raise _Fallback              # python-can warns and skips the container
+            pending.append(chunk)
+            npend += len(chunk)
+            if npend >= _BLF_BATCH:
+                run(False)
+                bar.update(completed=min(f.tell(), total))
+        run(True)
+        bar.update(completed=total)
+    ts, tu, ch, fl, dl, cid, data = (np.concatenate([c[j] for c in cols]) for j in range(7))
+    n = int(ts.size)
+    if n == 0:
+        return {}, None, 0
+    if ts.size and int(ts.max()) >= 1 << 53:
+        raise _Fallback                      # x / 1e5 (1e9) in float64 would no longer be exactly rounded
+    # float(Decimal(ts) * 1e-5) is ts / 1e5 correctly rounded: so is an IEEE division of exact operands
+    tf = ts.astype(np.float64)
+    t = np.where(tu == 1, tf / 1e5, tf / 1e9) + start
+    dlc = np.minimum(dl, 8).astype(np.int64)      # python-can keeps data[:dlc] of the 8 bytes
+    data[np.arange(8)[None, :] >= dlc[:, None]] = 0
+    fid = (cid & 0x1FFFFFFF).astype(np.int64)
+    ext = (cid >> 31).astype(np.int64)
+    sel = (fl & 0x80) == 0                         # remote frames count as frames but are dropped
+    if channel is not None:
+        c = str(channel)
+        keep = {int(u) for u in np.unique(ch) if str(int(u) - 1) == c}
+        sel &= np.isin(ch, np.fromiter(keep, np.int64, len(keep)))
+    code = fid | (ext << 32)
+    idx = np.flatnonzero(sel)
+    out = {}
+    if idx.size:
+        cs = code[idx]
+        order = np.argsort(cs, kind="stable")
+        u, first, cnt = np.unique(cs[order], return_index=True, return_counts=True)
+        for j in np.argsort(order[first], kind="stable"):      # keys in order of first appearance
+            key = (int(u[j]) & 0xFFFFFFFF, bool(u[j] >> 32))
+            if wanted is not None and key not in wanted:
+                continue
+            r = idx[order[first[j]:first[j] + cnt[j]]]
+            out[key] = (t[r], np.ascontiguousarray(data[r]), dlc[r])
+    return out, float(t[0]), n
