@@ -1,7 +1,6 @@
 """Issue #3: performance events, sport mode, traction limit, calibration bands, original faults."""
 import functools
 
-import numpy as np
 import pytest
 
 from phevsim.performance import run_performance
