@@ -37,7 +37,12 @@ def test_thesis_rests_at_every_udds_stop(sim):
 def test_us06_runs_to_the_end(sim):
     r = sim("thesis", "us06")
     assert r.timeseries.time_s.iloc[-1] == pytest.approx(600.0, abs=0.11)
-    assert 0.0 <= r.summary["trace_miss_pct"] <= 100.0
+    df = r.timeseries
+    driving = df.target_speed_mps > 0
+    miss = driving & ((df.speed_mph - df.target_speed_mph).abs() > 2.0)
+    # the reported figure is the one the driven trace shows (10 Hz samples vs the 100 Hz count)
+    assert r.summary["trace_miss_pct"] == pytest.approx(100.0 * miss.sum() / driving.sum(), abs=0.5)
+    assert r.summary["driving_time_s"] == pytest.approx(0.1 * driving.sum(), rel=0.01)
 
 
 def test_original_driver_faults(sim):

@@ -17,7 +17,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from .accounts import A
-from .units import J_PER_KWH
+from .units import J_PER_KWH, m_to_km
 
 
 @dataclass
@@ -49,7 +49,7 @@ class FlowRow:
 class Audit:
     def __init__(self, acc, distance_m: float):
         self.acc = acc
-        self.distance_km = distance_m / 1000.0
+        self.distance_km = m_to_km(distance_m)
         k = lambda name: float(acc[A[name]]) / J_PER_KWH  # noqa: E731
         self._k = k
         stored_loss = k("battery_loss")

@@ -11,6 +11,7 @@ from scipy.optimize import brentq
 
 from .performance import run_performance
 from .simulate import load_vehicle
+from .units import radps_to_rpm
 
 MEASURED_0_60_MOTOR_S = 11.3
 MEASURED_0_60_HYBRID_S = 6.4
@@ -22,7 +23,7 @@ def motor_curve_overrides(peak_torque_nm: float) -> dict:
     """The calibrated curve's shape: constant torque to base speed = P_max / T_peak, then constant
     115 kW (the inverter limit)."""
     return {"motor.peak_torque_nm": peak_torque_nm,
-            "motor.base_speed_rpm": MOTOR_POWER_KW * 1e3 / peak_torque_nm * 60 / (2 * 3.141592653589793),
+            "motor.base_speed_rpm": radps_to_rpm(MOTOR_POWER_KW * 1e3 / peak_torque_nm),
             "motor.torque_falloff_exponent": 1.0}
 
 

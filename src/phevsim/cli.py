@@ -17,6 +17,7 @@ from . import config as cfgmod
 from . import cycles as cycmod
 from .errors import InputError, SimulationError
 from .simulate import load_vehicle, simulate
+from .units import m_to_km, mps_to_mph
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False, rich_markup_mode=None,
                   help="phevsim: forward-looking PHEV simulator (PTTR reference vehicle).")
@@ -208,7 +209,7 @@ def cycles(as_json: bool = JsonOpt):
     for name in cycmod.names():
         c = cycmod.load_cycle(name)
         rows.append({"name": name, "description": cycmod.BUILTIN[name][0], "duration_s": c.duration_s,
-                     "distance_km": c.distance_m / 1000.0, "top_speed_mph": c.top_speed_mps / 0.44704})
+                     "distance_km": m_to_km(c.distance_m), "top_speed_mph": mps_to_mph(c.top_speed_mps)})
     if as_json:
         emit_json({"cycles": rows})
         return

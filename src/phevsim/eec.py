@@ -27,7 +27,7 @@ from .components.charger import ac_energy_j
 from .cycles import load_cycle
 from .metrics import energy_factors, uf_weighted, utility_factor
 from .simulate import load_vehicle, simulate
-from .units import J_PER_KWH, J_PER_LGE, MPH_TO_MPS, km_to_mi
+from .units import J_PER_KWH, J_PER_LGE, KWH_PER_LGE, MPH_TO_MPS, j_to_wh, km_to_mi, m_to_km
 
 TANK_L = 34.2
 EEC_SOC0 = 1.0
@@ -52,7 +52,7 @@ def period_table(result) -> list[dict]:
         rows.append({"segment": name, "start_s": a, "end_s": b,
                      "soc_used_pct": 100.0 * float(seg.soc.iloc[0] - seg.soc.iloc[-1]),
                      "trace_miss_pct": 100.0 * float(miss.sum()) / max(int(drive.sum()), 1),
-                     "distance_km": float(seg.distance_m.iloc[-1] - seg.distance_m.iloc[0]) / 1000.0,
+                     "distance_km": m_to_km(float(seg.distance_m.iloc[-1] - seg.distance_m.iloc[0])),
                      "fuel_l": float(seg.fuel_rate_gps.sum()) * result.output_dt_s / 1000.0
                      / result.vehicle.engine.fuel.density_kg_per_l,
                      "motor_max_temp_c": float(seg.motor_temp_c.max()),
@@ -68,7 +68,7 @@ def eec_metrics(result, uf_curve: str = "fleet", factors: str = "ecocar_referenc
     total_km = s["distance_km"]
     switched = s["cd_cs_switch_distance_km"] is not None
     cd_km = s["cd_cs_switch_distance_km"] if switched else total_km
-    cs_km = a("cs_distance_m") / 1000.0
+    cs_km = m_to_km(a("cs_distance_m"))
     cd_batt_j = a("cd_battery_net")
     cs_batt_j = a("cs_battery_net")
     cd_fuel_j, cs_fuel_j = a("cd_fuel"), a("cs_fuel")
@@ -79,7 +79,7 @@ def eec_metrics(result, uf_curve: str = "fleet", factors: str = "ecocar_referenc
     cs_range = tank_lge / (cs_fuel_lge_100 / 100.0) if cs_fuel_lge_100 else None
     uf = utility_factor(km_to_mi(cd_km), uf_curve)
     chg = veh.charger
-    wh_km = lambda j, km: j / 3600.0 / km if km > 0 else 0.0  # noqa: E731
+    wh_km = lambda j, km: j_to_wh(j) / km if km > 0 else 0.0  # noqa: E731
     cd_ac = wh_km(ac_energy_j(chg, cd_batt_j), cd_km)
     cs_ac = wh_km(ac_energy_j(chg, cs_batt_j), cs_km)
     cd_fuel_wh = wh_km(cd_fuel_j, cd_km)
@@ -105,7 +105,7 @@ def eec_metrics(result, uf_curve: str = "fleet", factors: str = "ecocar_referenc
         "cd_range_km": cd_km,
         "cd_range_mi": km_to_mi(cd_km),
         "cd_battery_energy_kwh": cd_batt_j / J_PER_KWH,
-        "cd_battery_wh_per_mi": cd_batt_j / 3600.0 / km_to_mi(cd_km) if cd_km > 0 else None,
+        "cd_battery_wh_per_mi": j_to_wh(cd_batt_j) / km_to_mi(cd_km) if cd_km > 0 else None,
         "cd_fuel_l": cd_fuel_j / (fuel.lower_heating_value_j_per_kg * fuel.density_kg_per_l),
         "cd_fuel_lge_per_100km": cd_fuel_lge_100,
         "cs_distance_km": cs_km,
@@ -118,7 +118,7 @@ def eec_metrics(result, uf_curve: str = "fleet", factors: str = "ecocar_referenc
         "total_range_km": cd_km + cs_range if cs_range is not None else None,
         "uf_curve": uf_curve,
         "utility_factor": uf,
-        "uf_fuel_lge_per_100km": 100.0 * uf_fuel_wh * 1000.0 / (J_PER_LGE / 3600.0) / 1000.0,
+        "uf_fuel_lge_per_100km": 100.0 * uf_fuel_wh / (1000.0 * KWH_PER_LGE),
         "uf_fuel_wh_per_km": uf_fuel_wh,
         "uf_ac_electric_wh_per_km": uf_ac,
         "uf_total_wh_per_km": uf_fuel_wh + uf_ac,

@@ -13,6 +13,7 @@ from .components import battery, brakes, chassis, controller, dcdc, driver, engi
 from .components import thermal, traction, transmission
 from .interp import lookup1
 from .jit import kernel
+from .units import MPH_TO_MPS, RPM_TO_RADPS
 
 ERR_NONE = 0
 ERR_SPEED = 1
@@ -44,8 +45,8 @@ KS_A_PREV = 15
 KS_N_OUT = 16
 N_KS = 17
 
-MPH2 = 2.0 * 0.44704
-STOP_REST_MPS = 0.1 * 0.44704
+MPH2 = 2.0 * MPH_TO_MPS            # trace-miss tolerance
+STOP_REST_MPS = 0.1 * MPH_TO_MPS   # "at rest"
 
 
 @kernel
@@ -366,12 +367,12 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
             o[ac.C_KEY] = key
             o[ac.C_GEAR] = gear
             o[ac.C_ENGINE_ON] = 1.0 if engine_on else 0.0
-            o[ac.C_ENGINE_SPEED_RPM] = w_e_a * 60.0 / (2.0 * math.pi)
+            o[ac.C_ENGINE_SPEED_RPM] = w_e_a / RPM_TO_RADPS
             o[ac.C_ENGINE_TORQUE_NM] = t_e
             o[ac.C_ENGINE_POWER_KW] = p_eng * 1e-3
             o[ac.C_FUEL_RATE_GPS] = mdot * 1e3
             o[ac.C_ENGINE_EFFICIENCY] = engine.efficiency(en, p_eng, p_fuel)
-            o[ac.C_MOTOR_SPEED_RPM] = w_m_a * 60.0 / (2.0 * math.pi)
+            o[ac.C_MOTOR_SPEED_RPM] = w_m_a / RPM_TO_RADPS
             o[ac.C_MOTOR_TORQUE_NM] = t_m
             o[ac.C_MOTOR_MECH_POWER_KW] = p_m * 1e-3
             o[ac.C_MOTOR_ELEC_POWER_KW] = p_elec * 1e-3

@@ -29,7 +29,7 @@ import numpy as np
 from .cycles import Cycle
 from .errors import InputError
 from .simulate import load_vehicle, simulate
-from .units import MPH_TO_MPS, m_to_ft
+from .units import MPH_TO_MPS, STANDARD_GRAVITY_MPS2, m_to_ft
 
 LAUNCH_T = 20.0
 PRE_S = 1.0  # the driver's look-ahead (0.35 s) acts before each step: rules search from 1 s before it
@@ -138,7 +138,7 @@ def measure(result) -> dict:
     out["launch_peak_speed_mph"] = float(v[w].max() / MPH_TO_MPS)
     out["launch_target_mph"] = float(result.cycle.speed_mps[(result.cycle.time_s >= launch)][0] / MPH_TO_MPS)
     out["launch_peak_accel_mps2"] = float(acc[w].max())
-    out["launch_peak_accel_g"] = out["launch_peak_accel_mps2"] / 9.81
+    out["launch_peak_accel_g"] = out["launch_peak_accel_mps2"] / STANDARD_GRAVITY_MPS2
     # 50-70: from the accelerator press at steady 50 mph (pedal rising 5 % above its steady value)
     a_p = df.accel_pedal.to_numpy()
     i0 = np.searchsorted(t, pass_ - PRE_S - 2.0)
@@ -175,7 +175,7 @@ def measure(result) -> dict:
             out["braking_time_s"] = tstop - tb
         ws = t >= tb
         out["braking_peak_decel_mps2"] = float(-acc[ws].min())
-        out["braking_peak_decel_g"] = out["braking_peak_decel_mps2"] / 9.81
+        out["braking_peak_decel_g"] = out["braking_peak_decel_mps2"] / STANDARD_GRAVITY_MPS2
         # does it come to rest and stay there?
         tail = t >= (tstop if tstop is not None else t[-1]) + 0.5
         out["after_stop_max_speed_mph"] = float(v[tail].max() / MPH_TO_MPS) if tail.any() else None

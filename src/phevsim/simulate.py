@@ -23,7 +23,7 @@ from . import kernel
 from .audit import Audit
 from .components import controller, driver, thermal
 from .errors import InputError, SimulationError
-from .units import J_PER_KWH, J_PER_LGE, MPH_TO_MPS, m_to_km
+from .units import J_PER_KWH, J_PER_LGE, MPH_TO_MPS, j_to_wh, m_to_km
 from .vehicle import build
 
 DEFAULT_SOC0 = 0.90
@@ -223,7 +223,7 @@ def make_summary(r: Result) -> dict:
         "battery_energy_out_kwh": out_j / J_PER_KWH,
         "battery_energy_in_kwh": in_j / J_PER_KWH,
         "battery_net_kwh": (out_j - in_j) / J_PER_KWH,
-        "electric_wh_per_km": (out_j - in_j) / 3600.0 / (dist / 1000.0) if dist > 0 else 0.0,
+        "electric_wh_per_km": j_to_wh(out_j - in_j) / m_to_km(dist) if dist > 0 else 0.0,
         "soc_start": r.soc0,
         "soc_end": soc_end,
         "cd_cs_switch_time_s": float(ct[controller.S_SWITCH_TIME]) if ct[controller.S_SWITCH_TIME] >= 0 else None,

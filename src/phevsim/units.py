@@ -21,6 +21,8 @@ FTPS_TO_MPS = 0.3048
 LBFFT_TO_NM = 1.3558179483314004        # pound-force foot
 PERCENT = 0.01
 ZERO_C_K = 273.15                       # 0 degC in K
+STANDARD_GRAVITY_MPS2 = 9.80665         # 1 g, for accelerations reported in g
+C_PER_AH = 3600.0                       # coulombs per ampere-hour
 
 
 def mph_to_mps(x):

@@ -21,6 +21,7 @@ from pydantic import Field
 from ..interp import lookup1
 from ..jit import kernel
 from ..schema import Section
+from ..units import C_PER_AH
 
 
 class BatteryConfig(Section):
@@ -85,7 +86,7 @@ def capacity_ah(cfg: BatteryConfig):
 def pack(cfg: BatteryConfig) -> Battery:
     s = np.linspace(0.0, 1.0, N_SOC)
     ns, npar = cfg.cells_series, cfg.cells_parallel
-    return Battery(capacity_ah(cfg) * 3600.0, cfg.coulombic_efficiency, ns * cell_ocv_v(cfg, s),
+    return Battery(capacity_ah(cfg) * C_PER_AH, cfg.coulombic_efficiency, ns * cell_ocv_v(cfg, s),
                    ns * cell_resistance_ohm(cfg, s, False) / npar + cfg.bus_resistance_ohm,
                    ns * cell_resistance_ohm(cfg, s, True) / npar + cfg.bus_resistance_ohm,
                    cfg.bus_resistance_ohm, s[1] - s[0], cfg.max_discharge_current_a, cfg.max_charge_current_a,
