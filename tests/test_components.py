@@ -799,3 +799,13 @@ def test_accessories_only_with_key_on():
     assert dcdc.accessory_power(dc, True) == pytest.approx(1150.0)
     assert dcdc.accessory_power(dc, False) == 0.0
     assert dcdc.accessory_power(_ORIGINAL.dcdc, True) == pytest.approx(900.0)
+
+
+def test_driver_schedule_brake_hold():
+    """The cycle's brake-hold column holds full brake while the target is zero ahead, and only then."""
+    s = driver.initial_state()
+    acc, brk = driver.step(DR, s, 0.0, 0.0, 0.0, 0.01, True)
+    assert (acc, brk) == (0.0, 1.0)
+    s = driver.initial_state()
+    acc, brk = driver.step(DR, s, 0.0, 5.0, 0.0, 0.01, True)
+    assert brk == 0.0 and acc > 0.0, "the target moves off ahead: the hold gives way to the PI"

@@ -144,10 +144,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
         motor_ok = (not fault_on) and derate > 0.0 and ct.motor_enabled
 
         # ---- driver
-        accel, brake = driver.step(dr, dr_s, vt, vt_ahead, v, dt)
-        if c_hold[ic] > 0 and vt_ahead <= 0.0:
-            accel = 0.0
-            brake = 1.0
+        accel, brake = driver.step(dr, dr_s, vt, vt_ahead, v, dt, c_hold[ic] > 0)
 
         # ---- supervisory mode and transmission
         mode = controller.update_mode(ct, ct_s, soc, t, x)

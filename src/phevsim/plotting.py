@@ -13,6 +13,13 @@ from .components import engine as engine_mod  # noqa: E402
 from .components import motor as motor_mod  # noqa: E402
 
 
+def _save(fig, path, dpi=110):
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return Path(path)
+
+
 def plot_run(result, path: str | Path):
     """Speed vs target, pedals, SOC, and engine/motor operating points over their limit curves."""
     df = result.timeseries
@@ -51,10 +58,7 @@ def plot_run(result, path: str | Path):
     ax.set_xlabel("engine speed [rpm]")
     ax.set_ylabel("engine torque [N m]")
     ax.set_title("engine operating points" + ("" if on.any() else " (engine off: CD)"))
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return Path(path)
+    return _save(fig, path)
 
 
 def plot_performance(result, figs: dict, path: str | Path):
@@ -88,10 +92,7 @@ def plot_performance(result, figs: dict, path: str | Path):
     axs[4].step(df.time_s, df.gear, "k", where="post")
     axs[4].set_ylabel("gear")
     axs[4].set_xlabel("time [s]")
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return Path(path)
+    return _save(fig, path)
 
 
 def plot_eec(result, metrics: dict, path: str | Path):
@@ -122,7 +123,4 @@ def plot_eec(result, metrics: dict, path: str | Path):
     axs[4].set_ylabel("temperature [°C]")
     axs[4].set_xlabel("time [s]")
     axs[4].legend(loc="upper right")
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return Path(path)
+    return _save(fig, path, dpi=100)

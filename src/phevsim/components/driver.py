@@ -74,8 +74,11 @@ def initial_state():
 
 
 @kernel
-def step(dr, s, v_target, v_target_ahead, v, dt):
-    """Advance the driver one step; returns (accelerator, brake), each 0-1."""
+def step(dr, s, v_target, v_target_ahead, v, dt, schedule_hold=False):
+    """Advance the driver one step; returns (accelerator, brake), each 0-1.
+
+    ``schedule_hold``: the cycle's brake-hold column (the event's driver holds the brake before
+    moving off): with the target zero ahead, full brake whatever the PI says."""
     stopped = v < dr.v_stop
     if dr.reset_when_stopped:
         if stopped:
@@ -115,6 +118,8 @@ def step(dr, s, v_target, v_target_ahead, v, dt):
     elif p < -1.0:
         p = -1.0
     s[S_PEDAL] = p
+    if schedule_hold and v_target_ahead <= 0.0:
+        return 0.0, 1.0
     if p >= 0.0:
         return p, 0.0
     return 0.0, -p
