@@ -657,6 +657,27 @@ def test_driver_gains_spec():
     assert 1.0 / DR_ORIG.rate == pytest.approx(0.1)
 
 
+@PROPS
+@given(bias=st.floats(-10.0, 10.0, **finite), vt=st.floats(0.0, 40.0, **finite), v=st.floats(0.0, 40.0, **finite))
+def test_driver_speed_bias_is_a_scaled_target(bias, vt, v):
+    """A biased driver acts exactly as an unbiased one given (1 + bias/100) x the schedule."""
+    biased = DR._replace(target_scale=1.0 + bias / 100.0)
+    s1, s2 = driver.initial_state(), driver.initial_state()
+    a = driver.step(biased, s1, vt, vt, v, 0.01)
+    b = driver.step(DR, s2, vt * biased.target_scale, vt * biased.target_scale, v, 0.01)
+    assert a == pytest.approx(b) and np.allclose(s1, s2)
+
+
+def test_driver_speed_bias_defaults_to_none_and_scales_the_distance():
+    assert DR.target_scale == 1.0 and phevsim.load_vehicle("thesis").driver.speed_bias_pct is None
+    base = phevsim.simulate("thesis", "hwfet")
+    slow = phevsim.simulate(phevsim.load_vehicle("thesis", {"driver.speed_bias_pct": -2.0}), "hwfet")
+    ratio = slow.summary["distance_km"] / base.summary["distance_km"]
+    assert ratio == pytest.approx(0.98, abs=0.002)
+    # trace metrics stay against the schedule: the biased driver's recorded target is the cycle's
+    assert np.array_equal(slow.timeseries.target_speed_mps, base.timeseries.target_speed_mps)
+
+
 # ----------------------------------------------------------------------------------------------- chassis
 CH = _THESIS.chassis
 

@@ -114,3 +114,34 @@ def test_four_cycle_runs():
     assert [c["cycle"] for c in r["cycles"]] == ["505", "hwfet", "us06_city", "us06_highway"]
     assert sum(c["weight"] for c in r["cycles"]) == pytest.approx(1.0)
     assert r["cd_electric_wh_per_km"] > 100 and r["cs_fuel_lge_per_100km"] > 3
+
+
+def test_on_road_driver_bias_drives_the_measured_share_of_the_schedule():
+    from phevsim.eec import EEC_DRIVER_SPEED_BIAS_PCT, EVENT_SCHEDULE_MI, MEASURED_DISTANCE_MI
+    m, r = eec()
+    assert r.vehicle.driver.speed_bias_pct == EEC_DRIVER_SPEED_BIAS_PCT
+    ratio = m["distance_km"] / m["cycle_distance_km"]
+    assert ratio == pytest.approx(MEASURED_DISTANCE_MI / EVENT_SCHEDULE_MI, abs=2e-4)   # tuned, residual ~0
+
+
+def test_eec_driver_bias_is_a_default_the_user_can_override():
+    from phevsim.eec import eec_vehicle
+    assert eec_vehicle("thesis").driver.speed_bias_pct < 0
+    assert eec_vehicle("thesis", {"driver.speed_bias_pct": 0.0}).driver.speed_bias_pct == 0.0
+    assert eec_vehicle("thesis", {"driver.speed_bias_pct": -2.5}).driver.speed_bias_pct == -2.5
+    m0, r0 = run_eec("thesis", {"driver.speed_bias_pct": 0.0})
+    # an unbiased driver drives the schedule itself (to 0.05 %) and still follows it
+    assert m0["distance_km"] / m0["cycle_distance_km"] == pytest.approx(1.0, abs=5e-4)
+    assert r0.summary["trace_miss_pct"] <= 0.5
+
+
+def test_shipped_eec_calibration_hits_its_targets():
+    """The tuned values in the presets reproduce what docs/calibration.md says they were tuned to."""
+    from phevsim import calibration as cal
+    with_t = cal.cd_wh_per_mi("thesis", trailer=True)
+    without = cal.cd_wh_per_mi("thesis", trailer=False)
+    assert with_t == pytest.approx(cal.MEASURED_CD_WH_PER_MI_TRAILER, rel=2e-3)
+    assert with_t / without == pytest.approx(cal.MEASURED_CD_WH_PER_MI_TRAILER / cal.PROJECTED_CD_WH_PER_MI_NO_TRAILER,
+                                             rel=2e-3)
+    m, _ = eec()
+    assert m["cd_battery_energy_kwh"] == pytest.approx(cal.MEASURED_CD_BATTERY_KWH, rel=2e-3)

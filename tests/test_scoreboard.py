@@ -128,12 +128,8 @@ def test_validate_json_has_every_figure_and_matches_the_simulations(boards):
 
 
 def test_thesis_is_no_worse_than_original(boards):
-    # Distance driven is left out: the thesis follows the assembled E&EC trace to 0 % miss, so it drives
-    # the assembled cycle's 103.09 mi; the 0.4 % to the 102.7 mi measured is the cycle assembly's (SPEC §9:
-    # "within 0.6 % of the event"), which the original's poorer trace following happens to land closer to.
+    # every figure, distance driven included (both presets drive the event with its on-road driver)
     for k in SPEC_12:
-        if k == "distance_mi":
-            continue
         assert boards["thesis"][k]["abs_error_pct"] <= boards["original"][k]["abs_error_pct"] + 1e-9, k
     mean = {v: np.mean([r["abs_error_pct"] for r in boards[v].values()]) for v in boards}
     assert mean["thesis"] < 0.2 * mean["original"]

@@ -69,9 +69,9 @@ ADVANCEMENTS: dict[str, Advancement] = {
         {"motor.peak_torque_nm": (335.0, 343.9), "motor.base_speed_rpm": (3278.0, 3193.0),
          "motor.torque_falloff_exponent": (1.0, 1.0)}),
     "motor_efficiency_scale": Advancement(
-        "Motor efficiency map scaled down (reference: 0.92 of its map; phevsim: 0.8309 of its own map, tuned to "
+        "Motor efficiency map scaled down (reference: 0.92 of its map; phevsim: 0.8254 of its own map, tuned to "
         "the measured 523.1 Wh/mi, see docs/calibration.md)",
-        {"motor.efficiency_scale": (1.0, 0.8309)}),
+        {"motor.efficiency_scale": (1.0, 0.8254)}),
     "motor_inertia": Advancement("Motor rotor inertia: manufacturer value (original 38 % lower)",
                                  {"motor.inertia_kgm2": (0.0428, 0.069)}),
     "inverter_efficiency": Advancement("Inverter efficiency 97 % -> 92 %", {"inverter.efficiency": (0.97, 0.92)}),

@@ -70,10 +70,11 @@ def cd_drive():
 
 
 def cd_wh_per_mi(vehicle="thesis", overrides=None, trailer=True):
+    """Battery Wh/mi over the CD driving, driven as on the event (its driver; trailer if asked)."""
+    from .eec import eec_vehicle
     from .simulate import simulate
     from .units import km_to_mi
-    veh = load_vehicle(vehicle, overrides)
-    veh = load_vehicle(veh, {"trailer.enabled": trailer, "controller.mode": "cd"})
+    veh = load_vehicle(eec_vehicle(vehicle, overrides, trailer), {"controller.mode": "cd"})
     r = simulate(veh, cd_drive(), soc0=1.0)
     return r.summary["battery_net_kwh"] * 1000.0 / km_to_mi(r.summary["distance_km"])
 
@@ -101,26 +102,63 @@ def calibrate_motor_efficiency_scale(vehicle="thesis", overrides=None, lo=0.70, 
     return {"motor.efficiency_scale": sc, "cd_wh_per_mi": f(sc) + MEASURED_CD_WH_PER_MI_TRAILER}
 
 
-def calibrate_eec(vehicle="thesis", iterations=2):
-    """Jointly: the trailer's drag area from the with/without-trailer ratio, and the motor
-    efficiency scale from the measured CD energy per mile (fixed-point iteration); then the event
-    figures and their residuals."""
+def calibrate_cell_capacity(vehicle="thesis", overrides=None, lo=19.0, hi=23.0):
+    """Cell capacity [Ah] that gives the measured 15.85 kWh of battery energy over the event's CD
+    phase (100 % SOC down to the CS switch)."""
     from .eec import run_eec
-    ov = {}
+
+    def f(ah):
+        return run_eec(vehicle, {**(overrides or {}), "battery.cell_capacity_ah": ah})[0]["cd_battery_energy_kwh"] \
+            - MEASURED_CD_BATTERY_KWH
+    ah = brentq(f, lo, hi, xtol=0.005)
+    return {"battery.cell_capacity_ah": ah, "cd_battery_energy_kwh": f(ah) + MEASURED_CD_BATTERY_KWH}
+
+
+def eec_distance_ratio(vehicle="thesis", overrides=None) -> float:
+    """Distance driven / schedule distance on the whole E&EC event, as simulated."""
+    from .eec import run_eec
+    m, r = run_eec(vehicle, overrides)
+    return m["distance_km"] / r.summary["cycle_distance_km"]
+
+
+def calibrate_eec_driver_bias(vehicle="thesis", overrides=None, lo=-3.0, hi=1.0):
+    """The on-road driver's speed bias such that the simulated vehicle drives the share of its
+    schedule the measured vehicle drove of the event's (102.7 of 103.7 mi)."""
+    from .eec import EVENT_SCHEDULE_MI, MEASURED_DISTANCE_MI
+    target = MEASURED_DISTANCE_MI / EVENT_SCHEDULE_MI
+
+    def f(b):
+        return eec_distance_ratio(vehicle, {**(overrides or {}), "driver.speed_bias_pct": b}) - target
+    b = brentq(f, lo, hi, xtol=0.005)
+    return {"driver.speed_bias_pct": b, "distance_ratio": f(b) + target, "target_ratio": target,
+            "unbiased_distance_ratio": eec_distance_ratio(vehicle, {**(overrides or {}), "driver.speed_bias_pct": 0.0})}
+
+
+def calibrate_eec(vehicle="thesis", iterations=2):
+    """The on-road driver's speed bias from the measured driven/scheduled distance; jointly then the
+    trailer's drag area from the with/without-trailer ratio, the motor efficiency scale from the
+    measured CD energy per mile and the cell capacity from the measured CD battery energy
+    (fixed-point iteration); then the event figures and their residuals."""
+    from .eec import run_eec
+    drv = calibrate_eec_driver_bias(vehicle)
+    ov = {"driver.speed_bias_pct": drv["driver.speed_bias_pct"]}
     for _ in range(iterations):
         tr = calibrate_trailer_drag(vehicle, ov)
         ov["trailer.delta_cda_m2"] = tr["trailer.delta_cda_m2"]
         sc = calibrate_motor_efficiency_scale(vehicle, ov)
         ov["motor.efficiency_scale"] = sc["motor.efficiency_scale"]
+        cap = calibrate_cell_capacity(vehicle, ov)
+        ov["battery.cell_capacity_ah"] = cap["battery.cell_capacity_ah"]
     tr = calibrate_trailer_drag(vehicle, ov)
     m, r = run_eec(vehicle, ov)
     rows = {x["component"]: x for x in r.audit.as_dict()["components"]}
     mot, inv = rows["motor"], rows["inverter"]
-    return {"tuned": ov, "trailer": tr, "eec": {
+    return {"tuned": ov, "driver": drv, "trailer": tr, "eec": {
         "cd_range_km": m["cd_range_km"], "cd_range_residual_pct": 100 * (m["cd_range_km"] / MEASURED_CD_RANGE_KM - 1),
         "cd_battery_energy_kwh": m["cd_battery_energy_kwh"],
         "cd_battery_residual_pct": 100 * (m["cd_battery_energy_kwh"] / MEASURED_CD_BATTERY_KWH - 1),
         "cd_battery_wh_per_mi": m["cd_battery_wh_per_mi"], "cd_cs_switch_time_s": m["cd_cs_switch_time_s"],
+        "distance_mi": m["distance_mi"],
         "soc_used_pct_periods_1_2": m["soc_used_pct"][:2], "measured_soc_used_pct": MEASURED_SOC_USED_PCT,
         "motor_inverter_motoring_efficiency": mot["out_pos_kwh"] / inv["in_pos_kwh"],
         "motor_inverter_regen_efficiency": inv["in_neg_kwh"] / mot["out_neg_kwh"] if mot["out_neg_kwh"] < 0 else None,

@@ -31,11 +31,23 @@ from .units import J_PER_KWH, J_PER_LGE, KWH_PER_LGE, MPH_TO_MPS, j_to_wh, km_to
 
 TANK_L = 34.2
 EEC_SOC0 = 1.0
+# The on-road driver's speed bias [%]: tuned (docs/calibration.md, `phevsim calibrate eec`) so that the
+# thesis drives the same share of its schedule as the measured vehicle drove of the event's:
+# 102.7 mi driven of 103.7 mi scheduled (SPEC §9, §12).
+EEC_DRIVER_SPEED_BIAS_PCT = -0.98
+MEASURED_DISTANCE_MI = 102.7
+EVENT_SCHEDULE_MI = 103.7
 
 
 def eec_vehicle(vehicle="thesis", overrides=None, trailer: bool = True) -> cfgmod.VehicleConfig:
+    """The vehicle as driven on the event: with the emissions trailer (unless ``trailer`` is false)
+    and, where the vehicle file and overrides leave ``driver.speed_bias_pct`` unset, the on-road
+    driver's tuned speed bias."""
     veh = load_vehicle(vehicle, overrides)
-    return load_vehicle(veh, {"trailer.enabled": bool(trailer)})
+    event = {"trailer.enabled": bool(trailer)}
+    if veh.driver.speed_bias_pct is None:
+        event["driver.speed_bias_pct"] = EEC_DRIVER_SPEED_BIAS_PCT
+    return load_vehicle(veh, event)
 
 
 def period_table(result) -> list[dict]:

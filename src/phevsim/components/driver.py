@@ -15,6 +15,12 @@ The seven fixes of the thesis are parameters (see :mod:`phevsim.advancements`):
    brake until the target moves again;
 3. gains ``kp``/``ki``; 4. ``pedal_full_travel_s``; 5. ``kp_lookahead``; 6. ``dead_zone_pct``;
 7. ``speed_feedforward`` with ``integral_limit_pct``.
+
+Not a thesis fix but a property of *who* drives: ``speed_bias_pct``, the driver aims at
+(1 + bias/100) x the schedule (now and ahead). A dyno driver follows the schedule (0, the default
+on every cycle); the human who drove the on-road E&EC drove 1 % less distance than its schedule,
+so the E&EC applies its tuned on-road value (:data:`phevsim.eec.EEC_DRIVER_SPEED_BIAS_PCT`) when
+the vehicle leaves it unset. Trace-following metrics are always against the schedule itself.
 """
 from typing import NamedTuple
 
@@ -38,6 +44,10 @@ class DriverConfig(Section):
     hold_at_stop: bool = True
     stopped_speed_mps: float = Field(0.05, gt=0, lt=2, description="below this the vehicle counts as stopped")
     hold_speed_mps: float = Field(0.5, ge=0, lt=5, description="the hold also engages below this speed")
+    speed_bias_pct: float | None = Field(
+        None, gt=-20, lt=20,
+        description="the driver aims at (1 + bias/100) x the schedule; unset: 0, or the event's own "
+                    "on-road value on the E&EC")
 
 
 class Driver(NamedTuple):
@@ -53,6 +63,7 @@ class Driver(NamedTuple):
     hold_at_stop: bool
     v_stop: float
     v_hold: float
+    target_scale: float  # 1 + speed bias
 
 
 # state layout
@@ -66,7 +77,7 @@ def pack(cfg: DriverConfig) -> Driver:
     return Driver(cfg.kp_pct_per_mps, cfg.ki_pct_per_m, cfg.integral_limit_pct, cfg.kp_lookahead_pct_per_mps,
                   cfg.lookahead_s, cfg.speed_feedforward_pct_per_mps, cfg.dead_zone_pct,
                   1.0 / cfg.pedal_full_travel_s, cfg.reset_integral_when_stopped, cfg.hold_at_stop,
-                  cfg.stopped_speed_mps, cfg.hold_speed_mps)
+                  cfg.stopped_speed_mps, cfg.hold_speed_mps, 1.0 + (cfg.speed_bias_pct or 0.0) / 100.0)
 
 
 def initial_state():
@@ -79,6 +90,8 @@ def step(dr, s, v_target, v_target_ahead, v, dt, schedule_hold=False):
 
     ``schedule_hold``: the cycle's brake-hold column (the event's driver holds the brake before
     moving off): with the target zero ahead, full brake whatever the PI says."""
+    v_target = v_target * dr.target_scale
+    v_target_ahead = v_target_ahead * dr.target_scale
     stopped = v < dr.v_stop
     if dr.reset_when_stopped:
         if stopped:

@@ -15,7 +15,7 @@ chassis:
 trailer:
   enabled: false
   rolling_coefficient: 0.010
-  delta_cda_m2: 0.2443   # tuned: with/without-trailer energy ratio 523.1/434.7 (docs/calibration.md)
+  delta_cda_m2: 0.2471   # tuned: with/without-trailer energy ratio 523.1/434.7 (docs/calibration.md)
 engine:
   displacement_l: 2.4
   idle_speed_rpm: 750
@@ -42,7 +42,7 @@ inverter: {}
 battery:
   cells_series: 103
   cells_parallel: 3
-  cell_capacity_ah: 20.84   # tuned: CD range 48.7 km and 15.85 kWh over CD (docs/calibration.md)
+  cell_capacity_ah: 20.55   # tuned: 15.85 kWh over CD on the E&EC (docs/calibration.md)
 dcdc:
   efficiency: 0.90
 charger:
