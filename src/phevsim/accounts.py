@@ -20,6 +20,8 @@ ACCOUNTS = [
     "ke_start", "ke_end", "engine_on_s", "motor_off_fault_s", "cd_distance_m", "cd_battery_out",
     "cd_battery_net", "cd_fuel", "cs_fuel", "cs_distance_m", "cs_battery_net", "regen_cut_events",
     "pedal_overlap_steps",
+    # 12 V supply of a conventional vehicle (engine shaft -> alternator -> accessories)
+    "alternator_in", "alternator_out",
 ]
 A = {name: i for i, name in enumerate(ACCOUNTS)}
 N_ACCOUNTS = len(ACCOUNTS)
@@ -104,6 +106,8 @@ A_CS_DISTANCE_M = 61
 A_CS_BATTERY_NET = 62
 A_REGEN_CUT_EVENTS = 63
 A_PEDAL_OVERLAP_STEPS = 64
+A_ALTERNATOR_IN = 65
+A_ALTERNATOR_OUT = 66
 C_TIME_S = 0
 C_TARGET_SPEED_MPS = 1
 C_SPEED_MPS = 2

@@ -58,7 +58,7 @@ class Audit:
         loss_chg = stored_loss - loss_dis
         # battery: in = chemical energy released (discharging) or stored (charging, negative)
         self.rows = [
-            FlowRow("engine", k("fuel"), 0.0, k("engine_out_pos"), k("engine_out_neg")),
+            FlowRow("engine", k("fuel"), 0.0, k("engine_out_pos") + k("alternator_in"), k("engine_out_neg")),
             FlowRow("clutch", k("engine_out_pos"), k("engine_out_neg"), k("clutch_out_pos"), k("clutch_out_neg")),
             FlowRow("transmission", k("clutch_out_pos"), k("clutch_out_neg"), k("transmission_out_pos"),
                     k("transmission_out_neg")),
@@ -70,7 +70,8 @@ class Audit:
             FlowRow("reducer", k("motor_mech_pos"), k("motor_mech_neg"), k("reducer_out_pos"), k("reducer_out_neg")),
             FlowRow("rear_differential", k("reducer_out_pos"), k("reducer_out_neg"), k("rear_diff_out_pos"),
                     k("rear_diff_out_neg")),
-            FlowRow("dcdc", k("dcdc_in"), 0.0, k("accessories"), 0.0),
+            FlowRow("dcdc", k("dcdc_in"), 0.0, k("accessories") - k("alternator_out"), 0.0),
+            FlowRow("alternator", k("alternator_in"), 0.0, k("alternator_out"), 0.0),
         ]
         self.battery_loss_kwh = stored_loss
         self.road = {

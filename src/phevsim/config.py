@@ -23,6 +23,7 @@ from .components.brakes import BrakesConfig
 from .components.chassis import ChassisConfig, TrailerConfig
 from .components.charger import ChargerConfig
 from .components.controller import ControllerConfig
+from .components.alternator import AlternatorConfig
 from .components.dcdc import AccessoriesConfig, DcdcConfig
 from .components.driver import DriverConfig
 from .components.engine import EngineConfig
@@ -55,6 +56,7 @@ class VehicleConfig(Section):
     battery: BatteryConfig = BatteryConfig()
     dcdc: DcdcConfig = DcdcConfig()
     accessories: AccessoriesConfig = AccessoriesConfig()
+    alternator: AlternatorConfig = AlternatorConfig()
     charger: ChargerConfig = ChargerConfig()
     thermal: ThermalConfig = ThermalConfig()
     driver: DriverConfig = DriverConfig()
@@ -231,9 +233,18 @@ def resolve(data: dict, overrides: dict | None = None, label: str = "vehicle") -
         if not path.startswith("advancements."):
             _set_path(data, path, value, label)
     try:
-        return VehicleConfig.model_validate(data)
+        cfg = VehicleConfig.model_validate(data)
     except ValidationError as e:
         raise InputError(_format_validation(e, label)) from None
+    _check_consistency(cfg, label)
+    return cfg
+
+
+def _check_consistency(cfg: VehicleConfig, label: str) -> None:
+    """Rules across sections, each a one-line error naming the field."""
+    if cfg.accessories.supply == "alternator" and cfg.controller.mode == "cd":
+        raise InputError(f"{label}: accessories.supply: 'alternator' needs the engine running, but "
+                         "controller.mode is 'cd' (electric only, engine off); use 'cs' or supply 'dcdc'")
 
 
 def load_vehicle_config(name_or_path: str = "thesis", overrides=None) -> VehicleConfig:

@@ -29,7 +29,6 @@ from .metrics import energy_factors, uf_weighted, utility_factor
 from .simulate import load_vehicle, simulate
 from .units import J_PER_KWH, J_PER_LGE, KWH_PER_LGE, MPH_TO_MPS, j_to_wh, km_to_mi, m_to_km
 
-TANK_L = 34.2
 EEC_SOC0 = 1.0
 # The on-road driver's speed bias [%]: tuned (docs/calibration.md, `phevsim calibrate eec`) so that the
 # thesis drives the same share of its schedule as the measured vehicle drove of the event's:
@@ -72,14 +71,17 @@ def period_table(result) -> list[dict]:
     return rows
 
 
-def eec_metrics(result, uf_curve: str = "fleet", factors: str = "ecocar_reference", tank_l: float = TANK_L) -> dict:
+def eec_metrics(result, uf_curve: str = "fleet", factors: str = "ecocar_reference", tank_l: float | None = None) -> dict:
+    """The event's metrics from its result; ``tank_l`` defaults to the vehicle's ``engine.fuel.tank_l``."""
     s = result.summary
     a = result.account
     veh = result.vehicle
     fuel = veh.engine.fuel
     total_km = s["distance_km"]
     switched = s["cd_cs_switch_distance_km"] is not None
-    cd_km = s["cd_cs_switch_distance_km"] if switched else total_km
+    # never switched: all the distance driven in CD (a PHEV that never depleted), or none (a vehicle
+    # held in CS, e.g. the conventional stock preset)
+    cd_km = s["cd_cs_switch_distance_km"] if switched else m_to_km(a("cd_distance_m"))
     cs_km = m_to_km(a("cs_distance_m"))
     cd_batt_j = a("cd_battery_net")
     cs_batt_j = a("cs_battery_net")
@@ -87,6 +89,8 @@ def eec_metrics(result, uf_curve: str = "fleet", factors: str = "ecocar_referenc
     lge = lambda j: j / J_PER_LGE  # noqa: E731
     cd_fuel_lge_100 = 100.0 * lge(cd_fuel_j) / cd_km if cd_km > 0 else 0.0
     cs_fuel_lge_100 = 100.0 * lge(cs_fuel_j) / cs_km if cs_km > 0 else None
+    if tank_l is None:
+        tank_l = fuel.tank_l
     tank_lge = tank_l * fuel.density_kg_per_l * fuel.lower_heating_value_j_per_kg / J_PER_LGE
     cs_range = tank_lge / (cs_fuel_lge_100 / 100.0) if cs_fuel_lge_100 else None
     uf = utility_factor(km_to_mi(cd_km), uf_curve)

@@ -9,7 +9,8 @@ change ``1/2 m_eff (v_new^2 - v^2)`` exactly, so the energy audit can close to r
 import math
 
 from . import accounts as ac
-from .components import battery, brakes, chassis, controller, dcdc, driver, engine, gearing, inverter, motor
+from .components import alternator, battery, brakes, chassis, controller, dcdc, driver, engine, gearing, inverter
+from .components import motor
 from .components import thermal, traction, transmission
 from .interp import lookup1
 from .jit import kernel
@@ -84,6 +85,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
     rd = veh.rear_differential
     ba = veh.battery
     dc = veh.dcdc
+    al = veh.alternator
     th = veh.thermal
     dr = veh.driver
     ct = veh.controller
@@ -171,10 +173,12 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
         t_e_req, t_m_req, f_fric = controller.split(ct, br, mo, inv, ba, dc, en, tr, fd, red, rd, r_f, r_r, ct_s,
                                                     mode, accel, brake, v, soc, key, shifter, gear, w_e, w_m,
                                                     motor_ok, derate)
+        # the alternator's load (a conventional vehicle's 12 V supply) on the running engine
+        t_alt = alternator.load_torque(al, dcdc.accessory_power(dc, key_on), w_e) if engine_on else 0.0
         t_e = 0.0
         if engine_on and gear > 0:
             t_lo = engine.min_torque(en, w_e) if locked else 0.0
-            t_e = min(max(t_e_req, t_lo), engine.max_torque(en, w_e))
+            t_e = min(max(t_e_req, t_lo), engine.max_torque(en, w_e) - t_alt)
             t_e *= transmission.shift_torque_factor(tr, t_in_gear, shifting)
         t_m = 0.0
         if motor_ok:
@@ -229,17 +233,20 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
         w_e_a = w_tri_a if locked else w_e
         w_m_a = wr_a * rear_ratio
         p_eng = t_e * w_e_a
+        p_alt_in = t_alt * w_e_a
         p_clutch = t_e * w_tri_a
         p_tr = t_tr_out * w_tro_a
         p_fd = t_fd_out * wf_a
         p_m = t_m * w_m_a
         p_red = t_red_out * wr_a * rd.ratio
         p_rd = t_rd_out * wr_a
-        mdot = engine.fuel_rate(en, w_e_a, t_e) if engine_on else 0.0
+        mdot = engine.fuel_rate(en, w_e_a, t_e + t_alt) if engine_on else 0.0
         p_fuel = mdot * en.lhv_j_per_kg
         p_elec = motor.electrical_power(mo, w_m_a, t_m)
         p_dc = inverter.dc_power(inv, p_elec)
         p_acc = dcdc.accessory_power(dc, key_on)
+        if al.enabled:
+            p_acc = alternator.output_power(al, p_alt_in)
         p_dcdc = dcdc.input_power(dc, p_acc)
         p_avail, _ = battery.power_limits(ba, soc)
         if p_dc + p_dcdc > p_avail:
@@ -272,6 +279,9 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
         acc[ac.A_BATTERY_STORED_CHANGE] += stored
         acc[ac.A_DCDC_IN] += p_dcdc * dt
         acc[ac.A_ACCESSORIES] += p_acc * dt
+        acc[ac.A_ALTERNATOR_IN] += p_alt_in * dt
+        if al.enabled:
+            acc[ac.A_ALTERNATOR_OUT] += p_acc * dt
         acc[ac.A_HEAT_REJECTED] += q_rej * dt
         acc[ac.A_AERO] += f_aero * v_avg * dt
         acc[ac.A_ROLLING] += share * f_roll * v_avg * dt
@@ -365,10 +375,10 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
             o[ac.C_GEAR] = gear
             o[ac.C_ENGINE_ON] = 1.0 if engine_on else 0.0
             o[ac.C_ENGINE_SPEED_RPM] = w_e_a / RPM_TO_RADPS
-            o[ac.C_ENGINE_TORQUE_NM] = t_e
-            o[ac.C_ENGINE_POWER_KW] = p_eng * 1e-3
+            o[ac.C_ENGINE_TORQUE_NM] = t_e + t_alt
+            o[ac.C_ENGINE_POWER_KW] = (p_eng + p_alt_in) * 1e-3
             o[ac.C_FUEL_RATE_GPS] = mdot * 1e3
-            o[ac.C_ENGINE_EFFICIENCY] = engine.efficiency(en, p_eng, p_fuel)
+            o[ac.C_ENGINE_EFFICIENCY] = engine.efficiency(en, p_eng + p_alt_in, p_fuel)
             o[ac.C_MOTOR_SPEED_RPM] = w_m_a / RPM_TO_RADPS
             o[ac.C_MOTOR_TORQUE_NM] = t_m
             o[ac.C_MOTOR_MECH_POWER_KW] = p_m * 1e-3

@@ -23,7 +23,7 @@ from . import kernel
 from .audit import Audit
 from .components import controller, driver, thermal
 from .errors import InputError, SimulationError
-from .units import J_PER_KWH, J_PER_LGE, MPH_TO_MPS, j_to_wh, m_to_km
+from .units import J_PER_KWH, J_PER_LGE, MPH_TO_MPS, j_to_wh, l_per_100km_to_mpg, m_to_km
 from .vehicle import build
 
 DEFAULT_SOC0 = 0.90
@@ -219,6 +219,9 @@ def make_summary(r: Result) -> dict:
         "fuel_kg": fuel_kg,
         "fuel_l": fuel_kg / e.density_kg_per_l,
         "fuel_lge": fuel_j / J_PER_LGE,
+        "fuel_l_per_100km": 100.0 * fuel_kg / e.density_kg_per_l / m_to_km(dist) if dist > 0 else None,
+        "fuel_mpg": (l_per_100km_to_mpg(100.0 * fuel_kg / e.density_kg_per_l / m_to_km(dist))
+                     if dist > 0 and fuel_kg > 0 else None),
         "fuel_energy_kwh": fuel_j / J_PER_KWH,
         "battery_energy_out_kwh": out_j / J_PER_KWH,
         "battery_energy_in_kwh": in_j / J_PER_KWH,

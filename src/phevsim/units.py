@@ -85,6 +85,14 @@ def km_to_mi(x):
     return x * KM_M / MILE_M
 
 
+US_GAL_L = 3.785411784  # exact, for fuel economy in miles per gallon
+
+
+def l_per_100km_to_mpg(x):
+    """Fuel consumption [L/100 km] as fuel economy [miles per US gallon]."""
+    return km_to_mi(100.0) * US_GAL_L / x
+
+
 def m_to_ft(x):
     return x * FT_PER_M
 

@@ -1,7 +1,7 @@
 """Turn a validated ``VehicleConfig`` into the plain typed data the compiled kernel takes."""
 from typing import NamedTuple
 
-from .components import (battery, brakes, chassis, controller, dcdc, driver, engine, gearing, inverter, motor,
+from .components import (alternator, battery, brakes, chassis, controller, dcdc, driver, engine, gearing, inverter, motor,
                          thermal, traction, transmission, wheels)
 from .config import VehicleConfig
 
@@ -20,6 +20,7 @@ class Vehicle(NamedTuple):
     rear_differential: gearing.GearStage
     battery: battery.Battery
     dcdc: dcdc.Dcdc
+    alternator: alternator.Alternator
     thermal: thermal.Thermal
     driver: driver.Driver
     controller: controller.Controller
@@ -40,6 +41,7 @@ def build(cfg: VehicleConfig) -> Vehicle:
         gearing.pack(cfg.rear_differential),
         battery.pack(cfg.battery),
         dcdc.pack(cfg.dcdc, cfg.accessories),
+        alternator.pack(cfg.alternator, cfg.accessories.supply),
         thermal.pack(cfg.thermal),
         driver.pack(cfg.driver),
         controller.pack(cfg.controller),

@@ -1,9 +1,11 @@
 """DC-DC converter (accessory power module) and 12 V accessory loads (SPEC §5).
 
 ``P_dcdc = P_accessories / eta`` drawn from the high-voltage bus whenever the key is on
-(accessory, run or crank); nothing with the key off.
+(accessory, run or crank); nothing with the key off. With ``accessories.supply = "alternator"``
+(a conventional vehicle) the loads are on the engine instead (:mod:`.alternator`) and the DC-DC
+draws nothing.
 """
-from typing import NamedTuple
+from typing import Literal, NamedTuple
 
 from pydantic import Field
 
@@ -17,15 +19,18 @@ class DcdcConfig(Section):
 
 class AccessoriesConfig(Section):
     load_w: float = Field(1150.0, ge=0, lt=20000, description="average 12 V load (night, headlights on)")
+    supply: Literal["dcdc", "alternator"] = Field(
+        "dcdc", description="dcdc: from the high-voltage pack; alternator: from the running engine (stock car)")
 
 
 class Dcdc(NamedTuple):
     efficiency: float
     load_w: float
+    from_pack: bool  # the accessories are on the DC-DC (not on an alternator)
 
 
 def pack(cfg: DcdcConfig, acc: AccessoriesConfig) -> Dcdc:
-    return Dcdc(cfg.efficiency, acc.load_w)
+    return Dcdc(cfg.efficiency, acc.load_w, acc.supply == "dcdc")
 
 
 @kernel
@@ -35,6 +40,10 @@ def accessory_power(dc, key_on):
 
 @kernel
 def input_power(dc, p_out):
+    """DC-DC input [W] from the pack for an accessory output ``p_out`` (0 when they are on the
+    alternator)."""
+    if not dc.from_pack:
+        return 0.0
     return p_out / dc.efficiency
 
 

@@ -33,6 +33,7 @@ class FuelConfig(Section):
     name: str = "E85"
     lower_heating_value_j_per_kg: float = Field(29.0e6, gt=1e6, lt=60e6)
     density_kg_per_l: float = Field(0.786, gt=0.3, lt=1.2)
+    tank_l: float = Field(34.2, gt=0, lt=1000, description="usable fuel tank volume")
 
 
 class EngineConfig(Section):

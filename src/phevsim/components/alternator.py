@@ -1,0 +1,47 @@
+"""Belt-driven alternator: the 12 V supply of a conventional vehicle (the ``stock`` preset).
+
+With ``accessories.supply = "alternator"`` the accessory load is carried by the running engine
+instead of the high-voltage pack through the DC-DC converter:
+
+    P_shaft = P_accessories / efficiency,    T_load = P_shaft / omega_engine
+
+The engine makes ``T_load`` on top of the torque it sends to the transmission (its fuel is that of
+the sum), and ``P_shaft - P_accessories`` is the alternator's loss (belt, rectifier, regulator,
+windings). With the engine off the 12 V battery would carry the loads; it is not modelled, so
+nothing is drawn then (a conventional vehicle only stops its engine with the key).
+"""
+from typing import NamedTuple
+
+from pydantic import Field
+
+from ..jit import kernel
+from ..schema import Section
+
+
+class AlternatorConfig(Section):
+    efficiency: float = Field(0.60, gt=0.2, le=1.0,
+                              description="shaft to 12 V electrical, belt included (typical 0.5-0.7)")
+
+
+class Alternator(NamedTuple):
+    enabled: bool
+    efficiency: float
+
+
+def pack(cfg: AlternatorConfig, supply: str) -> Alternator:
+    return Alternator(supply == "alternator", cfg.efficiency)
+
+
+@kernel
+def load_torque(al, p_accessories_w, w_engine):
+    """Torque [N m] the alternator takes from the engine at speed ``w_engine`` [rad/s] (0 if the
+    accessories are not on the alternator, or the engine is not turning)."""
+    if not al.enabled or w_engine <= 0.0:
+        return 0.0
+    return p_accessories_w / al.efficiency / w_engine
+
+
+@kernel
+def output_power(al, p_shaft_w):
+    """Electrical power [W] delivered for a shaft power ``p_shaft_w``."""
+    return p_shaft_w * al.efficiency

@@ -1,0 +1,114 @@
+"""The conventional `stock` preset: engine only, gasoline, 12 V loads on an alternator."""
+import functools
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from typer.testing import CliRunner
+
+import phevsim
+from phevsim.cli import app
+from phevsim.components import alternator
+from phevsim.errors import InputError
+from phevsim.performance import run_performance
+
+runner = CliRunner()
+
+
+@functools.lru_cache(maxsize=None)
+def run(cycle, load_w=None):
+    over = {} if load_w is None else {"accessories.load_w": load_w}
+    return phevsim.simulate(phevsim.load_vehicle("stock", over), cycle)
+
+
+def test_stock_is_data_only_and_listed():
+    v = phevsim.load_vehicle("stock")
+    assert v.chassis.mass_kg == 1640 and v.engine.fuel.tank_l == 59.8 and v.engine.fuel.name == "gasoline"
+    assert v.accessories.supply == "alternator" and not v.controller.motor_enabled and v.controller.mode == "cs"
+    assert "stock" in phevsim.config.preset_names()
+
+
+@pytest.mark.parametrize("cycle", ["udds", "hwfet", "us06"])
+def test_stock_drives_on_fuel_alone_and_the_books_close(cycle):
+    r = run(cycle)
+    s = r.summary
+    assert s["battery_net_kwh"] == 0.0 and s["soc_end"] == pytest.approx(r.timeseries.soc.iloc[0])
+    assert s["fuel_kg"] > 0 and r.account("cd_distance_m") == 0.0
+    assert (r.timeseries.motor_torque_nm == 0).all()
+    assert abs(s["audit_residual_pct"]) < 0.1
+    assert abs(s["distance_km"] / s["cycle_distance_km"] - 1) < 0.005
+    if cycle != "us06":
+        assert s["trace_miss_pct"] <= 0.5
+
+
+def test_alternator_carries_the_accessories_from_the_engine():
+    r = run("hwfet")
+    rows = {x["component"]: x for x in r.audit.as_dict()["components"]}
+    alt, dc = rows["alternator"], rows["dcdc"]
+    assert alt["efficiency_driving"] == pytest.approx(0.60)
+    assert dc["in_pos_kwh"] == 0.0 and dc["out_pos_kwh"] == pytest.approx(0.0, abs=1e-12)
+    # the loads are served all the time the engine runs (the engine runs all the time the key is on)
+    on_h = r.account("engine_on_s") / 3600.0
+    assert r.audit.road["accessories_kwh"] == pytest.approx(0.600 * on_h, rel=0.01)
+    # the engine's output covers the clutch and the alternator
+    assert rows["engine"]["out_pos_kwh"] == pytest.approx(rows["clutch"]["in_pos_kwh"] + alt["in_pos_kwh"])
+
+
+def test_more_accessory_load_burns_more_fuel():
+    fuel = [run("udds", w).summary["fuel_kg"] for w in (0.0, 600.0, 1200.0)]
+    assert fuel[0] < fuel[1] < fuel[2]
+    # the extra fuel is at least the extra shaft energy: the engine is no better than 45 % efficient
+    extra_shaft_j = 600.0 / 0.60 * run("udds").account("engine_on_s")
+    assert (fuel[2] - fuel[1]) * 43.0e6 > extra_shaft_j / 0.45
+
+
+@settings(max_examples=60, deadline=None)
+@given(p=st.floats(0.0, 5000.0), w=st.floats(50.0, 700.0), eff=st.floats(0.3, 1.0))
+def test_alternator_power_balance(p, w, eff):
+    al = alternator.Alternator(True, eff)
+    t = alternator.load_torque(al, p, w)
+    assert t >= 0.0
+    assert alternator.output_power(al, t * w) == pytest.approx(p, rel=1e-12, abs=1e-9)
+    assert t * w >= p - 1e-9   # the loss is never negative
+    assert alternator.load_torque(alternator.Alternator(False, eff), p, w) == 0.0
+
+
+def test_alternator_needs_the_engine():
+    with pytest.raises(InputError, match=r"accessories\.supply"):
+        phevsim.load_vehicle("stock", {"controller.mode": "cd"})
+    r = runner.invoke(app, ["run", "--vehicle", "stock", "--set", "controller.mode=cd"])
+    assert r.exit_code == 2 and "accessories.supply" in r.output and "Traceback" not in r.output
+
+
+def test_thesis_books_nothing_on_an_alternator():
+    r = phevsim.simulate("thesis", "udds")
+    assert r.account("alternator_in") == 0.0 and r.account("alternator_out") == 0.0
+
+
+def test_stock_event_is_all_charge_sustaining_on_its_own_tank():
+    from phevsim.eec import run_eec
+    m, _ = run_eec("stock")
+    assert m["cd_range_km"] == 0.0 and m["utility_factor"] == 0.0
+    assert m["tank_l"] == 59.8
+    assert m["uf_fuel_lge_per_100km"] == pytest.approx(m["cs_fuel_lge_per_100km"])
+    assert m["total_range_km"] == pytest.approx(m["tank_lge"] / (m["cs_fuel_lge_per_100km"] / 100.0))
+
+
+def test_stock_performance_engine_only():
+    figs, _ = run_performance("stock", "hybrid")
+    eng, _ = run_performance("stock", "engine")
+    thesis_eng, _ = run_performance("thesis", "engine")
+    # no motor: the hybrid variant is the engine alone; lighter than the converted car, so quicker
+    assert figs["accel_0_60_mph_s"] == pytest.approx(eng["accel_0_60_mph_s"], rel=0.01)
+    assert eng["accel_0_60_mph_s"] < thesis_eng["accel_0_60_mph_s"]
+    assert figs["braking_60_0_mph_m"] is not None
+
+
+def test_fuel_economy_keys():
+    from phevsim import units
+    s = run("hwfet").summary
+    assert s["fuel_l_per_100km"] == pytest.approx(100 * s["fuel_l"] / s["distance_km"])
+    mi, gal = s["distance_km"] / 1.609344, s["fuel_l"] / 3.785411784
+    assert s["fuel_mpg"] == pytest.approx(mi / gal)
+    assert units.l_per_100km_to_mpg(100 / (1.609344 * 30 / 3.785411784)) == pytest.approx(30.0)
+    assert phevsim.simulate("thesis", "udds").summary["fuel_mpg"] is None   # CD: no fuel
