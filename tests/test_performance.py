@@ -92,3 +92,9 @@ def test_original_faults_are_visible():
     # the brake force passed as a torque: about three times the force, a much shorter stop
     assert o["braking_peak_decel_g"] > 1.3 * t["braking_peak_decel_g"]
     assert o["braking_60_1_mph_m"] < 0.7 * t["braking_60_1_mph_m"]
+    # SPEC §7: the original never reaches (settles on) the target speed; its +-100 % integral winds up in
+    # the launch, so it overshoots the launch target and is still off it when the hold ends
+    assert t["launch_settle_s"] is not None and t["launch_settle_s"] < 15.0
+    assert abs(t["launch_end_speed_error_mph"]) < 1.0
+    assert o["launch_settle_s"] is None
+    assert o["launch_end_speed_error_mph"] > 1.5 and o["launch_overshoot_mph"] > 1.5

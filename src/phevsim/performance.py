@@ -16,6 +16,10 @@ Rules (measured on the simulated trace, interpolated between 100 Hz samples):
 * 50-70 mph: from the accelerator press at steady 50 mph (the pedal rising 5 % above its steady
   value; if the speed is below 50 mph then, from when it passes 50 mph) to the first time the speed
   reaches 70 mph.
+* launch settle: from the launch step to the time after which the speed stays within +-1 mph of the
+  launch target until the target leaves it (``launch_settle_s``, null if it is still outside at the
+  end of the hold); with ``launch_end_speed_error_mph`` and ``launch_overshoot_mph``. The original
+  driver's integral (+-100 %) winds up in the launch: it overshoots and does not settle.
 * 60-0 mph: from the first brake-pedal application at the stop (steady 60 mph) to the first time the
   speed falls below 0.1 mph; distance integrated over that interval, reported with the speed at brake
   application (``braking_60_1_mph_m``: to 1 mph, defined also for a vehicle that never comes to rest).
@@ -34,6 +38,7 @@ from .units import MPH_TO_MPS, STANDARD_GRAVITY_MPS2, m_to_ft
 LAUNCH_T = 20.0
 PRE_S = 1.0  # the driver's look-ahead (0.35 s) acts before each step: rules search from 1 s before it
 MODES = ("hybrid", "motor", "engine")
+SETTLE_BAND_MPH = 1.0   # the launch counts as settled on its target within this band
 
 
 def performance_cycle() -> Cycle:
@@ -139,6 +144,23 @@ def measure(result) -> dict:
     out["launch_target_mph"] = float(result.cycle.speed_mps[(result.cycle.time_s >= launch)][0] / MPH_TO_MPS)
     out["launch_peak_accel_mps2"] = float(acc[w].max())
     out["launch_peak_accel_g"] = out["launch_peak_accel_mps2"] / STANDARD_GRAVITY_MPS2
+    # launch hold: does the driver settle on the launch target? (SPEC §7: the original never does)
+    tgt = df.target_speed_mps.to_numpy()
+    v_l = out["launch_target_mph"] * MPH_TO_MPS
+    below = np.flatnonzero((t > launch + 1.0) & (tgt < v_l - 0.01))
+    hold_end = float(t[below[0]]) if len(below) else float(t[-1])
+    wl = (t >= launch) & (t < hold_end)
+    err = v[wl] - v_l
+    out["launch_hold_end_s"] = hold_end
+    out["launch_end_speed_error_mph"] = float(err[-1] / MPH_TO_MPS)
+    out["launch_overshoot_mph"] = float(max(err.max(), 0.0) / MPH_TO_MPS)
+    outside = np.flatnonzero(np.abs(err) > SETTLE_BAND_MPH * MPH_TO_MPS)
+    if len(outside) == 0:
+        out["launch_settle_s"] = 0.0
+    elif outside[-1] == len(err) - 1:
+        out["launch_settle_s"] = None
+    else:
+        out["launch_settle_s"] = float(t[wl][outside[-1] + 1] - launch)
     # 50-70: from the accelerator press at steady 50 mph (pedal rising 5 % above its steady value)
     a_p = df.accel_pedal.to_numpy()
     i0 = np.searchsorted(t, pass_ - PRE_S - 2.0)
@@ -187,6 +209,8 @@ def measure(result) -> dict:
         "accel_0_60_mph_s": "first wheel movement (> 0.1 mph) after the launch step -> first time >= 60 mph",
         "accel_50_70_mph_s": "accelerator press at steady 50 mph (or the 50 mph crossing after it) -> first time >= 70 mph",
         "braking_60_0_mph_m": "first brake application at the stop from steady 60 mph -> speed < 0.1 mph; distance over it",
+        "launch_settle_s": f"launch step -> from when the speed stays within +-{SETTLE_BAND_MPH:g} mph of the launch "
+                           "target to the end of its hold (null: it does not)",
     }
     return out
 
