@@ -63,19 +63,49 @@ def test_more_accessory_load_burns_more_fuel():
 
 
 @settings(max_examples=60, deadline=None)
-@given(p=st.floats(0.0, 5000.0), w=st.floats(50.0, 700.0), eff=st.floats(0.3, 1.0))
-def test_alternator_power_balance(p, w, eff):
-    al = alternator.Alternator(True, eff)
-    t = alternator.load_torque(al, p, w)
-    assert t >= 0.0
-    assert alternator.output_power(al, t * w) == pytest.approx(p, rel=1e-12, abs=1e-9)
-    assert t * w >= p - 1e-9   # the loss is never negative
-    assert alternator.load_torque(alternator.Alternator(False, eff), p, w) == 0.0
+@given(p=st.floats(0.0, 5000.0), w=st.floats(50.0, 700.0), eff=st.floats(0.3, 1.0), t_max=st.floats(0.0, 300.0))
+def test_alternator_power_balance(p, w, eff, t_max):
+    al = alternator.Alternator(True, eff, 2100.0)
+    t = alternator.load_torque(al, p, w, t_max)
+    assert 0.0 <= t <= t_max + 1e-12                         # never more than the engine's full load
+    served = alternator.output_power(al, t * w)
+    assert served <= min(p, 2100.0) * (1 + 1e-12) + 1e-9      # never more than asked, nor than rated
+    if t < t_max:
+        assert served == pytest.approx(min(p, 2100.0), rel=1e-12, abs=1e-9)
+    assert t * w >= served - 1e-9   # the loss is never negative
+    assert alternator.load_torque(alternator.Alternator(False, eff, 2100.0), p, w, t_max) == 0.0
+
+
+@pytest.mark.parametrize("load_w", [3000.0, 9000.0, 19000.0])
+def test_a_huge_accessory_load_never_makes_energy(load_w):
+    """Loads beyond the alternator's rating or the engine's torque are not served: no component shows a
+    negative loss, the engine stays within its efficiency, and the car still drives."""
+    r = run("udds", load_w)
+    rows = r.audit.as_dict()["components"]
+    assert all(x["loss_kwh"] >= -1e-9 for x in rows), rows
+    eng = next(x for x in rows if x["component"] == "engine")
+    assert eng["efficiency_driving"] < 0.40
+    assert abs(r.summary["audit_residual_pct"]) < 0.1
+    assert r.summary["distance_km"] > 0.95 * r.summary["cycle_distance_km"]
+    assert r.audit.road["accessories_kwh"] <= 2.1 * r.account("engine_on_s") / 3600.0 + 1e-9
+
+
+def test_alternator_loads_survive_a_pack_brownout():
+    """A pack at its limit browns out the DC-DC, never loads the engine carries."""
+    v = phevsim.load_vehicle("thesis", {"accessories.supply": "alternator", "controller.mode": "cs"})
+    r = phevsim.simulate(v, "us06", soc0=0.0)
+    alt = next(x for x in r.audit.as_dict()["components"] if x["component"] == "alternator")
+    assert alt["efficiency_driving"] == pytest.approx(v.alternator.efficiency, rel=1e-9)
 
 
 def test_alternator_needs_the_engine():
+    for mode in ("cd", "auto"):
+        with pytest.raises(InputError, match=r"accessories\.supply"):
+            phevsim.load_vehicle("stock", {"controller.mode": mode})
     with pytest.raises(InputError, match=r"accessories\.supply"):
-        phevsim.load_vehicle("stock", {"controller.mode": "cd"})
+        phevsim.load_vehicle("thesis", {"accessories.supply": "alternator"})     # thesis runs auto
+    with pytest.raises(InputError, match=r"controller\.motor_enabled"):
+        phevsim.load_vehicle("thesis", {"controller.motor_enabled": False})    # no motor, engine off in CD
     r = runner.invoke(app, ["run", "--vehicle", "stock", "--set", "controller.mode=cd"])
     assert r.exit_code == 2 and "accessories.supply" in r.output and "Traceback" not in r.output
 
@@ -112,3 +142,25 @@ def test_fuel_economy_keys():
     assert s["fuel_mpg"] == pytest.approx(mi / gal)
     assert units.l_per_100km_to_mpg(100 / (1.609344 * 30 / 3.785411784)) == pytest.approx(30.0)
     assert phevsim.simulate("thesis", "udds").summary["fuel_mpg"] is None   # CD: no fuel
+
+
+def test_motor_only_figures_of_a_car_without_a_motor():
+    with pytest.raises(InputError, match="no motor"):
+        run_performance("stock", "motor")
+    r = runner.invoke(app, ["performance", "--vehicle", "stock", "--mode", "motor"])
+    assert r.exit_code == 2 and "no motor" in r.output
+    r = runner.invoke(app, ["calibrate", "eec", "--vehicle", "stock"])
+    assert r.exit_code == 2 and "no motor" in r.output
+
+
+def test_stock_scoreboard_and_four_cycle():
+    from phevsim.eec import four_cycle
+    from phevsim.scoreboard import simulate_figures
+    run_ = simulate_figures("stock", groups=("performance", "steady"))
+    assert run_.values["accel_0_60_motor_s"] is None and run_.values["accel_0_60_hybrid_s"] > 0
+    assert run_.values["motor_speed_at_60_mph_rpm"] is None
+    fc = four_cycle("stock")
+    assert fc["cd_electric_wh_per_km"] is None and all(c["cd_electric_wh_per_km"] is None for c in fc["cycles"])
+    assert fc["cs_fuel_lge_per_100km"] > 0
+    r = runner.invoke(app, ["four-cycle", "--vehicle", "stock"])
+    assert r.exit_code == 0, r.output

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from scipy.optimize import brentq
 
+from .errors import InputError
 from .performance import run_performance
 from .simulate import load_vehicle
 from .units import radps_to_rpm
@@ -140,6 +141,9 @@ def calibrate_eec(vehicle="thesis", iterations=2):
     measured CD energy per mile and the cell capacity from the measured CD battery energy
     (fixed-point iteration); then the event figures and their residuals."""
     from .eec import run_eec
+    if not load_vehicle(vehicle).controller.motor_enabled:
+        raise InputError(f"calibrate eec: vehicle {vehicle!r} has no motor (controller.motor_enabled false): "
+                         "the CD energy it calibrates is electric")
     drv = calibrate_eec_driver_bias(vehicle)
     ov = {"driver.speed_bias_pct": drv["driver.speed_bias_pct"]}
     for _ in range(iterations):

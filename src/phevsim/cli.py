@@ -402,12 +402,14 @@ def four_cycle_cmd(vehicle: str = VehicleOpt, set_: Optional[List[str]] = SetOpt
     t = Table(title=f"4-cycle: {r['vehicle']}")
     for c in ("cycle", "weight", "CD Wh/km", "CD miss %", "CS Lge/100 km", "CS Wh/km", "CS miss %"):
         t.add_column(c)
+    def f(x, nd):
+        return "-" if x is None else f"{x:.{nd}f}"
     for row in r["cycles"]:
-        t.add_row(row["cycle"], f"{row['weight']:.2f}", f"{row['cd_electric_wh_per_km']:.1f}",
-                  f"{row['cd_trace_miss_pct']:.2f}", f"{row['cs_fuel_lge_per_100km']:.2f}",
-                  f"{row['cs_electric_wh_per_km']:.1f}", f"{row['cs_trace_miss_pct']:.2f}")
-    t.add_row("weighted", "1.00", f"{r['cd_electric_wh_per_km']:.1f}", "", f"{r['cs_fuel_lge_per_100km']:.2f}",
-              f"{r['cs_electric_wh_per_km']:.1f}", "")
+        t.add_row(row["cycle"], f"{row['weight']:.2f}", f(row["cd_electric_wh_per_km"], 1),
+                  f(row["cd_trace_miss_pct"], 2), f(row["cs_fuel_lge_per_100km"], 2),
+                  f(row["cs_electric_wh_per_km"], 1), f(row["cs_trace_miss_pct"], 2))
+    t.add_row("weighted", "1.00", f(r["cd_electric_wh_per_km"], 1), "", f(r["cs_fuel_lge_per_100km"], 2),
+              f(r["cs_electric_wh_per_km"], 1), "")
     out.print(t)
 
 

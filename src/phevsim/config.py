@@ -242,9 +242,13 @@ def resolve(data: dict, overrides: dict | None = None, label: str = "vehicle") -
 
 def _check_consistency(cfg: VehicleConfig, label: str) -> None:
     """Rules across sections, each a one-line error naming the field."""
-    if cfg.accessories.supply == "alternator" and cfg.controller.mode == "cd":
-        raise InputError(f"{label}: accessories.supply: 'alternator' needs the engine running, but "
-                         "controller.mode is 'cd' (electric only, engine off); use 'cs' or supply 'dcdc'")
+    if cfg.accessories.supply == "alternator" and cfg.controller.mode != "cs":
+        raise InputError(f"{label}: accessories.supply: 'alternator' needs the engine running whenever the key is "
+                         f"on, but controller.mode is {cfg.controller.mode!r} (its CD phase is electric only, "
+                         "engine off); use controller.mode 'cs' or supply 'dcdc'")
+    if not cfg.controller.motor_enabled and cfg.controller.mode != "cs":
+        raise InputError(f"{label}: controller.motor_enabled: false (no motor) needs controller.mode 'cs', but it is "
+                         f"{cfg.controller.mode!r}: in CD (electric only, engine off) the vehicle cannot move")
 
 
 def load_vehicle_config(name_or_path: str = "thesis", overrides=None) -> VehicleConfig:

@@ -168,26 +168,30 @@ FOUR_CYCLE = (("505", 0.29), ("hwfet", 0.12), ("us06_city", 0.14), ("us06_highwa
 
 def four_cycle(vehicle="thesis", overrides=None, dt_s: float = 0.01) -> dict:
     """EcoCAR 4-cycle: 505, HWFET, US06 city, US06 highway weighted 0.29/0.12/0.14/0.45, for CD
-    (electric, from 90 % SOC) and CS (from the CS target SOC, controller forced to CS)."""
+    (electric, from 90 % SOC) and CS (from the CS target SOC, controller forced to CS). A vehicle
+    held in CS (``controller.mode: cs``, e.g. the stock car) has no CD figures (null)."""
     veh = load_vehicle(vehicle, overrides)
     cs_veh = load_vehicle(veh, {"controller.mode": "cs"})
+    has_cd = veh.controller.mode != "cs"
     rows = []
     cd_wh = cs_lge = cs_wh = 0.0
     for name, w in FOUR_CYCLE:
         c = load_cycle(name)
-        rcd = simulate(veh, c, dt_s=dt_s, soc0=0.9)
+        rcd = simulate(veh, c, dt_s=dt_s, soc0=0.9) if has_cd else None
         rcs = simulate(cs_veh, c, dt_s=dt_s, soc0=veh.controller.cs_target_soc)
-        d_cd, d_cs = rcd.summary["distance_km"], rcs.summary["distance_km"]
+        d_cs = rcs.summary["distance_km"]
         row = {"cycle": name, "weight": w,
-               "cd_electric_wh_per_km": rcd.summary["battery_net_kwh"] * 1000.0 / d_cd,
-               "cd_trace_miss_pct": rcd.summary["trace_miss_pct"],
+               "cd_electric_wh_per_km": (rcd.summary["battery_net_kwh"] * 1000.0 / rcd.summary["distance_km"]
+                                         if has_cd else None),
+               "cd_trace_miss_pct": rcd.summary["trace_miss_pct"] if has_cd else None,
                "cs_fuel_lge_per_100km": 100.0 * rcs.summary["fuel_lge"] / d_cs,
                "cs_electric_wh_per_km": rcs.summary["battery_net_kwh"] * 1000.0 / d_cs,
                "cs_trace_miss_pct": rcs.summary["trace_miss_pct"]}
         rows.append(row)
-        cd_wh += w * row["cd_electric_wh_per_km"]
+        if has_cd:
+            cd_wh += w * row["cd_electric_wh_per_km"]
         cs_lge += w * row["cs_fuel_lge_per_100km"]
         cs_wh += w * row["cs_electric_wh_per_km"]
-    return {"vehicle": veh.name, "cycles": rows, "cd_electric_wh_per_km": cd_wh,
-            "cd_ac_electric_wh_per_km": cd_wh / veh.charger.efficiency,
+    return {"vehicle": veh.name, "cycles": rows, "cd_electric_wh_per_km": cd_wh if has_cd else None,
+            "cd_ac_electric_wh_per_km": cd_wh / veh.charger.efficiency if has_cd else None,
             "cs_fuel_lge_per_100km": cs_lge, "cs_electric_wh_per_km": cs_wh}

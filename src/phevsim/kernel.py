@@ -174,11 +174,13 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
                                                     mode, accel, brake, v, soc, key, shifter, gear, w_e, w_m,
                                                     motor_ok, derate)
         # the alternator's load (a conventional vehicle's 12 V supply) on the running engine
-        t_alt = alternator.load_torque(al, dcdc.accessory_power(dc, key_on), w_e) if engine_on else 0.0
+        t_alt = 0.0
+        if engine_on:
+            t_alt = alternator.load_torque(al, dcdc.accessory_power(dc, key_on), w_e, engine.max_torque(en, w_e))
         t_e = 0.0
         if engine_on and gear > 0:
             t_lo = engine.min_torque(en, w_e) if locked else 0.0
-            t_e = min(max(t_e_req, t_lo), engine.max_torque(en, w_e) - t_alt)
+            t_e = min(max(t_e_req, t_lo), max(engine.max_torque(en, w_e) - t_alt, t_lo))
             t_e *= transmission.shift_torque_factor(tr, t_in_gear, shifting)
         t_m = 0.0
         if motor_ok:
@@ -249,7 +251,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
             p_acc = alternator.output_power(al, p_alt_in)
         p_dcdc = dcdc.input_power(dc, p_acc)
         p_avail, _ = battery.power_limits(ba, soc)
-        if p_dc + p_dcdc > p_avail:
+        if dc.from_pack and p_dc + p_dcdc > p_avail:
             p_dcdc, p_acc = dcdc.brownout(dc, p_dcdc, p_avail, p_dc)
         i_b, clipped = battery.current(ba, soc, p_dc + p_dcdc)
         v_b = battery.terminal_voltage(ba, soc, i_b)

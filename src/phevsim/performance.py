@@ -149,7 +149,7 @@ def measure(result) -> dict:
     v_l = out["launch_target_mph"] * MPH_TO_MPS
     below = np.flatnonzero((t > launch + 1.0) & (tgt < v_l - 0.01))
     hold_end = float(t[below[0]]) if len(below) else float(t[-1])
-    wl = (t >= launch) & (t < hold_end)
+    wl = (t >= launch) & (t < hold_end - PRE_S)   # before the driver's look-ahead sees the target leave
     err = v[wl] - v_l
     out["launch_hold_end_s"] = hold_end
     out["launch_end_speed_error_mph"] = float(err[-1] / MPH_TO_MPS)
@@ -219,6 +219,8 @@ def run_performance(vehicle="thesis", mode: str = "hybrid", overrides=None, dt_s
     """Simulate the performance cycle in one variant; returns (figures, result)."""
     ov = dict(mode_overrides(mode))
     veh = load_vehicle(vehicle, overrides)
+    if mode == "motor" and not veh.controller.motor_enabled:
+        raise InputError(f"--mode motor: vehicle {veh.name!r} has no motor (controller.motor_enabled false)")
     veh = load_vehicle(veh, ov) if ov else veh
     res = simulate(veh, performance_cycle(), dt_s=dt_s, output_dt_s=dt_s, soc0=soc0)
     figs = measure(res)

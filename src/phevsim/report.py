@@ -285,6 +285,8 @@ def build_report(vehicle="thesis", overrides=None, out_dir=".", force: bool = Fa
     parts.append("<h2>Performance events</h2>")
     parts.append(_perf_html(run.performance))
     for mode in ("hybrid", "motor"):
+        if mode not in run.results:
+            continue                                   # a vehicle without a motor has no motor-only run
         parts.append(f"<h3>trace following: performance, {mode}</h3>")
         parts.append(img(_from_plotting(plot_performance, run.results[mode], run.performance[mode]),
                          f"performance cycle, {mode}: speed against target, pedals, torques, speeds, gear"))

@@ -138,6 +138,9 @@ def simulate_figures(vehicle="thesis", overrides=None, groups=GROUPS, dt_s: floa
     if "performance" in groups:
         from .performance import run_performance
         for mode in ("hybrid", "motor"):
+            if mode == "motor" and not veh.controller.motor_enabled:
+                values["accel_0_60_motor_s"] = None        # no motor (the stock car): not applicable
+                continue
             t0 = time.perf_counter()
             figs, res = run_performance(vehicle, mode, ov, dt_s=dt_s)
             run.elapsed_s[mode] = time.perf_counter() - t0
@@ -151,7 +154,8 @@ def simulate_figures(vehicle="thesis", overrides=None, groups=GROUPS, dt_s: floa
         run.elapsed_s["steady"] = time.perf_counter() - t0
         tail = res.timeseries.iloc[-50:]
         # per mph of the speed actually held, times 60: the driver's small speed error does not enter
-        values["motor_speed_at_60_mph_rpm"] = _num(60.0 * tail.motor_speed_rpm.mean() / tail.speed_mph.mean())
+        values["motor_speed_at_60_mph_rpm"] = (_num(60.0 * tail.motor_speed_rpm.mean() / tail.speed_mph.mean())
+                                               if veh.controller.motor_enabled else None)   # no motor: n/a
         if keep_results:
             run.results["steady"] = res
     if "eec" in groups:

@@ -7,7 +7,8 @@ instead of the high-voltage pack through the DC-DC converter:
 
 The engine makes ``T_load`` on top of the torque it sends to the transmission (its fuel is that of
 the sum), and ``P_shaft - P_accessories`` is the alternator's loss (belt, rectifier, regulator,
-windings). With the engine off the 12 V battery would carry the loads; it is not modelled, so
+windings). It serves at most ``rated_output_w``, and never takes more than the engine's full-load
+torque; what it cannot serve is not delivered (and not booked). With the engine off the 12 V battery would carry the loads; it is not modelled, so
 nothing is drawn then (a conventional vehicle only stops its engine with the key).
 """
 from typing import NamedTuple
@@ -21,24 +22,29 @@ from ..schema import Section
 class AlternatorConfig(Section):
     efficiency: float = Field(0.60, gt=0.2, le=1.0,
                               description="shaft to 12 V electrical, belt included (typical 0.5-0.7)")
+    rated_output_w: float = Field(2100.0, gt=0, lt=20000,
+                                  description="most it delivers (a 150 A, 14 V alternator); a larger load is not served")
 
 
 class Alternator(NamedTuple):
     enabled: bool
     efficiency: float
+    rated_output_w: float
 
 
 def pack(cfg: AlternatorConfig, supply: str) -> Alternator:
-    return Alternator(supply == "alternator", cfg.efficiency)
+    return Alternator(supply == "alternator", cfg.efficiency, cfg.rated_output_w)
 
 
 @kernel
-def load_torque(al, p_accessories_w, w_engine):
-    """Torque [N m] the alternator takes from the engine at speed ``w_engine`` [rad/s] (0 if the
-    accessories are not on the alternator, or the engine is not turning)."""
+def load_torque(al, p_accessories_w, w_engine, t_engine_max):
+    """Torque [N m] the alternator takes from the engine at speed ``w_engine`` [rad/s]: the load up
+    to the rated output, and never more than the engine's full-load torque ``t_engine_max`` (0 if
+    the accessories are not on the alternator, or the engine is not turning)."""
     if not al.enabled or w_engine <= 0.0:
         return 0.0
-    return p_accessories_w / al.efficiency / w_engine
+    p = min(p_accessories_w, al.rated_output_w)
+    return min(p / al.efficiency / w_engine, max(t_engine_max, 0.0))
 
 
 @kernel

@@ -19,8 +19,10 @@ The seven fixes of the thesis are parameters (see :mod:`phevsim.advancements`):
 Not a thesis fix but a property of *who* drives: ``speed_bias_pct``, the driver aims at
 (1 + bias/100) x the schedule (now and ahead). A dyno driver follows the schedule (0, the default
 on every cycle); the human who drove the on-road E&EC drove 1 % less distance than its schedule,
-so the E&EC applies its tuned on-road value (:data:`phevsim.eec.EEC_DRIVER_SPEED_BIAS_PCT`) when
-the vehicle leaves it unset. Trace-following metrics are always against the schedule itself.
+so the E&EC event (``phevsim.eec.eec_vehicle``: ``phevsim eec``, ``validate``, ``report``,
+``advancements``, the calibrations) applies its tuned on-road value
+(:data:`phevsim.eec.EEC_DRIVER_SPEED_BIAS_PCT`) when the vehicle leaves it unset; ``phevsim run
+--cycle eec`` drives the bare schedule (no trailer, no bias). Trace-following metrics are always against the schedule itself.
 """
 from typing import NamedTuple
 
