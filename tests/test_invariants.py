@@ -39,8 +39,9 @@ CS = (("controller.mode", "cs"),)
 CASES = [  # (vehicle, cycle, overrides): CD from 90 % SOC, and charge sustaining (engine + motor)
     ("thesis", "505", ()), ("original", "505", ()), ("thesis", "hill", ()), ("original", "hill", ()),
     ("thesis", "505", CS), ("original", "505", CS), ("thesis", "hill", CS), ("original", "hill", CS),
+    ("stock", "505", ()), ("stock", "hill", ()),    # conventional: engine only, loads on the alternator
 ]
-IDS = [f"{v}-{c}-{'cs' if o else 'cd'}" for v, c, o in CASES]
+IDS = [f"{v}-{c}-{'cs' if (o or v == 'stock') else 'cd'}" for v, c, o in CASES]
 
 
 def run_case(case, hill_path, **kw):
@@ -246,14 +247,24 @@ def test_results_converge_as_the_step_shrinks(vehicle, cycle, ov, key, scale):
     assert d2 <= d1 + 1e-4, f"the difference grows as dt shrinks: {d1:.2e} -> {d2:.2e}"
 
 
+def test_stock_converges_within_its_shift_events():
+    """The conventional car shifts more often near its schedule's lines (docs/model.md, stock preset), so a
+    step change moves a shift instant now and then: fuel and distance agree to 0.5 % between 100 and
+    200 Hz (measured: 0.14 % and 0.003 % on the 505), not to the 0.1 % of the electric runs."""
+    a, b = _sim("stock", "505", dt_s=0.01).summary, _sim("stock", "505", dt_s=0.005).summary
+    for k in ("fuel_kg", "distance_km"):
+        assert a[k] == pytest.approx(b[k], rel=5e-3), k
+
+
 # ------------------------------------------------------------------------------------ interpreted
 NOJIT_SCRIPT = textwrap.dedent("""
     import json, sys
     import phevsim
     cyc = phevsim.load_cycle("udds").slice(0, 60, "udds60")
     out = {}
-    for mode in ("auto", "cs"):
-        veh = phevsim.load_vehicle("thesis", {"controller.mode": mode})
+    for mode in ("auto", "cs", "stock"):
+        veh = (phevsim.load_vehicle("stock") if mode == "stock"
+               else phevsim.load_vehicle("thesis", {"controller.mode": mode}))
         r = phevsim.simulate(veh, cyc)
         ts = r.timeseries
         out[mode] = dict(r.summary, _speed_sum=float(ts.speed_mps.sum()), _soc_last=float(ts.soc.iloc[-1]),
@@ -269,10 +280,12 @@ def test_interpreted_kernel_gives_the_compiled_result():
     assert p.returncode == 0, p.stderr[-2000:]
     interp = json.loads(p.stdout)
     cyc = phevsim.load_cycle("udds").slice(0, 60, "udds60")
-    for mode in ("auto", "cs"):
+    for mode in ("auto", "cs", "stock"):   # stock: the alternator path
         got = interp[mode]
         assert got.pop("_jit") == "function", "the subprocess did not run the plain Python kernel"
-        r = phevsim.simulate(phevsim.load_vehicle("thesis", {"controller.mode": mode}), cyc)
+        veh = (phevsim.load_vehicle("stock") if mode == "stock"
+               else phevsim.load_vehicle("thesis", {"controller.mode": mode}))
+        r = phevsim.simulate(veh, cyc)
         ts = r.timeseries
         ref = dict(r.summary, _speed_sum=float(ts.speed_mps.sum()), _soc_last=float(ts.soc.iloc[-1]),
                    _gear_sum=float(ts.gear.sum()))
