@@ -83,6 +83,7 @@ def files(tmp_path_factory):
         "unknown.yaml": "chassis:\n  masss_kg: 2000\n",
         "unknown_based.yaml": "base: thesis\nchassis:\n  masss_kg: 2000\n",
         "heavy.yaml": "base: thesis\nname: heavy\nchassis:\n  mass_kg: 2600\n",
+        "bad_base.yaml": "base: no_such_base\n",
     }
     for name, text in texts.items():
         (d / name).write_text(text)
@@ -142,13 +143,19 @@ def test_run_speed_unit_option(files):
     assert json.loads(a.stdout)["cycle_distance_km"] == pytest.approx(json.loads(b.stdout)["cycle_distance_km"])
 
 
+def test_fault_over_an_interval(files):
+    r = invoke("run", "--cycle", "udds", "--fault", "inverter@300..400", "--json")
+    assert r.exit_code == 0, r.output
+    assert json.loads(r.stdout)["motor_fault_s"] == pytest.approx(100.0, abs=0.02)
+
+
 def _bad_cases(d):
     """(arguments, what the message must name); the first seven are shared/checks/acceptance.py's."""
     return [
         (["run", "--vehicle", "no_such_preset", "--cycle", "udds"], "no_such_preset"),
-        (["run", "--cycle", d / "nonmono.csv"], "row 4"),
-        (["run", "--cycle", d / "nan.csv"], "row 3"),
-        (["run", "--cycle", d / "neg.csv"], "row 3"),
+        (["run", "--cycle", d / "nonmono.csv"], "line 4"),
+        (["run", "--cycle", d / "nan.csv"], "line 3"),
+        (["run", "--cycle", d / "neg.csv"], "line 3"),
         (["run", "--cycle", d / "empty.csv"], "empty.csv"),
         (["run", "--vehicle", d / "unknown.yaml", "--cycle", "udds"], "masss_kg"),
         (["run", "--cycle", "udds", "--set", "no.such.field=1"], "no.such.field"),
@@ -158,12 +165,16 @@ def _bad_cases(d):
         (["run", "--cycle", d / "short.csv", "--soc0", "1.5"], "soc0"),
         (["run", "--cycle", d / "short.csv", "--fault", "motor@what"], "--fault"),
         (["run", "--cycle", d / "short.csv", "--set", "inverter.efficiency=7"], "efficiency"),
-        (["audit", "--cycle", d / "neg.csv"], "row 3"),
+        (["audit", "--cycle", d / "neg.csv"], "line 3"),
         (["vehicle", "show", "no_such_preset"], "no_such_preset"),
+        (["run", "--cycle", d / "short.csv", "--fault", "inverter@1.2.3"], "--fault"),
+        (["run", "--cycle", d / "short.csv", "--fault", "inverter@99999"], "ends at"),
+        (["run", "--cycle", d / "short.csv", "--set", "chassis.mass_kg=-5"], "--set: chassis.mass_kg"),
+        (["run", "--vehicle", d / "bad_base.yaml", "--cycle", d / "short.csv"], "bad_base.yaml: base"),
     ]
 
 
-N_BAD = 15
+N_BAD = 19
 N_SUBPROCESS = 7  # the entry point itself for the acceptance cases (real exit code, real stderr)
 
 

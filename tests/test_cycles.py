@@ -209,12 +209,12 @@ def test_user_csv_header_case_spaces_and_column_order(tmp_path):
     ("time_s,speed_mps\n0,0\n1,300\n", 3),             # beyond any road vehicle (wrong unit)
     ("time_s,speed_mps,key\n0,0,0\n1,1,7\n", 3),       # key out of range
 ])
-def test_user_csv_errors_name_the_row(tmp_path, text, row):
+def test_user_csv_errors_name_the_line(tmp_path, text, row):
     p = write(tmp_path, text)
     with pytest.raises(InputError) as e:
         phevsim.load_cycle(p)
     msg = str(e.value)
-    assert f"row {row}" in msg
+    assert f"line {row}" in msg
     assert str(p) in msg
     assert "\n" not in msg
 
@@ -222,7 +222,7 @@ def test_user_csv_errors_name_the_row(tmp_path, text, row):
 def test_user_csv_row_number_is_the_file_line(tmp_path):
     """A blank line before the bad row: the row named must still be the line the user opens."""
     p = write(tmp_path, "time_s,speed_mps\n0,0\n\n1,-3\n2,1\n")
-    with pytest.raises(InputError, match="row 4"):
+    with pytest.raises(InputError, match="line 4"):
         phevsim.load_cycle(p)
 
 

@@ -64,6 +64,19 @@ def test_traction_limit_never_faster_and_completes(mode):
     assert lim["accel_50_70_mph_s"] >= free["accel_50_70_mph_s"] - 1e-6
     assert lim["braking_end_s"] is not None
     assert r.timeseries.time_s.iloc[-1] == pytest.approx(r.cycle.duration_s, abs=0.02)
+    # on a dry road (mu 0.9) ABS, EBD and blending keep the stop close to the unlimited one, never shorter
+    assert free["braking_60_0_mph_m"] - 1e-6 <= lim["braking_60_0_mph_m"] <= 1.03 * free["braking_60_0_mph_m"]
+
+
+def test_regeneration_cut_to_the_rear_grip_is_taken_over_by_friction():
+    """Blending: with the rear at its grip in a stop, the braking that regeneration lost goes to the friction
+    brakes (the front takes what the rear cannot), so the deceleration stays near the tyres' limit."""
+    from phevsim.components import traction
+    assert traction.brake_limits(10000.0, 8000.0, 14000.0, 5000.0) == (13000.0, 5000.0)
+    assert traction.brake_limits(10000.0, 8000.0, 11000.0, 5000.0) == (11000.0, 5000.0)
+    assert traction.brake_limits(6000.0, 4000.0, 14000.0, 5000.0) == (6000.0, 4000.0)
+    f, _ = run_performance("thesis", "hybrid", {"traction.enabled": True, "traction.friction_coefficient": 0.6})
+    assert f["braking_peak_decel_g"] > 0.55
 
 
 def test_traction_limit_bites_on_a_slippery_road():

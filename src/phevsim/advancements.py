@@ -66,7 +66,7 @@ ADVANCEMENTS: dict[str, Advancement] = {
     "motor_torque_curve": Advancement(
         "Motor peak torque curve: corrected base speed (tuned to the measured 11.3 s motor-only 0-60 mph, "
         "see docs/calibration.md)",
-        {"motor.peak_torque_nm": (335.0, 343.9), "motor.base_speed_rpm": (3278.0, 3193.0),
+        {"motor.peak_torque_nm": (335.0, 343.4), "motor.base_speed_rpm": (3278.0, 3198.0),
          "motor.torque_falloff_exponent": (1.0, 1.0)}),
     "motor_efficiency_scale": Advancement(
         "Motor efficiency map scaled down (reference: 0.92 of its map; phevsim: 0.8254 of its own map, tuned to "

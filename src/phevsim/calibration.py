@@ -176,7 +176,8 @@ REFERENCE_ORIGINAL_MISS_PCT = (7.6, 9.5)   # the reference's original model, E&E
 
 
 def original_period_miss(pedal_exponent: float, period: int = 1) -> float:
-    """Trace miss [%] of the original preset in one E&EC city/highway period (with the trailer)."""
+    """Trace miss [%] of the original preset in one E&EC city/highway period driven alone (with the
+    trailer, held in CD from 95 % SOC; every period is the same trace, so only period 1 is tuned)."""
     from .cycles import load_cycle
     from .simulate import simulate
     c = load_cycle("eec")
@@ -192,6 +193,10 @@ def calibrate_pedal_map(lo=1.0, hi=2.0):
     model. (The thesis driver is insensitive to k.)"""
     f = lambda k: original_period_miss(k) - REFERENCE_ORIGINAL_MISS_PCT[0]  # noqa: E731
     k = brentq(f, lo, hi, xtol=0.01)
+    from .eec import run_eec
+    # the whole event (every period from where the last left it; period 7 in CS), schedule followed
+    m, _ = run_eec("original", {"controller.pedal_exponent": k, "driver.speed_bias_pct": 0.0})
+    per = m["trace_miss_pct_per_period"]
     return {"controller.pedal_exponent": k, "original_period_1_miss_pct": f(k) + REFERENCE_ORIGINAL_MISS_PCT[0],
-            "original_period_7_miss_pct": original_period_miss(k, 7),
+            "original_event_period_1_miss_pct": per[0], "original_event_period_7_miss_pct": per[6],
             "reference_original_miss_pct": REFERENCE_ORIGINAL_MISS_PCT}

@@ -79,7 +79,7 @@ def check_new_file(path: Optional[Path], force: bool, what: str):
         raise InputError(f"--plot {path}: write .png, .pdf or .svg")
 
 
-VehicleOpt = typer.Option("thesis", "--vehicle", "-v", help="preset name (thesis, original) or YAML file")
+VehicleOpt = typer.Option("thesis", "--vehicle", "-v", help="preset name (thesis, original, stock) or YAML file")
 SetOpt = typer.Option(None, "--set", "-s", help="override a parameter: section.field=value (repeatable)")
 JsonOpt = typer.Option(False, "--json", help="print the result as one JSON object")
 FaultOpt = typer.Option(None, "--fault", help="inverter@T (until the next key cycle), inverter@T1..T2, inverter@T!")
@@ -357,7 +357,8 @@ def eec(vehicle: str = VehicleOpt, set_: Optional[List[str]] = SetOpt,
     veh = eec_vehicle(vehicle, set_, trailer=not no_trailer)
     cyc = cycmod.load_cycle("eec")
     with Progress(TextColumn("E&EC {task.description}"), BarColumn(), TextColumn("{task.percentage:>3.0f} %"),
-                  TimeRemainingColumn(), console=err, transient=True) as prog:
+                  TimeRemainingColumn(), console=err, transient=True,
+                  disable=not err.is_terminal) as prog:
         task = prog.add_task(veh.name, total=1.0)
         res = simulate(veh, cyc, dt_s=dt, soc0=1.0, fault=flt,
                        progress=lambda done, total: prog.update(task, completed=done / total))

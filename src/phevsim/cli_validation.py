@@ -34,7 +34,8 @@ OffsetOpt = typer.Option(None, "--offset", help="hand-set global offset t_measur
 def _eec_progress():
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
     return Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.percentage:>3.0f} %"),
-                    TimeRemainingColumn(), console=err, transient=True)
+                    TimeRemainingColumn(), console=err, transient=True,
+                  disable=not err.is_terminal)
 
 
 def _parse_segment_offsets(items) -> dict | None:
@@ -226,7 +227,8 @@ def advancements_cmd(out_file: Optional[Path] = typer.Option(None, "--out", help
     else:
         from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
         with Progress(TextColumn("advancement study"), BarColumn(), MofNCompleteColumn(), TextColumn("{task.fields[last]}"),
-                      TimeElapsedColumn(), console=err, transient=True) as prog:
+                      TimeElapsedColumn(), console=err, transient=True,
+                  disable=not err.is_terminal) as prog:
             task = prog.add_task("study", total=None, last="")
             study = run_study(only, metrics, workers, tol,
                               progress=lambda d, n, tid: prog.update(task, completed=d, total=n, last=tid or ""))

@@ -127,7 +127,12 @@ def _load_chain(name_or_path: str, seen=()) -> tuple[dict, str]:
             base = str(Path(name_or_path).parent / base)
         if _identity(base) in seen + (_identity(name_or_path),):
             raise InputError(f"{label}: base {base!r} loops back on itself")
-        base_data, _ = _load_chain(base, seen + (_identity(name_or_path),))
+        try:
+            base_data, _ = _load_chain(base, seen + (_identity(name_or_path),))
+        except InputError as e:
+            if str(e).startswith(f"{label}:"):
+                raise
+            raise InputError(f"{label}: base: {e}") from None
         data = _deep_merge(base_data, data)
     return data, label
 
@@ -235,7 +240,8 @@ def resolve(data: dict, overrides: dict | None = None, label: str = "vehicle") -
     try:
         cfg = VehicleConfig.model_validate(data)
     except ValidationError as e:
-        raise InputError(_format_validation(e, label)) from None
+        loc = ".".join(str(x) for x in e.errors()[0]["loc"])
+        raise InputError(_format_validation(e, "--set" if loc in overrides else label)) from None
     _check_consistency(cfg, label)
     return cfg
 

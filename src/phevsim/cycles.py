@@ -126,35 +126,35 @@ def _read_table(text: str, label: str, speed_unit: str | None = None) -> Cycle:
         for c in data:
             i = cols[c]
             if i >= len(r) or not r[i].strip():
-                raise InputError(f"{label}: row {lineno}: {c} is missing")
+                raise InputError(f"{label}: line {lineno}: {c} is missing")
             try:
                 x = float(r[i])
             except ValueError:
-                raise InputError(f"{label}: row {lineno}: {c} {r[i].strip()!r} is not a number") from None
+                raise InputError(f"{label}: line {lineno}: {c} {r[i].strip()!r} is not a number") from None
             if not math.isfinite(x):
-                raise InputError(f"{label}: row {lineno}: {c} is {r[i].strip()}, not a finite number")
+                raise InputError(f"{label}: line {lineno}: {c} is {r[i].strip()}, not a finite number")
             data[c].append(x)
     t = np.asarray(data[tcol])
     v = np.asarray(data[scol]) * scale
     bad = np.nonzero(np.diff(t) <= 0)[0]
     if len(bad):
         k = bad[0]
-        raise InputError(f"{label}: row {lines[k + 2]}: {tcol} {t[k + 1]:g} does not increase (previous {t[k]:g})")
+        raise InputError(f"{label}: line {lines[k + 2]}: {tcol} {t[k + 1]:g} does not increase (previous {t[k]:g})")
     neg = np.nonzero(v < 0)[0]
     if len(neg):
-        raise InputError(f"{label}: row {lines[neg[0] + 1]}: {scol} {data[scol][neg[0]]:g} is negative")
+        raise InputError(f"{label}: line {lines[neg[0] + 1]}: {scol} {data[scol][neg[0]]:g} is negative")
     if v.max() > 100.0:
         k = int(np.argmax(v))
-        raise InputError(f"{label}: row {lines[k + 1]}: speed {v[k]:.1f} m/s is beyond any road vehicle (wrong unit?)")
+        raise InputError(f"{label}: line {lines[k + 1]}: speed {v[k]:.1f} m/s is beyond any road vehicle (wrong unit?)")
     grade = np.asarray(data[gcol]) * gscale if gcol else None
     if grade is not None and np.any(np.abs(grade) > 0.5):
         k = int(np.argmax(np.abs(grade) > 0.5))
-        raise InputError(f"{label}: row {lines[k + 1]}: grade {grade[k]:g} is steeper than 50 % (use grade_pct for %)")
+        raise InputError(f"{label}: line {lines[k + 1]}: grade {grade[k]:g} is steeper than 50 % (use grade_pct for %)")
     kw = {}
     if "key" in data:
         kk = np.asarray(data["key"], int)
         if np.any((kk < 0) | (kk > 3)):
-            raise InputError(f"{label}: row {lines[int(np.argmax((kk < 0) | (kk > 3))) + 1]}: key must be 0-3")
+            raise InputError(f"{label}: line {lines[int(np.argmax((kk < 0) | (kk > 3))) + 1]}: key must be 0-3")
         kw["key"] = kk
     if "shifter" in data:
         kw["shifter"] = np.asarray(data["shifter"], int)

@@ -60,7 +60,8 @@ class Fault:
         ``inverter@7922!`` (for the rest of the run)."""
         if text is None or text == "":
             return None
-        m = re.fullmatch(r"\s*inverter@([0-9.]+)(?:\.\.([0-9.]+))?(!)?\s*", text)
+        num = r"(\d+(?:\.\d*)?|\.\d+)"
+        m = re.fullmatch(rf"\s*inverter@{num}(?:\.\.{num})?(!)?\s*", text)
         if not m:
             raise InputError(f"--fault {text!r}: expected inverter@T, inverter@T1..T2 or inverter@T!")
         start = float(m.group(1))
@@ -127,6 +128,8 @@ def simulate(vehicle="thesis", cycle="udds", dt_s: float = 0.01, output_dt_s: fl
         raise InputError(f"--soc0 {soc0}: SOC must be between 0 and 1")
     if isinstance(fault, str):
         fault = Fault.parse(fault)
+    if fault is not None and fault.start_s >= c.duration_s:
+        raise InputError(f"--fault at {fault.start_s:g} s: the cycle {c.name!r} ends at {c.duration_s:g} s")
     if channels is not None:
         known = set(ac.CHANNELS) | {"speed_mph", "target_speed_mph"}
         bad = [c for c in channels if c not in known]

@@ -9,7 +9,8 @@ acceleration):
 While an axle's drive force would exceed its limit, the controller's source torque on that axle is
 reduced to the limit (traction control); when the demand falls below the limit the full request
 returns (recovery). The limit is a positive force, so it never stalls the vehicle. Friction braking
-is limited the same way (ABS). The reference's wheel-slip model, which could stall the vehicle on
+is limited the same way (ABS), with what the rear axle cannot take moved to the front up to its
+limit (EBD); regeneration cut to the rear grip is taken over by the friction brakes (blending). The reference's wheel-slip model, which could stall the vehicle on
 hills, is not reproduced.
 """
 import math
@@ -50,6 +51,15 @@ def axle_limits(tc, mass_kg, g, grade, accel_mps2):
     fz_f = max(w * tc.front_fraction - transfer, 0.0)
     fz_r = max(w * (1.0 - tc.front_fraction) + transfer, 0.0)
     return tc.mu * fz_f, tc.mu * fz_r
+
+
+@kernel
+def brake_limits(f_front_n, f_rear_n, cap_front_n, cap_rear_n):
+    """Friction brake forces within each axle's remaining grip (ABS); what the rear cannot take goes
+    to the front up to its grip (electronic brake-force distribution)."""
+    f_r = min(f_rear_n, cap_rear_n)
+    f_f = min(f_front_n + (f_rear_n - f_r), cap_front_n)
+    return f_f, f_r
 
 
 @kernel
