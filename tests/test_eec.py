@@ -145,3 +145,19 @@ def test_shipped_eec_calibration_hits_its_targets():
                                              rel=2e-3)
     m, _ = eec()
     assert m["cd_battery_energy_kwh"] == pytest.approx(cal.MEASURED_CD_BATTERY_KWH, rel=2e-3)
+
+
+def test_dyno_point_residual_is_the_maps():
+    """The calibration report's dyno check is the motor map times the inverter at the dyno's points."""
+    import numpy as np
+    import phevsim
+    from phevsim.calibration import dyno_point_efficiencies
+    from phevsim.components.motor import efficiency_map
+    d = dyno_point_efficiencies("thesis")
+    v = phevsim.load_vehicle("thesis")
+    assert len(d["points"]) == 8 and d["min"] <= d["max"] < 1.0
+    ref = float(efficiency_map(v.motor, 2000 * np.pi / 30, 50.0)) * v.inverter.efficiency
+    assert d["points"]["2000rpm_50Nm"] == pytest.approx(ref)
+    # a more efficient map moves every point up
+    up = dyno_point_efficiencies("thesis", {"motor.efficiency_scale": 0.95})
+    assert all(up["points"][k] > d["points"][k] for k in d["points"])

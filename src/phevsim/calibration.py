@@ -103,6 +103,24 @@ def calibrate_motor_efficiency_scale(vehicle="thesis", overrides=None, lo=0.70, 
     return {"motor.efficiency_scale": sc, "cd_wh_per_mi": f(sc) + MEASURED_CD_WH_PER_MI_TRAILER}
 
 
+MEASURED_DYNO_COMBINED_EFFICIENCY = (0.80, 0.97)   # SPEC §12 motor dyno, motor + inverter
+DYNO_SPEEDS_RPM = (1000.0, 2000.0)
+DYNO_TORQUES_NM = (10.0, 30.0, 50.0, 70.0)
+
+
+def dyno_point_efficiencies(vehicle="thesis", overrides=None) -> dict:
+    """Combined motor + inverter efficiency of the vehicle's maps at the dyno's operating points
+    (1000 and 2000 rpm, 10-70 N m, motoring; the map is the same both ways), against the measured
+    80-97 % (SPEC §12)."""
+    from .components.motor import efficiency_map
+    from .units import RPM_TO_RADPS
+    veh = load_vehicle(vehicle, overrides)
+    pts = {f"{rpm:.0f}rpm_{t:.0f}Nm": float(efficiency_map(veh.motor, rpm * RPM_TO_RADPS, t)) * veh.inverter.efficiency
+           for rpm in DYNO_SPEEDS_RPM for t in DYNO_TORQUES_NM}
+    return {"points": pts, "min": min(pts.values()), "max": max(pts.values()),
+            "measured_range": MEASURED_DYNO_COMBINED_EFFICIENCY}
+
+
 def calibrate_cell_capacity(vehicle="thesis", overrides=None, lo=19.0, hi=23.0):
     """Cell capacity [Ah] that gives the measured 15.85 kWh of battery energy over the event's CD
     phase (100 % SOC down to the CS switch)."""
@@ -167,6 +185,7 @@ def calibrate_eec(vehicle="thesis", iterations=2):
         "motor_inverter_motoring_efficiency": mot["out_pos_kwh"] / inv["in_pos_kwh"],
         "motor_inverter_regen_efficiency": inv["in_neg_kwh"] / mot["out_neg_kwh"] if mot["out_neg_kwh"] < 0 else None,
         "reference_model_motoring_regen": (0.760, 0.795),
+        "dyno_points_combined_efficiency": dyno_point_efficiencies(vehicle, ov),
         "positive_tractive_wh_per_km": r.audit.as_dict()["positive_tractive_wh_per_km"],
         "reference_positive_tractive_wh_per_km": 227.6}}
 

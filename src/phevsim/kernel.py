@@ -210,8 +210,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
                 t_rd_out = gearing.stage_out(rd, t_red_out)
                 f_rear = t_rd_out / r_r
                 if f_rear_req < 0.0:
-                    # regeneration cut to the rear grip: the friction brakes take over what it lost (blending)
-                    f_fric += f_rear - f_rear_req
+                    f_fric = controller.friction_after_regen_cut(f_fric, f_rear_req, f_rear)
                     f_bf, f_br = brakes.wheel_forces(br, f_fric, r_f, r_r)
             f_bf, f_br = traction.brake_limits(f_bf, f_br, max(lim_f - max(-f_front, 0.0), 0.0),
                                                max(lim_r - max(-f_rear, 0.0), 0.0))

@@ -202,6 +202,13 @@ def engine_torque_for_force(tr, fd, r_front, gear, f_wheel):
 
 
 @kernel
+def friction_after_regen_cut(f_friction, f_regen_asked, f_regen_got):
+    """Brake blending when the rear's grip cuts regeneration (both forces negative, N): the friction
+    brakes take over the braking force regeneration lost."""
+    return f_friction + (f_regen_got - f_regen_asked)
+
+
+@kernel
 def split(ct, br, mo, inv, ba, dc, en, tr, fd, rd, rr, r_front, r_rear, s, mode, accel, brake, v, soc,
           key, shifter, gear, w_engine, w_motor, motor_ok, derate):
     """Torque requests for this step: (engine torque, motor torque, friction brake force [N])."""
