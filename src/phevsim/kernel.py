@@ -174,9 +174,10 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
                                                     mode, accel, brake, v, soc, key, shifter, gear, w_e, w_m,
                                                     motor_ok, derate)
         # the alternator's load (a conventional vehicle's 12 V supply) on the running engine
+        p_acc = dcdc.accessory_power(dc, key_on)
         t_alt = 0.0
         if engine_on:
-            t_alt = alternator.load_torque(al, dcdc.accessory_power(dc, key_on), w_e, engine.max_torque(en, w_e))
+            t_alt = alternator.load_torque(al, p_acc, w_e, engine.max_torque(en, w_e))
         t_e = 0.0
         if engine_on and gear > 0:
             t_lo = engine.min_torque(en, w_e) if locked else 0.0
@@ -250,9 +251,8 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
         p_fuel = mdot * en.lhv_j_per_kg
         p_elec = motor.electrical_power(mo, w_m_a, t_m)
         p_dc = inverter.dc_power(inv, p_elec)
-        p_acc = dcdc.accessory_power(dc, key_on)
         if al.enabled:
-            p_acc = alternator.output_power(al, p_alt_in)
+            p_acc = alternator.output_power(al, p_alt_in)   # what the alternator delivers
         p_dcdc = dcdc.input_power(dc, p_acc)
         p_avail, _ = battery.power_limits(ba, soc)
         if dc.from_pack and p_dc + p_dcdc > p_avail:

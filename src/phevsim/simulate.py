@@ -195,6 +195,8 @@ def make_summary(r: Result) -> dict:
     drive_t = a("driving_time_s")
     fuel_kg = a("fuel_kg")
     e = r.vehicle.engine.fuel
+    fuel_l = fuel_kg / e.density_kg_per_l
+    l_per_100km = 100.0 * fuel_l / m_to_km(dist) if dist > 0 else None
     fuel_j = a("fuel")
     out_j, in_j = a("battery_out_pos"), -a("battery_out_neg")
     mode_time = a("time_cd") + a("time_cs")
@@ -220,11 +222,10 @@ def make_summary(r: Result) -> dict:
         "stop_drift_mph": a("stop_drift_mps") / MPH_TO_MPS,
         "stops": int(a("n_stops")),
         "fuel_kg": fuel_kg,
-        "fuel_l": fuel_kg / e.density_kg_per_l,
+        "fuel_l": fuel_l,
         "fuel_lge": fuel_j / J_PER_LGE,
-        "fuel_l_per_100km": 100.0 * fuel_kg / e.density_kg_per_l / m_to_km(dist) if dist > 0 else None,
-        "fuel_mpg": (l_per_100km_to_mpg(100.0 * fuel_kg / e.density_kg_per_l / m_to_km(dist))
-                     if dist > 0 and fuel_kg > 0 else None),
+        "fuel_l_per_100km": l_per_100km,
+        "fuel_mpg": l_per_100km_to_mpg(l_per_100km) if l_per_100km else None,
         "fuel_energy_kwh": fuel_j / J_PER_KWH,
         "battery_energy_out_kwh": out_j / J_PER_KWH,
         "battery_energy_in_kwh": in_j / J_PER_KWH,
