@@ -171,10 +171,11 @@ def _bad_cases(d):
         (["run", "--cycle", d / "short.csv", "--fault", "inverter@99999"], "ends at"),
         (["run", "--cycle", d / "short.csv", "--set", "chassis.mass_kg=-5"], "--set: chassis.mass_kg"),
         (["run", "--vehicle", d / "bad_base.yaml", "--cycle", d / "short.csv"], "bad_base.yaml: base"),
+        (["performance", "--launch-target-mph", "45"], "--launch-target-mph"),
     ]
 
 
-N_BAD = 19
+N_BAD = 20
 N_SUBPROCESS = 7  # the entry point itself for the acceptance cases (real exit code, real stderr)
 
 

@@ -111,3 +111,25 @@ def test_original_faults_are_visible():
     assert abs(t["launch_end_speed_error_mph"]) < 1.0
     assert o["launch_settle_s"] is None
     assert o["launch_end_speed_error_mph"] > 1.5 and o["launch_overshoot_mph"] > 1.5
+
+
+@pytest.mark.parametrize("vehicle", ["thesis", "original"])
+def test_launch_target_option(vehicle):
+    """--launch-target-mph moves the launch target; with 60 mph the original still overshoots and never
+    settles (its integral winds up whatever the target), the thesis settles."""
+    f, r = run_performance(vehicle, "hybrid", launch_target_mph=60.0)
+    assert f["launch_target_mph"] == pytest.approx(60.0)
+    cyc = r.cycle
+    assert cyc.speed_mps.max() == pytest.approx(75 * 0.44704)   # the pass target is unchanged
+    if vehicle == "thesis":
+        assert f["launch_settle_s"] is not None and f["launch_overshoot_mph"] < 1.0
+        assert f["accel_0_60_mph_s"] >= perf("thesis", "hybrid")[0]["accel_0_60_mph_s"]   # the taper
+    else:
+        assert f["launch_settle_s"] is None and f["launch_overshoot_mph"] > 1.5
+
+
+@pytest.mark.parametrize("bad", [50.0, 100.5, float("nan"), -1.0])
+def test_launch_target_bad_values(bad):
+    from phevsim.errors import InputError
+    with pytest.raises(InputError, match="--launch-target-mph"):
+        run_performance("thesis", "hybrid", launch_target_mph=bad)

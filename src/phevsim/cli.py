@@ -284,6 +284,8 @@ def performance(vehicle: str = VehicleOpt,
                 mode: str = typer.Option("hybrid", "--mode", help="hybrid (both axles, sport mode), motor, engine"),
                 set_: Optional[List[str]] = SetOpt, dt: float = typer.Option(0.01, "--dt"),
                 traction: bool = typer.Option(False, "--traction", help="turn the tyre traction limit on"),
+                launch_target: float = typer.Option(70.0, "--launch-target-mph",
+                                                    help="the launch's target speed (above 50, at most 100 mph)"),
                 plot: Optional[Path] = typer.Option(None, "--plot", help="write the event plot (.png/.pdf/.svg)"),
                 force: bool = typer.Option(False, "--force", help="overwrite an existing --plot file"),
                 as_json: bool = JsonOpt):
@@ -295,7 +297,7 @@ def performance(vehicle: str = VehicleOpt,
     overrides = list(set_ or [])
     if traction:
         overrides.append("traction.enabled=true")
-    figs, res = run_performance(vehicle, mode, overrides, dt_s=dt)
+    figs, res = run_performance(vehicle, mode, overrides, dt_s=dt, launch_target_mph=launch_target)
     if plot is not None:
         from .plotting import plot_performance
         plot_performance(res, figs, plot)

@@ -5,6 +5,7 @@ Performance cycle (10 Hz target):
     0-7 s rest; 7-8 s sport-mode pulse (target 0.5 m/s for 1 s); rest to 20 s;
     20 s  launch: the target steps to 70 mph (wide open past 60 mph) and holds to 45 s;
           down at 1 m/s^2 to 50 mph, steady 50 mph for 20 s;
+          (``launch_target_mph`` / ``--launch-target-mph`` sets the launch target, 50-100 mph)
     pass: the target steps to 75 mph (wide open through 50-70 mph) for 20 s;
           down at 1 m/s^2 to 60 mph, steady 60 mph for 20 s;
     stop: the target steps to 0 (full brake) and stays there 15 s.
@@ -39,9 +40,15 @@ LAUNCH_T = 20.0
 PRE_S = 1.0  # the driver's look-ahead (0.35 s) acts before each step: rules search from 1 s before it
 MODES = ("hybrid", "motor", "engine")
 SETTLE_BAND_MPH = 1.0   # the launch counts as settled on its target within this band
+LAUNCH_TARGET_MPH = 70.0
+LAUNCH_TARGET_RANGE_MPH = (50.0, 100.0)   # above the pass's steady 50 mph, so the hold ends by a fall
 
 
-def performance_cycle() -> Cycle:
+def performance_cycle(launch_target_mph: float = LAUNCH_TARGET_MPH) -> Cycle:
+    lo, hi = LAUNCH_TARGET_RANGE_MPH
+    if not (lo < launch_target_mph <= hi):   # also refuses NaN
+        raise InputError(f"--launch-target-mph {launch_target_mph!r}: must be above {lo:g} and at most {hi:g} mph")
+    v_launch = launch_target_mph * MPH_TO_MPS
     dt = 0.1
     segs = []  # (duration_s, start speed, end speed) piecewise linear
 
@@ -54,8 +61,8 @@ def performance_cycle() -> Cycle:
     hold(7.0, 0.0)
     hold(1.0, 0.5)
     hold(LAUNCH_T - 8.0, 0.0)
-    hold(25.0, 70 * MPH_TO_MPS)
-    ramp(70 * MPH_TO_MPS, 50 * MPH_TO_MPS)
+    hold(25.0, v_launch)
+    ramp(v_launch, 50 * MPH_TO_MPS)
     hold(20.0, 50 * MPH_TO_MPS)
     hold(20.0, 75 * MPH_TO_MPS)
     ramp(75 * MPH_TO_MPS, 60 * MPH_TO_MPS)
@@ -215,14 +222,16 @@ def measure(result) -> dict:
     return out
 
 
-def run_performance(vehicle="thesis", mode: str = "hybrid", overrides=None, dt_s: float = 0.01, soc0: float = 0.9):
+def run_performance(vehicle="thesis", mode: str = "hybrid", overrides=None, dt_s: float = 0.01, soc0: float = 0.9,
+                    launch_target_mph: float = LAUNCH_TARGET_MPH):
     """Simulate the performance cycle in one variant; returns (figures, result)."""
+    cyc = performance_cycle(launch_target_mph)
     ov = dict(mode_overrides(mode))
     veh = load_vehicle(vehicle, overrides)
     if mode == "motor" and not veh.controller.motor_enabled:
         raise InputError(f"--mode motor: vehicle {veh.name!r} has no motor (controller.motor_enabled false)")
     veh = load_vehicle(veh, ov) if ov else veh
-    res = simulate(veh, performance_cycle(), dt_s=dt_s, output_dt_s=dt_s, soc0=soc0)
+    res = simulate(veh, cyc, dt_s=dt_s, output_dt_s=dt_s, soc0=soc0)
     figs = measure(res)
     figs["mode"] = mode
     return figs, res
