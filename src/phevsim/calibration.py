@@ -46,6 +46,10 @@ def calibrate_performance(vehicle="thesis"):
     report the hybrid 0-60 mph that the engine side gives with the shift execution and launch speed
     of the preset (shift torque cut and launch speed were set by hand at the ends of their plausible
     ranges, see docs/calibration.md, because no launch speed reaches 6.4 s)."""
+    veh = load_vehicle(vehicle)
+    if not veh.controller.motor_enabled:
+        raise InputError(f"calibrate performance: vehicle {veh.name!r} has no motor (controller.motor_enabled "
+                         "false): the calibration tunes the motor's torque curve")
     m = calibrate_motor_curve(vehicle)
     ov = {k: v for k, v in m.items() if k.startswith("motor.")}
     t_h = zero_to_sixty("hybrid", ov, vehicle)

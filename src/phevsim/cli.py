@@ -125,6 +125,9 @@ def print_summary(s: dict, title: str):
     out.print(t)
 
 
+SpeedUnitOpt = typer.Option(None, "--speed-unit", help="unit of a CSV 'speed' column: mps, mph, kmh")
+
+
 @app.command()
 @guarded
 def run(vehicle: str = VehicleOpt,
@@ -133,7 +136,7 @@ def run(vehicle: str = VehicleOpt,
         dt: float = typer.Option(0.01, "--dt", help="simulation time step [s]"),
         output_dt: float = typer.Option(0.1, "--output-dt", help="time-series output interval [s]"),
         set_: Optional[List[str]] = SetOpt,
-        speed_unit: Optional[str] = typer.Option(None, help="unit of a CSV 'speed' column: mps, mph, kmh"),
+        speed_unit: Optional[str] = SpeedUnitOpt,
         fault: Optional[str] = FaultOpt,
         out_file: Optional[Path] = typer.Option(None, "--out", help="write the time series (.csv or .parquet)"),
         channels: Optional[str] = typer.Option(None, "--channels", help="comma-separated time-series columns to keep in --out"),
@@ -191,10 +194,10 @@ def print_audit(a: dict, title: str):
 @guarded
 def audit(vehicle: str = VehicleOpt, cycle: str = typer.Option("udds", "--cycle", "-c"),
           soc0: Optional[float] = typer.Option(None), dt: float = typer.Option(0.01, "--dt"),
-          set_: Optional[List[str]] = SetOpt, as_json: bool = JsonOpt):
+          set_: Optional[List[str]] = SetOpt, speed_unit: Optional[str] = SpeedUnitOpt, as_json: bool = JsonOpt):
     """Energy flow audit: every component's energy in/out (positive and negative), losses, closure."""
     veh = load_vehicle(vehicle, set_)
-    res = simulate(veh, cycmod.load_cycle(cycle), dt_s=dt, soc0=soc0)
+    res = simulate(veh, cycmod.load_cycle(cycle, speed_unit), dt_s=dt, soc0=soc0)
     a = res.audit.as_dict()
     if as_json:
         emit_json(a)
@@ -418,10 +421,16 @@ def four_cycle_cmd(vehicle: str = VehicleOpt, set_: Optional[List[str]] = SetOpt
 
 @app.command()
 @guarded
-def calibrate(what: str = typer.Argument(..., help="performance | eec | driver"), vehicle: str = VehicleOpt,
+def calibrate(what: str = typer.Argument(..., help="performance | eec | driver"),
+              vehicle: Optional[str] = typer.Option(None, "--vehicle", "-v",
+                                                    help="performance, eec: preset or YAML file (default thesis)"),
               as_json: bool = JsonOpt):
     """Re-run a calibration against the measured figures and print the tuned values and residuals."""
     from . import calibration
+    if what == "driver" and vehicle is not None:
+        raise InputError("calibrate driver --vehicle: the pedal map is tuned on the original preset (the "
+                         "reference's 7.6 % trace miss); --vehicle does not apply")
+    vehicle = vehicle or "thesis"
     if what == "performance":
         result = calibration.calibrate_performance(vehicle)
     elif what == "eec":

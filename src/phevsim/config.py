@@ -34,7 +34,7 @@ from .components.thermal import ThermalConfig
 from .components.traction import TractionConfig
 from .components.transmission import TransmissionConfig
 from .components.wheels import WheelsConfig
-from .errors import InputError
+from .errors import InputError, read_user_text
 from .schema import Section
 
 
@@ -70,6 +70,20 @@ class VehicleConfig(Section):
 PRESET_DIR = "presets"
 
 
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """A safe loader that refuses a key given twice in one mapping (YAML would keep the last silently)."""
+
+    def construct_mapping(self, node, deep=False):
+        seen = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if key in seen:
+                raise yaml.constructor.ConstructorError(None, None, f"key {key!r} is given twice",
+                                                        key_node.start_mark)
+            seen.add(key)
+        return super().construct_mapping(node, deep)
+
+
 def preset_names():
     return sorted(p.name[:-5] for p in resources.files("phevsim").joinpath(PRESET_DIR).iterdir()
                   if p.name.endswith(".yaml"))
@@ -84,10 +98,10 @@ def _read_yaml(name_or_path: str) -> tuple[dict, str]:
         p = Path(name_or_path)
         if not p.exists():
             raise InputError(f"vehicle {name_or_path!r}: no such preset ({', '.join(preset_names())}) or file")
-        text = p.read_text()
         label = str(p)
+        text = read_user_text(p, label)
     try:
-        data = yaml.safe_load(text)
+        data = yaml.load(text, Loader=_UniqueKeyLoader)
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None)
         where = f" line {mark.line + 1}" if mark else ""
@@ -212,6 +226,28 @@ def _format_validation(e: ValidationError, label: str) -> str:
     return f"{label}: {loc}: {msg}{more}"
 
 
+def _fill_defaults(model: type[Section], data: dict) -> None:
+    """Complete a partial sub-mapping with its section's default values, in place, so that a file or a
+    --set giving one field of a defaulted nested section (``thermal.motor.shutdown_c``) changes only that
+    field instead of replacing the whole default section."""
+    for name, field in model.model_fields.items():
+        sub = data.get(name)
+        ann = field.annotation
+        if not (isinstance(sub, dict) and isinstance(ann, type) and issubclass(ann, Section)):
+            continue
+        if isinstance(field.default, Section):
+            sub = data[name] = _deep_merge(field.default.model_dump(), sub)
+        _fill_defaults(ann, sub)
+
+
+def _source(loc: str, overrides: dict, label: str) -> str:
+    """'--set' when the failing field (or the section of a cross-field rule) was given by an override."""
+    for p in overrides:
+        if p == loc or p.startswith(loc + ".") or loc.startswith(p + "."):
+            return "--set"
+    return label
+
+
 def resolve(data: dict, overrides: dict | None = None, label: str = "vehicle") -> VehicleConfig:
     """Apply advancements and overrides to a raw mapping and validate it."""
     data = copy.deepcopy(data)
@@ -223,10 +259,11 @@ def resolve(data: dict, overrides: dict | None = None, label: str = "vehicle") -
     if not isinstance(flags, dict):
         raise InputError(f"{label}: advancements must be a mapping of name: true|false")
     for name, val in flags.items():
+        src = _source(f"advancements.{name}", overrides, label)
         if name != "all" and name not in adv.ADVANCEMENTS:
-            raise InputError(f"{label}: advancements.{name}: no such advancement")
+            raise InputError(f"{src}: advancements.{name}: no such advancement")
         if not isinstance(val, bool):
-            raise InputError(f"{label}: advancements.{name}: must be true or false")
+            raise InputError(f"{src}: advancements.{name}: must be true or false, not {val!r}")
     default = flags.get("all", True)
     explicit = {p for p in adv.governed_paths() if _has_path(data, p)}
     for name, a in adv.ADVANCEMENTS.items():
@@ -237,11 +274,12 @@ def resolve(data: dict, overrides: dict | None = None, label: str = "vehicle") -
     for path, value in overrides.items():
         if not path.startswith("advancements."):
             _set_path(data, path, value, label)
+    _fill_defaults(VehicleConfig, data)
     try:
         cfg = VehicleConfig.model_validate(data)
     except ValidationError as e:
         loc = ".".join(str(x) for x in e.errors()[0]["loc"])
-        raise InputError(_format_validation(e, "--set" if loc in overrides else label)) from None
+        raise InputError(_format_validation(e, _source(loc, overrides, label))) from None
     _check_consistency(cfg, label)
     return cfg
 

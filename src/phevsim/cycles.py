@@ -1,7 +1,7 @@
 """Drive cycles: the shipped standard cycles, the E&EC segments and user CSV files.
 
 A cycle is a time series of target speed with optional grade and, for the on-road event, key state
-(0 off, 1 accessory, 2 run, 3 crank), shifter (1 Park, 4 Drive) and brake-hold columns. The kernel
+(0 off, 1 accessory, 2 run, 3 crank), shifter (1 Park, 3 Neutral, 4 Drive) and brake-hold columns. The kernel
 interpolates speed and grade linearly and holds key/shifter from the last sample.
 """
 from __future__ import annotations
@@ -15,11 +15,17 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError
+from .errors import InputError, read_user_text
 from .units import SPEED_UNITS
 
 KEY_RUN = 2
 SHIFT_DRIVE = 4
+# the state columns' codes a cycle file may give: (allowed values, as the error message names them)
+STATE_CODES = {
+    "key": ((0, 1, 2, 3), "0 off, 1 accessory, 2 run, 3 crank"),
+    "shifter": ((1, 3, 4), "1 Park, 3 Neutral, 4 Drive (reverse is not modelled)"),
+    "brake_hold": ((0, 1), "0, 1"),
+}
 
 
 @dataclass
@@ -99,25 +105,31 @@ def _read_table(text: str, label: str, speed_unit: str | None = None) -> Cycle:
     tcol = next((c for c in ("time_s", "time", "t_s", "t") if c in cols), None)
     if tcol is None:
         raise InputError(f"{label}: header {','.join(rows[0])!r} has no time column (time_s)")
-    scol, scale = None, None
-    for h in header:
-        for unit, k in SPEED_UNITS.items():
-            if h == f"speed_{unit}":
-                scol, scale = h, k
-    if scol is None and "speed" in cols:
+    if speed_unit is not None and speed_unit not in SPEED_UNITS:
+        raise InputError(f"--speed-unit {speed_unit!r}: unknown unit (use {', '.join(SPEED_UNITS)})")
+    speeds = [h for h in header if h == "speed" or h in {f"speed_{u}" for u in SPEED_UNITS}]
+    if len(speeds) > 1:
+        raise InputError(f"{label}: header has {len(speeds)} speed columns ({', '.join(speeds)}): keep one")
+    if not speeds:
+        raise InputError(f"{label}: no speed column (speed_mps, speed_mph, speed_kmh)")
+    scol = speeds[0]
+    if scol == "speed":
         if speed_unit is None:
             raise InputError(f"{label}: column 'speed' has no unit: name it speed_mps, speed_mph or speed_kmh, "
                              f"or pass --speed-unit")
-        if speed_unit not in SPEED_UNITS:
-            raise InputError(f"{label}: unknown speed unit {speed_unit!r} (use {', '.join(SPEED_UNITS)})")
-        scol, scale = "speed", SPEED_UNITS[speed_unit]
-    if scol is None:
-        raise InputError(f"{label}: no speed column (speed_mps, speed_mph, speed_kmh)")
+        scale = SPEED_UNITS[speed_unit]
+    else:
+        unit = scol[len("speed_"):]
+        if speed_unit is not None and SPEED_UNITS[speed_unit] != SPEED_UNITS[unit]:
+            raise InputError(f"{label}: --speed-unit {speed_unit} contradicts the column {scol}")
+        scale = SPEED_UNITS[unit]
+    grades = [h for h in header if h in ("grade", "grade_pct")]
+    if len(grades) > 1:
+        raise InputError(f"{label}: header has both grade and grade_pct: keep one")
     gcol, gscale = None, 1.0
-    if "grade" in cols:
-        gcol = "grade"
-    elif "grade_pct" in cols:
-        gcol, gscale = "grade_pct", 0.01
+    if grades:
+        gcol = grades[0]
+        gscale = 0.01 if gcol == "grade_pct" else 1.0
     extra = [c for c in ("key", "shifter", "brake_hold") if c in cols]
     if len(rows) < 3:
         raise InputError(f"{label}: needs at least two data rows")
@@ -149,26 +161,22 @@ def _read_table(text: str, label: str, speed_unit: str | None = None) -> Cycle:
     grade = np.asarray(data[gcol]) * gscale if gcol else None
     if grade is not None and np.any(np.abs(grade) > 0.5):
         k = int(np.argmax(np.abs(grade) > 0.5))
-        raise InputError(f"{label}: line {lines[k + 1]}: grade {grade[k]:g} is steeper than 50 % (use grade_pct for %)")
+        given = f"grade_pct {grade[k] * 100:g}" if gcol == "grade_pct" else f"grade {grade[k]:g} (a fraction; name the column grade_pct for %)"
+        raise InputError(f"{label}: line {lines[k + 1]}: {given} is steeper than 50 %")
     kw = {}
-    if "key" in data:
-        kk = np.asarray(data["key"], int)
-        if np.any((kk < 0) | (kk > 3)):
-            raise InputError(f"{label}: line {lines[int(np.argmax((kk < 0) | (kk > 3))) + 1]}: key must be 0-3")
-        kw["key"] = kk
-    if "shifter" in data:
-        kw["shifter"] = np.asarray(data["shifter"], int)
-    if "brake_hold" in data:
-        kw["brake_hold"] = np.asarray(data["brake_hold"], int)
+    for c in extra:
+        x = np.asarray(data[c])
+        ok = (x == np.round(x)) & np.isin(np.round(x), STATE_CODES[c][0])
+        if not ok.all():
+            k = int(np.argmin(ok))
+            raise InputError(f"{label}: line {lines[k + 1]}: {c} {x[k]:g} is not one of {STATE_CODES[c][1]}")
+        kw[c] = x.astype(np.int64)
     return Cycle(label, t - t[0], v, grade, **kw)
 
 
 def read_csv(path: str | Path, speed_unit: str | None = None, name: str | None = None) -> Cycle:
     p = Path(path)
-    try:
-        text = p.read_text()
-    except OSError as e:
-        raise InputError(f"cycle {path}: cannot read ({e.strerror})") from None
+    text = read_user_text(p, f"cycle {path}")
     c = _read_table(text, str(p), speed_unit)
     c.name = name or p.stem
     return c
@@ -257,6 +265,9 @@ def load_cycle(name_or_path, speed_unit: str | None = None) -> Cycle:
         return name_or_path
     key = str(name_or_path)
     if key.lower() in BUILTIN:
+        if speed_unit is not None:
+            raise InputError(f"--speed-unit {speed_unit}: applies to a CSV file's 'speed' column, not to the "
+                             f"shipped cycle {key!r}")
         c = BUILTIN[key.lower()][1]()
         c.description = c.description or BUILTIN[key.lower()][0]
         return c

@@ -25,6 +25,7 @@ from __future__ import annotations
 from . import config as cfgmod
 from .components.charger import ac_energy_j
 from .cycles import load_cycle
+from .errors import InputError
 from .metrics import energy_factors, uf_weighted, utility_factor
 from .simulate import load_vehicle, simulate
 from .units import J_PER_KWH, J_PER_LGE, KWH_PER_LGE, MPH_TO_MPS, j_to_wh, km_to_mi, m_to_km
@@ -41,7 +42,11 @@ EVENT_SCHEDULE_MI = 103.7
 def eec_vehicle(vehicle="thesis", overrides=None, trailer: bool = True) -> cfgmod.VehicleConfig:
     """The vehicle as driven on the event: with the emissions trailer (unless ``trailer`` is false)
     and, where the vehicle file and overrides leave ``driver.speed_bias_pct`` unset, the on-road
-    driver's tuned speed bias."""
+    driver's tuned speed bias. The event always pulls the trailer: an override of ``trailer.enabled``
+    is refused (``trailer=False`` / ``--no-trailer`` drives without it)."""
+    if "trailer.enabled" in cfgmod.parse_overrides(overrides):
+        raise InputError("--set trailer.enabled: the E&EC event sets the emissions trailer itself; "
+                         "use --no-trailer to drive it without")
     veh = load_vehicle(vehicle, overrides)
     event = {"trailer.enabled": bool(trailer)}
     if veh.driver.speed_bias_pct is None:

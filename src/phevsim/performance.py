@@ -154,7 +154,7 @@ def measure(result) -> dict:
     # launch hold: does the driver settle on the launch target? (SPEC §7: the original never does)
     tgt = df.target_speed_mps.to_numpy()
     v_l = out["launch_target_mph"] * MPH_TO_MPS
-    below = np.flatnonzero((t > launch + 1.0) & (tgt < v_l - 0.01))
+    below = np.flatnonzero((t > launch + 1.0) & (tgt < v_l - 1e-6))   # the hold is exactly constant
     hold_end = float(t[below[0]]) if len(below) else float(t[-1])
     wl = (t >= launch) & (t < hold_end - PRE_S)   # before the driver's look-ahead sees the target leave
     err = v[wl] - v_l

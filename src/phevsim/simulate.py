@@ -109,6 +109,11 @@ def _uniform_cycle(c: cyc.Cycle):
             c.brake_hold[idx])
 
 
+MAX_CYCLE_S = 1.0e6
+SOC_TOLERANCE = 1e-4   # a broken invariant: the pack's state of charge must stay within 0-1
+MAX_OUTPUT_BYTES = 4 * 2**30
+
+
 def simulate(vehicle="thesis", cycle="udds", dt_s: float = 0.01, output_dt_s: float = 0.1,
              soc0: float | None = None, fault: Fault | str | None = None, v0_mps: float = 0.0,
              thermal_start_c: float | None = None, progress=None, channels=None) -> Result:
@@ -121,8 +126,19 @@ def simulate(vehicle="thesis", cycle="udds", dt_s: float = 0.01, output_dt_s: fl
     c = cycle if isinstance(cycle, cyc.Cycle) else load_cycle(cycle)
     if not (0.0005 <= dt_s <= 0.5):
         raise InputError(f"--dt {dt_s}: the time step must be between 0.0005 and 0.5 s")
-    if output_dt_s < dt_s - 1e-12:
-        raise InputError(f"--output-dt {output_dt_s}: must not be shorter than the time step {dt_s}")
+    if not math.isfinite(output_dt_s) or output_dt_s < dt_s - 1e-12:
+        raise InputError(f"--output-dt {output_dt_s}: must be a finite interval not shorter than the time step {dt_s}")
+    ratio = output_dt_s / dt_s
+    if abs(ratio - round(ratio)) > 1e-6 * ratio:
+        raise InputError(f"--output-dt {output_dt_s:g}: must be a whole multiple of the time step {dt_s:g} "
+                         f"(e.g. {round(ratio) * dt_s:g})")
+    if c.duration_s > MAX_CYCLE_S:
+        raise InputError(f"cycle {c.name!r}: lasts {c.duration_s:.3g} s, beyond the {MAX_CYCLE_S:g} s "
+                         "(11.6 days) a run may simulate (check its time column's unit)")
+    n_bytes = int(c.duration_s / output_dt_s) * ac.N_CHANNELS * 8
+    if n_bytes > MAX_OUTPUT_BYTES:
+        raise InputError(f"--output-dt {output_dt_s:g}: {c.duration_s:g} s of output would take {n_bytes / 2**30:.1f} GiB "
+                         f"(at most {MAX_OUTPUT_BYTES / 2**30:g}); use a longer --output-dt")
     soc0 = DEFAULT_SOC0 if soc0 is None else float(soc0)
     if not (0.0 <= soc0 <= 1.0):
         raise InputError(f"--soc0 {soc0}: SOC must be between 0 and 1")
@@ -176,6 +192,12 @@ def simulate(vehicle="thesis", cycle="udds", dt_s: float = 0.01, output_dt_s: fl
                "motor_torque_nm", "motor_mech_power_kw", "motor_elec_power_kw", "inverter_dc_power_kw",
                "battery_power_kw", "battery_current_a", "friction_brake_force_n", "front_force_n", "rear_force_n"):
         first[0, ac.C[ch]] = 0.0
+    soc_out = out[:n_out, ac.C_SOC]
+    off = np.flatnonzero((soc_out < -SOC_TOLERANCE) | (soc_out > 1.0 + SOC_TOLERANCE))
+    if len(off):
+        k = off[0]
+        raise SimulationError(f"the battery's SOC left 0-1 ({soc_out[k]:.4f}) at t = {out[k, ac.C_TIME_S]:.2f} s "
+                              "in the battery")
     df = pd.DataFrame(np.vstack([first, out[:n_out]]), columns=ac.CHANNELS)
     for col in ("mode", "gear", "key", "engine_on", "regen_enabled", "fan_state", "motor_available", "sport_mode"):
         df[col] = df[col].round().astype(np.int64)

@@ -16,7 +16,7 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from ..interp import lookup1
 from ..jit import kernel
@@ -47,8 +47,28 @@ class BatteryConfig(Section):
     taper_soc_width: float = Field(0.03, gt=0, lt=0.5, description="current limits taper over this SOC near 0 and 1")
     bus_resistance_ohm: float = Field(0.0, ge=0, description="pack-to-inverter wiring (future: I^2R losses)")
 
+    @model_validator(mode="after")
+    def _voltage_window(self):
+        if not self.cell_voltage_min_v < self.ocv_plateau_v < self.cell_voltage_max_v:
+            raise ValueError(f"cell_voltage_min_v ({self.cell_voltage_min_v:g} V) < ocv_plateau_v "
+                             f"({self.ocv_plateau_v:g} V) < cell_voltage_max_v ({self.cell_voltage_max_v:g} V) "
+                             "must hold")
+        # at a current limit the SOC taper band must last long enough for any time step (<= 0.5 s) to
+        # stop the pack at 0 or 1 SOC: its time constant Q * taper / I_max is at least 1 s
+        q_c = self.cells_parallel * self.cell_capacity_ah * C_PER_AH
+        for name, i_max, q in (("max_discharge_current_a", self.max_discharge_current_a,
+                                q_c * self.coulombic_efficiency),
+                               ("max_charge_current_a", self.max_charge_current_a, q_c / self.coulombic_efficiency)):
+            tau_s = q * self.taper_soc_width / i_max
+            if tau_s < MIN_TAPER_TIME_S:
+                raise ValueError(f"a {self.cells_parallel * self.cell_capacity_ah:g} Ah pack at {name} "
+                                 f"{i_max:g} A crosses its {self.taper_soc_width:g} SOC taper in {tau_s:.2g} s "
+                                 f"(at least {MIN_TAPER_TIME_S:g} s): lower the current limit or enlarge the pack")
+        return self
+
 
 N_SOC = 201
+MIN_TAPER_TIME_S = 1.0
 
 
 class Battery(NamedTuple):

@@ -50,7 +50,7 @@ class EngineConfig(Section):
     indicated_efficiency: float = Field(0.425, gt=0.1, lt=0.6)
     heat_loss_coefficient: float = Field(0.12, ge=0, lt=0.5)
     enrichment_loss: float = Field(0.15, ge=0, lt=0.5)
-    fmep_bar: list[float] = Field([0.75, 0.08, 0.03], description="FMEP = c0 + c1 N + c2 N^2, N in krpm")
+    fmep_bar: list[float] = Field([0.75, 0.08, 0.03], min_length=3, max_length=3, description="FMEP = c0 + c1 N + c2 N^2, N in krpm")
     pmep_bar: float = Field(0.55, ge=0, lt=1.0, description="pumping MEP at closed throttle")
     fuel: FuelConfig = FuelConfig()
 

@@ -37,7 +37,7 @@ class LumpConfig(Section):
 class ThermalConfig(Section):
     enabled: bool = True
     ambient_c: float = Field(20.0, gt=-40, lt=60)
-    initial_c: float | None = Field(None, description="start temperature of all lumps (default ambient)")
+    initial_c: float | None = Field(None, gt=-40, lt=200, description="start temperature of all lumps (default ambient)")
     motor: LumpConfig = LumpConfig(heat_capacity_j_per_k=20000.0, conductance_w_per_k=120.0,
                                    derate_start_c=150.0, shutdown_c=170.0)
     inverter: LumpConfig = LumpConfig(heat_capacity_j_per_k=6000.0, conductance_w_per_k=100.0,
