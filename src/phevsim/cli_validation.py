@@ -6,6 +6,7 @@
 """
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import List, Optional
 
@@ -51,8 +52,15 @@ def _parse_segment_offsets(items) -> dict | None:
             val = float(v)
         except ValueError:
             raise InputError(f"--segment-offset {it!r}: {v!r} is not a number of seconds") from None
+        if not math.isfinite(val):
+            raise InputError(f"--segment-offset {it!r}: {v.strip()!r} is not a finite number of seconds")
         outd[int(k) if k.isdigit() else k] = val
     return outd
+
+
+def _check_offset(offset: Optional[float]):
+    if offset is not None and not math.isfinite(offset):
+        raise InputError(f"--offset {offset:g}: not a finite number of seconds")
 
 
 def _console(need: int):
@@ -133,8 +141,9 @@ def validate(vehicle: str = VehicleOpt, set_: Optional[List[str]] = SetOpt,
     comparison of a measured log with the simulated cycle (alignment offsets, per-signal metrics)."""
     if data is None:
         given = [n for n, v in (("--map", map_), ("--cycle", cycle), ("--filter", filter_), ("--offset", offset),
-                                ("--segment-offset", segment_offset), ("--signals", signals), ("--soc0", soc0))
-                 if v]
+                                ("--segment-offset", segment_offset or None), ("--signals", signals),
+                                ("--soc0", soc0))
+                 if v is not None]
         if segments != "auto":
             given.append("--segments")
         if given:
@@ -154,6 +163,7 @@ def validate(vehicle: str = VehicleOpt, set_: Optional[List[str]] = SetOpt,
         print_scoreboard(rows, f"SPEC §12 scoreboard: {run.vehicle}")
         out.print("error = simulated - measured (SOC used: points); % error = (sim - meas) / meas x 100")
         return
+    _check_offset(offset)
     from .scoreboard import compare_log
     sig = [s.strip() for s in signals.split(",") if s.strip()] if signals else None
     cmp = compare_log(vehicle, set_, data, map_, cycle=cycle, segments=segments, filter=filter_, offset_s=offset,
@@ -256,8 +266,9 @@ def report(vehicle: str = VehicleOpt, set_: Optional[List[str]] = SetOpt,
     """Self-contained HTML validation report (scoreboard, performance and E&EC tables, energy audit,
     trace-following plots, and the comparison with a measured log given with --data/--map)."""
     from .report import build_report
-    if data is None and (cycle or filter_ or offset is not None or segments != "auto"):
+    if data is None and (cycle is not None or filter_ is not None or offset is not None or segments != "auto"):
         raise InputError("--cycle/--segments/--filter/--offset: only with a measured log (--data FILE)")
+    _check_offset(offset)
     if as_json:
         r = build_report(vehicle, set_, out_dir, force, data, map_, cycle, segments, filter_, offset, dt)
     else:

@@ -106,16 +106,38 @@ def shift_time(df: pd.DataFrame, offset_s: float) -> pd.DataFrame:
 
 
 # ------------------------------------------------------------------------------------------ core
+def _frame_name(df: pd.DataFrame, which: str) -> str:
+    """'the measured frame', or 'the measured log FILE' when the frame came from load_measured."""
+    src = df.attrs.get("source")
+    f = src.get("file") if isinstance(src, dict) else None
+    return f"the {which} log {f}" if f else f"the {which} frame"
+
+
 def _column(df: pd.DataFrame, name: str, which: str) -> tuple[np.ndarray, np.ndarray]:
+    what = _frame_name(df, which)
     if "time_s" not in df.columns:
-        raise InputError(f"align: the {which} frame has no time_s column")
+        raise InputError(f"align: {what} has no time_s column")
     if name not in df.columns:
-        raise InputError(f"align: the {which} frame has no column '{name}'")
+        raise InputError(f"align: {what} has no column '{name}'")
     t = df["time_s"].to_numpy(float)
     v = df[name].to_numpy(float)
     if t.size < 3:
-        raise InputError(f"align: the {which} frame has fewer than 3 samples")
+        raise InputError(f"align: {what} has fewer than 3 samples ({t.size})")
+    if np.isfinite(v).sum() < 3:
+        raise InputError(f"align: {what} has fewer than 3 values of '{name}' (the rest are empty or NaN)")
     return t, v
+
+
+def _check_offset(offset_s, ts, tm, meas_df) -> float:
+    """A hand-set offset: finite, and leaving at least 3 simulated samples inside the measured log."""
+    off = float(offset_s)
+    if not np.isfinite(off):
+        raise InputError(f"align: offset {off:g} s is not a finite number of seconds")
+    if ((ts >= tm[0] - off) & (ts <= tm[-1] - off)).sum() < 3:
+        raise InputError(f"align: offset {off:g} s leaves no overlap of {_frame_name(meas_df, 'measured')} "
+                         f"({tm[0]:g} to {tm[-1]:g} s, {tm[0] - off:g} to {tm[-1] - off:g} s on the simulated "
+                         f"clock) with the simulation ({ts[0]:g} to {ts[-1]:g} s)")
+    return off
 
 
 def _on_grid(t, v, rate, lo=None, hi=None):
@@ -236,8 +258,9 @@ def align(sim_df: pd.DataFrame, meas_df: pd.DataFrame, signal: str = "speed_mps"
         ts, vs = ts[sel], vs[sel]
     rate = _default_rate(ts, tm, rate_hz)
     if offset_s is not None:
-        r, ov = _correlation_at(ts, vs, tm, vm, float(offset_s))
-        return Alignment(float(offset_s), r, float(offset_s) * rate, rate, "manual", signal, ov)
+        off = _check_offset(offset_s, ts, tm, meas_df)
+        r, ov = _correlation_at(ts, vs, tm, vm, off)
+        return Alignment(off, r, off * rate, rate, "manual", signal, ov)
     gs, xs = _on_grid(ts, vs, rate)
     gm, xm = _on_grid(tm, vm, rate)
     if gs.size < 3 or gm.size < 3:
@@ -327,6 +350,10 @@ def align_segments(sim_df: pd.DataFrame, meas_df: pd.DataFrame, segments, signal
             if len(offsets) != len(segs):
                 raise InputError(f"align_segments: {len(offsets)} offsets for {len(segs)} segments")
             manual = {i: float(v) for i, v in enumerate(offsets) if v is not None}
+        for i, v in manual.items():
+            if not np.isfinite(v):
+                raise InputError(f"align_segments: the offset of segment {segs[i][0]} is {v:g}, "
+                                 "not a finite number of seconds")
     ts, vs = _column(sim_df, signal, "simulated")
     tm, vm = _column(meas_df, meas_signal or signal, "measured")
     rate = g.rate_hz if rate_hz is None else float(rate_hz)

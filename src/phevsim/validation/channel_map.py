@@ -20,6 +20,8 @@ YAML form (every key but ``channels`` optional)::
 """
 from __future__ import annotations
 
+import math
+import numbers
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -27,7 +29,8 @@ from typing import Any, Mapping
 
 import yaml
 
-from ..errors import InputError
+from ..errors import InputError, read_user_text
+from .resample import METHODS
 
 _TOP_KEYS = {"format", "dbc", "time", "options", "channels"}
 _CHANNEL_KEYS = {"signal", "unit", "scale", "offset", "group"}
@@ -78,7 +81,59 @@ def _where(path) -> str:
 def _number(v, what, path) -> float:
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         raise InputError(f"{_where(path)}{what} must be a number, got {v!r}")
-    return float(v)
+    x = _float(v)
+    if not math.isfinite(x):
+        raise InputError(f"{_where(path)}{what} must be a finite number, got {x:g}")
+    return x
+
+
+def _float(v) -> float:
+    try:
+        return float(v)
+    except OverflowError:            # an integer of hundreds of digits
+        return math.inf if v > 0 else -math.inf
+
+
+def _positive(v, what: str, w: str) -> float:
+    """A positive finite number; numeric text is accepted (YAML 1.1 reads ``1e9``, without a dot, as text)."""
+    x = _float(v) if isinstance(v, numbers.Real) and not isinstance(v, bool) else v
+    if isinstance(v, str):
+        try:
+            x = float(v)
+        except ValueError:
+            raise InputError(f"{w}{what} must be a positive number, got {v!r} (read as text)") from None
+    if not isinstance(x, float) or not (math.isfinite(x) and x > 0):
+        got = f"{x:g}" if isinstance(x, float) else repr(v)
+        raise InputError(f"{w}{what} must be a positive number, got {got}")
+    return x
+
+
+def _count(v, what: str, w: str, least: int) -> int:
+    if isinstance(v, bool) or not isinstance(v, numbers.Integral) or v < least:
+        raise InputError(f"{w}{what} must be an integer >= {least}, got {v!r}")
+    return int(v)
+
+
+def check_options(opts: Mapping, w: str) -> dict:
+    """Validated load_measured options (``w``: the prefix naming where they come from, e.g. the map
+    file). Numbers must be finite and in range; numeric text ('1e9') is read as a number."""
+    o = dict(opts)
+    for k in ("rate_hz", "max_gap_s"):
+        if o.get(k) is not None:
+            o[k] = _positive(o[k], k, w)
+    if o.get("skip_rows") is not None:
+        o["skip_rows"] = _count(o["skip_rows"], "skip_rows", w, 0)
+    if o.get("chunk_rows") is not None:
+        o["chunk_rows"] = _count(o["chunk_rows"], "chunk_rows", w, 1)
+    m = o.get("interpolation")
+    if m is not None:
+        allowed = ("auto",) + METHODS
+        items = m.items() if isinstance(m, Mapping) else [(None, m)]
+        for col, meth in items:
+            if meth not in allowed:
+                what = "interpolation" if col is None else f"interpolation.{col}"
+                raise InputError(f"{w}{what} {meth!r} is not one of {', '.join(allowed)}")
+    return o
 
 
 def parse_channel_map(data: Mapping, path: Path | None = None) -> ChannelMap:
@@ -121,7 +176,7 @@ def parse_channel_map(data: Mapping, path: Path | None = None) -> ChannelMap:
     bad = set(opts) - OPTION_KEYS
     if bad:
         raise InputError(f"{w}options: unknown option '{sorted(bad)[0]}' (allowed: {', '.join(sorted(OPTION_KEYS))})")
-    cm.options = dict(opts)
+    cm.options = check_options(opts, f"{w}options: ")
     chans = data.get("channels")
     if chans is None:
         raise InputError(f"{w}missing 'channels' section")
@@ -164,8 +219,9 @@ def load_channel_map(source) -> ChannelMap:
     path = Path(source)
     if not path.is_file():
         raise InputError(f"{path}: channel map file not found")
+    text = read_user_text(path, str(path))
     try:
-        data = yaml.safe_load(path.read_text())
+        data = yaml.safe_load(text)
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None)
         where = f" (line {mark.line + 1})" if mark is not None else ""

@@ -21,13 +21,14 @@ from ..errors import InputError
 from . import convert as cv
 from ._progress import progress_bar
 from .can import CAN_SUFFIXES, decode_signal, find_signal, load_dbc, read_frames
-from .channel_map import FORMATS, ChannelMap, ChannelSpec, load_channel_map
+from .channel_map import FORMATS, ChannelMap, ChannelSpec, check_options, load_channel_map
 from .resample import assemble, sample_rate
 
 MDF_SUFFIXES = {".mf4", ".mdf", ".mf3", ".dat", ".mdf4", ".mdf3"}
 CSV_SUFFIXES = {".csv", ".tsv", ".txt"}
 NMEA_SUFFIXES = {".nmea", ".gps"}
 EPOCH_LIKE_S = 1.0e6   # a first time above this (11.6 days) is taken as an absolute clock
+ABSURD = 1.0e12        # |value| above this in a mapped channel (raw or converted) is taken as a corrupt cell
 
 
 @dataclass
@@ -124,12 +125,46 @@ def _resolve_unit(spec: ChannelSpec, declared: str | None, where: str, warnings:
 
 def _physical(spec: ChannelSpec, raw: np.ndarray, unit: str, where: str) -> np.ndarray:
     v = np.asarray(raw, float)
-    if spec.scale != 1.0 or spec.offset != 0.0:
-        v = v * spec.scale + spec.offset
-    try:
-        return cv.convert(v, unit, spec.name)
-    except InputError as e:
-        raise InputError(f"{where}: channel {spec.name}: {e}") from None
+    with np.errstate(over="ignore", invalid="ignore"):   # an overflow is reported by _check_values
+        if spec.scale != 1.0 or spec.offset != 0.0:
+            v = v * spec.scale + spec.offset
+        try:
+            return cv.convert(v, unit, spec.name)
+        except InputError as e:
+            raise InputError(f"{where}: channel {spec.name}: {e}") from None
+
+
+def _check_values(path, spec: ChannelSpec, raw, value, t, lines=None, what="signal"):
+    """Raise on the first sample of a mapped channel that is infinite or absurd (|x| > ABSURD) in the
+    log or after scale, offset and unit conversion, naming the line (CSV) or the time. NaN (empty)
+    cells are gaps and pass."""
+    raw = np.asarray(raw, float)
+    value = np.asarray(value, float)
+    with np.errstate(invalid="ignore"):
+        bad = ~np.isnan(raw) & ~((np.abs(raw) <= ABSURD) & (np.abs(value) <= ABSURD))
+    if not bad.any():
+        return
+    i = int(np.argmax(bad))
+    at = f"line {lines[i]} (time {t[i]:g} s)" if lines is not None else f"time {t[i]:g} s"
+    x, y = float(raw[i]), float(value[i])
+    if not np.isfinite(x):
+        why = f"{x:g} is not a finite number"
+    elif abs(x) > ABSURD:
+        why = f"{x:g} is out of range (|value| > {ABSURD:g})"
+    else:
+        why = f"{x:g} gives {y:g} after scale, offset and unit conversion (|value| > {ABSURD:g})"
+    raise InputError(f"{path}: {at}, {what} '{spec.signal}' (channel {spec.name}): {why}")
+
+
+def _not_utf8(path: Path) -> str:
+    """The error for a text log that is not UTF-8: the first line that does not decode."""
+    with open(path, "rb") as f:
+        for ln, line in enumerate(f, 1):
+            try:
+                line.decode("utf-8")
+            except UnicodeDecodeError as e:
+                return f"{path}: line {ln}: byte 0x{line[e.start]:02x} is not UTF-8 text (save the file as UTF-8)"
+    return f"{path}: not UTF-8 text (save the file as UTF-8)"
 
 
 def _suggest(name: str, choices) -> str:
@@ -166,6 +201,8 @@ def _csv_header(path: Path, skip_rows: int, delimiter: str | None, units_row: bo
         sample = f.read(65536)
     if not header.strip():
         raise InputError(f"{path}: no header line (line {skip_rows + 1} is empty)")
+    if "\ufffd" in header or (units is not None and "\ufffd" in units):
+        raise InputError(_not_utf8(path))
     delim = delimiter or _sniff_delimiter(header)
     names = next(csv.reader([header], delimiter=delim))
     names = [n.strip() for n in names]
@@ -323,24 +360,29 @@ def _load_csv(path: Path, cmap: ChannelMap | None, o: dict, src: MeasuredSource)
         specs = [ChannelSpec(name=n, signal=n, unit="") for n in names if n != tcol]
     wanted = [tcol] + [s.signal for s in specs if s.signal != tcol]
     wanted = list(dict.fromkeys(wanted))
-    if cmap is None:
-        # keep numeric columns only: peek at the first rows to find them
-        peek = pd.read_csv(path, sep=delim, skiprows=_skiplist(skip, units_row), nrows=200, encoding="utf-8-sig",
-                           dtype=str, keep_default_na=False)
-        numeric = set()
-        for c in peek.columns:
-            col = peek[c].str.strip()
-            if decimal != ".":
-                col = col.str.replace(decimal, ".", regex=False)
-            if pd.to_numeric(col, errors="coerce").notna().any():
-                numeric.add(c)
-        dropped = [s.signal for s in specs if s.signal not in numeric]
-        if dropped:
-            src.warnings.append(f"non-numeric columns not imported: {', '.join(dropped[:10])}")
-        specs = [s for s in specs if s.signal in numeric]
-        wanted = [tcol] + [s.signal for s in specs]
-    data = _read_csv_columns(path, names, wanted, delim, skip, units_row, decimal, tcol, time_is_text,
-                             int(o.get("chunk_rows") or 500_000), row_bytes, o.get("progress"))
+    try:
+        if cmap is None:
+            # keep numeric columns only: peek at the first rows to find them
+            peek = pd.read_csv(path, sep=delim, skiprows=_skiplist(skip, units_row), nrows=200,
+                               encoding="utf-8-sig", dtype=str, keep_default_na=False)
+            numeric = set()
+            for c in peek.columns:
+                col = peek[c].str.strip()
+                if decimal != ".":
+                    col = col.str.replace(decimal, ".", regex=False)
+                if pd.to_numeric(col, errors="coerce").notna().any():
+                    numeric.add(c)
+            dropped = [s.signal for s in specs if s.signal not in numeric]
+            if dropped:
+                src.warnings.append(f"non-numeric columns not imported: {', '.join(dropped[:10])}")
+            specs = [s for s in specs if s.signal in numeric]
+            wanted = [tcol] + [s.signal for s in specs]
+        data = _read_csv_columns(path, names, wanted, delim, skip, units_row, decimal, tcol, time_is_text,
+                                 int(o.get("chunk_rows") or 500_000), row_bytes, o.get("progress"))
+    except UnicodeDecodeError:
+        raise InputError(_not_utf8(path)) from None
+    if data[tcol].size == 0:
+        raise InputError(f"{path}: no data rows after the header")
     if time_is_text:
         t, src.start_time = _time_from_text(data[tcol], str(path), first_line)
     else:
@@ -349,6 +391,7 @@ def _load_csv(path: Path, cmap: ChannelMap | None, o: dict, src: MeasuredSource)
     if not keep.all():
         src.warnings.append(f"{int((~keep).sum())} rows with a repeated time dropped")
     t = t[keep]
+    lines = np.flatnonzero(keep) + first_line
     cols = {}
     for s in specs:
         raw = data[s.signal][keep].astype(float)
@@ -360,6 +403,7 @@ def _load_csv(path: Path, cmap: ChannelMap | None, o: dict, src: MeasuredSource)
         declared = cv.unit_from_header(s.signal) or unit_row.get(s.signal)
         unit = _resolve_unit(s, declared, str(path), src.warnings)
         cols[s.name] = _physical(s, raw, unit, str(path))
+        _check_values(path, s, raw, cols[s.name], t, lines, "column")
         src.channels[s.name] = {"signal": s.signal, "unit": unit, "scale": s.scale, "offset": s.offset}
     series = {n: (t, v) for n, v in cols.items()}
     return series, t
@@ -371,6 +415,10 @@ def _load_can(path: Path, cmap: ChannelMap | None, o: dict, src: MeasuredSource)
     src.format = f"can-{kind}"
     dbc = o.get("dbc")
     dbc_paths = ([dbc] if isinstance(dbc, (str, Path)) else list(dbc)) if dbc else (cmap.dbc if cmap else [])
+    if not dbc_paths:
+        where = f"add 'dbc: FILE.dbc' to the channel map {cmap.path}" if cmap and cmap.path else \
+            "give dbc= or 'dbc:' in the channel map"
+        raise InputError(f"{path}: a CAN log needs a DBC file to decode its signals; {where}")
     db = load_dbc(dbc_paths)
     src.dbc = [str(p) for p in dbc_paths]
     where = str(cmap.path) if cmap and cmap.path else str(path)
@@ -426,6 +474,7 @@ def _load_can(path: Path, cmap: ChannelMap | None, o: dict, src: MeasuredSource)
         else:
             unit = _resolve_unit(spec, ref.signal.unit, f"{where}", src.warnings)
             series[col] = (t, _physical(spec, raw, unit, where))
+            _check_values(path, spec, raw, series[col][1], t)
             info["unit"] = unit
         src.channels[col] = info
     if not series:
@@ -524,6 +573,7 @@ def _load_mdf(path: Path, cmap: ChannelMap | None, o: dict, src: MeasuredSource)
                     else:
                         unit = _resolve_unit(s, units[k], where, src.warnings)
                         series[s.name] = (t, _physical(s, raw, unit, where))
+                        _check_values(path, s, raw, series[s.name][1], t, what="channel")
                         info["unit"] = unit
                     src.channels[s.name] = info
     finally:
@@ -642,9 +692,11 @@ def _load_nmea(path: Path, cmap: ChannelMap | None, o: dict, src: MeasuredSource
             raise InputError(f"{path}: GPS time goes backwards")
         unit = s.unit or NMEA_SIGNALS[s.signal]
         if unit == "deg":
-            series[s.name] = (t[keep], v[keep] * s.scale + s.offset)
+            with np.errstate(over="ignore", invalid="ignore"):
+                series[s.name] = (t[keep], v[keep] * s.scale + s.offset)
         else:
             series[s.name] = (t[keep], _physical(s, v[keep], unit, str(path)))
+        _check_values(path, s, v[keep], series[s.name][1], t[keep])
         src.channels[s.name] = {"signal": s.signal, "unit": unit, "scale": s.scale, "offset": s.offset}
     return series, None
 
@@ -714,17 +766,17 @@ def load_measured(path, channel_map=None, *, format: str | None = None, dbc=None
     given = {"format": format, "dbc": dbc, "rate_hz": rate_hz, "time_column": time_column, "time_unit": time_unit,
              "delimiter": delimiter, "decimal": decimal, "skip_rows": skip_rows, "units_row": units_row,
              "can_channel": can_channel, "zero_time": zero_time, "max_gap_s": max_gap_s, "chunk_rows": chunk_rows}
-    o.update({k: v for k, v in given.items() if v is not None})
+    o.update(check_options({k: v for k, v in given.items() if v is not None}, "load_measured: "))
     if interpolation != "auto" or "interpolation" not in o:
         o["interpolation"] = interpolation
     o["progress"] = progress
     fmt = (o.get("format") or (cmap.format if cmap else None) or detect_format(path)).lower()
     if fmt not in FORMATS:
         raise InputError(f"{path}: format '{fmt}' is not one of {', '.join(FORMATS)}")
-    if o.get("rate_hz") is not None:
-        r = o["rate_hz"]
-        if isinstance(r, bool) or not isinstance(r, (int, float)) or not r > 0:
-            raise InputError(f"rate_hz must be a positive number, got {r!r}")
+    if fmt != "can" and (o.get("dbc") or (cmap is not None and cmap.dbc)):
+        who = f"{cmap.path}: 'dbc:'" if dbc is None and cmap is not None and cmap.path else "dbc"
+        raise InputError(f"{who} applies only to CAN logs; {path} is read as a {fmt.upper()} log "
+                         "(remove the DBC, or set 'format: can' if the file is a CAN log)")
     src = MeasuredSource(file=str(path), format=fmt,
                          channel_map=str(cmap.path) if cmap is not None and cmap.path else None)
     series, _ = _LOADERS[fmt](path, cmap, o, src)
@@ -732,7 +784,12 @@ def load_measured(path, channel_map=None, *, format: str | None = None, dbc=None
         series = {n: series[n] for n in cmap.channels if n in series}
         src.channels = {n: src.channels[n] for n in series}
     force = fmt in ("can", "nmea")
-    df, grid_rate = assemble(series, o.get("rate_hz"), o["interpolation"], o.get("max_gap_s"), force_grid=force)
+    try:
+        df, grid_rate = assemble(series, o.get("rate_hz"), o["interpolation"], o.get("max_gap_s"), force_grid=force)
+    except InputError as e:
+        raise InputError(f"{path}: {e}") from None
+    if df.shape[0] == 0:
+        raise InputError(f"{path}: no samples in the log")
     t = df["time_s"].to_numpy()
     zero = o.get("zero_time")
     if fmt in ("csv", "mdf") and t.size and (zero or (zero is None and t[0] > EPOCH_LIKE_S)):

@@ -13,6 +13,7 @@ METHODS = ("linear", "previous", "nearest", "mean")
 # integer-valued state columns of the simulator: held, never interpolated, under method "auto"
 STATE_COLUMNS = {"mode", "key", "gear", "engine_on", "fan_state", "sport_mode", "motor_available",
                  "regen_enabled", "segment"}
+MAX_GRID_SAMPLES = 100_000_000   # a longer grid (800 MB per column) is taken as a mistaken rate_hz
 
 
 def nice_rate(rate_hz: float) -> float:
@@ -37,6 +38,10 @@ def grid(start_s: float, end_s: float, rate_hz: float) -> np.ndarray:
     """Uniform times k / rate_hz for every integer k with start_s <= k/rate_hz <= end_s."""
     if not rate_hz or rate_hz <= 0 or not np.isfinite(rate_hz):
         raise InputError(f"rate_hz must be a positive number, got {rate_hz}")
+    n = (end_s - start_s) * rate_hz
+    if not (math.isfinite(start_s * rate_hz) and math.isfinite(end_s * rate_hz)) or n > MAX_GRID_SAMPLES:
+        raise InputError(f"rate_hz {rate_hz:g} over {end_s - start_s:g} s would give {n:.3g} samples "
+                         f"(more than {MAX_GRID_SAMPLES:.0e}); choose a lower rate_hz")
     k0 = math.ceil(start_s * rate_hz - 1e-6)
     k1 = math.floor(end_s * rate_hz + 1e-6)
     if k1 < k0:
