@@ -164,6 +164,12 @@ def test_output_dt_is_checked(output_dt, words):
         simulate("thesis", "udds", dt_s=0.03, output_dt_s=output_dt)
 
 
+def test_default_output_interval_is_a_multiple_of_the_step():
+    r = simulate("thesis", "505", dt_s=0.03)
+    assert r.output_dt_s == pytest.approx(0.09)
+    assert r.timeseries.time_s.diff().iloc[1:].round(9).eq(0.09).all()
+
+
 def test_long_cycle_is_refused_before_allocating(tmp_path):
     f = tmp_path / "long.csv"
     f.write_text("time_s,speed_mps\n0,0\n1e300,1\n")

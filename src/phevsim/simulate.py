@@ -110,15 +110,18 @@ def _uniform_cycle(c: cyc.Cycle):
 
 
 MAX_CYCLE_S = 1.0e6
+DEFAULT_OUTPUT_DT_S = 0.1
 SOC_TOLERANCE = 1e-4   # a broken invariant: the pack's state of charge must stay within 0-1
 MAX_OUTPUT_BYTES = 4 * 2**30
 
 
-def simulate(vehicle="thesis", cycle="udds", dt_s: float = 0.01, output_dt_s: float = 0.1,
+def simulate(vehicle="thesis", cycle="udds", dt_s: float = 0.01, output_dt_s: float | None = None,
              soc0: float | None = None, fault: Fault | str | None = None, v0_mps: float = 0.0,
              thermal_start_c: float | None = None, progress=None, channels=None) -> Result:
     """Run the forward simulation of ``vehicle`` on ``cycle`` at a fixed step ``dt_s``.
 
+    ``output_dt_s``: the time-series interval, a whole multiple of ``dt_s`` (default: the multiple nearest
+    0.1 s, ``Result.output_dt_s``).
     ``progress``: optional callable ``progress(steps_done, steps_total)``, called between chunks.
     ``channels``: optional list of time-series columns to keep (``time_s`` always kept); the summary and
     audit do not depend on it."""
@@ -126,6 +129,8 @@ def simulate(vehicle="thesis", cycle="udds", dt_s: float = 0.01, output_dt_s: fl
     c = cycle if isinstance(cycle, cyc.Cycle) else load_cycle(cycle)
     if not (0.0005 <= dt_s <= 0.5):
         raise InputError(f"--dt {dt_s}: the time step must be between 0.0005 and 0.5 s")
+    if output_dt_s is None:   # the whole multiple of the step nearest DEFAULT_OUTPUT_DT_S
+        output_dt_s = max(1, round(DEFAULT_OUTPUT_DT_S / dt_s)) * dt_s
     if not math.isfinite(output_dt_s) or output_dt_s < dt_s - 1e-12:
         raise InputError(f"--output-dt {output_dt_s}: must be a finite interval not shorter than the time step {dt_s}")
     ratio = output_dt_s / dt_s
