@@ -46,6 +46,7 @@ KEY_ACC = 1
 KEY_RUN = 2
 KEY_CRANK = 3
 SHIFT_PARK = 1
+MIN_POWER_LIMIT_RADPS = 1.0   # the motor's power limit is evaluated at least at this speed
 SHIFT_DRIVE = 4
 
 
@@ -153,6 +154,37 @@ def update_regen(mo, s, w_motor):
 
 
 @kernel
+def _bus_power(mo, inv, w, t, sign):
+    """DC power [W] the pack gives (sign +1, motoring) or takes (sign -1, generating) at torque sign * t."""
+    return sign * inverter.dc_power(inv, motor.electrical_power(mo, w, sign * t))
+
+
+@kernel
+def _torque_within_power(mo, inv, w, t_max, p_max, sign):
+    """The largest torque in [0, t_max] whose bus power stays within p_max [W]: a few proportional steps
+    (exact where the power is proportional to torque), then bisection on [0, t] if they have not
+    reached the limit (a map whose efficiency changes steeply with torque, e.g. near zero torque)."""
+    t = t_max
+    for _ in range(3):
+        p = _bus_power(mo, inv, w, t, sign)
+        if p <= p_max or p <= 0.0:
+            return t
+        t *= p_max / p
+    if _bus_power(mo, inv, w, t, sign) <= p_max:
+        return t
+    lo, hi = 0.0, t
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        if _bus_power(mo, inv, w, mid, sign) <= p_max:
+            lo = mid
+        else:
+            hi = mid
+        if hi - lo < 1e-6:
+            break
+    return lo
+
+
+@kernel
 def motor_torque_limits(mo, inv, ba, dc, soc, w, p_aux_w, derate):
     """(max motoring torque, max generating torque) [N m, >= 0] within the torque curve, the thermal
     derate and the battery's discharge/charge power (less the DC-DC load)."""
@@ -166,18 +198,11 @@ def motor_torque_limits(mo, inv, ba, dc, soc, w, p_aux_w, derate):
         t_mot = 0.0
     if p_chg <= 0.0:
         t_gen = 0.0
-    if w > 1.0:
-        # scale down only while the DC power at the limit torque exceeds what the pack gives
-        for _ in range(3):
-            p = inverter.dc_power(inv, motor.electrical_power(mo, w, t_mot))
-            if p <= p_dis or p <= 0.0:
-                break
-            t_mot *= p_dis / p
-        for _ in range(3):
-            p = -inverter.dc_power(inv, motor.electrical_power(mo, w, -t_gen))
-            if p <= p_chg or p <= 0.0:
-                break
-            t_gen *= p_chg / p
+    # at every speed, and from rest as at 1 rad/s: the step's mean speed is above its start, and a
+    # near-stalled motor's losses come from the pack too
+    w_p = max(w, MIN_POWER_LIMIT_RADPS)
+    t_mot = _torque_within_power(mo, inv, w_p, t_mot, p_dis, 1.0)
+    t_gen = _torque_within_power(mo, inv, w_p, t_gen, p_chg, -1.0)
     return t_mot, t_gen
 
 

@@ -12,7 +12,9 @@ Shift schedule (an assumption; the production maps are not public, SPEC §3):
   at the present pedal;
 * kick-down: pedal >= ``kickdown_pedal`` drops a gear if the engine speed in the lower gear stays
   below ``kickdown_max_rpm``;
-* no shift within ``min_gear_time_s`` of the last one;
+* no shift within ``min_gear_time_s`` of the last one, except the over-speed upshift: at the full-pedal
+  upshift point (the engine at ``full_pedal_upshift_rpm``) the gear goes up whatever the time in gear,
+  so a kick-down followed by motor assist cannot drag the engine past its red line;
 * shift execution: for ``shift_time_s`` after a change between two gears (not from neutral) the
   engine torque is cut by ``shift_torque_cut`` (SPEC §11: about 0.5 s, 30-90 %).
 """
@@ -121,6 +123,8 @@ def select_gear(tr, gear, time_in_gear, engine_on, v, pedal, w_per_ratio):
         return 0
     if gear == 0:
         return schedule_gear(tr, v, pedal)
+    if gear < tr.n_gears and v > tr.up_full_mps[gear - 1]:
+        return gear + 1   # over-speed: the full-pedal upshift point is reached, even within min_gear_time_s
     if time_in_gear < tr.min_gear_time_s:
         return gear
     if gear < tr.n_gears and v > upshift_speed(tr, gear, pedal):
