@@ -154,6 +154,8 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
         engine_on = (mode == controller.MODE_CS or sport) and running
         w_tr_out = v / r_f * fd.ratio
         w_m = v / r_r * rear_ratio
+        # the motor speed expected over the step (powers are booked at its mean speed), for its power limit
+        w_m_mean = (v + 0.5 * max(a_prev, 0.0) * dt) / r_r * rear_ratio
         new_gear = transmission.select_gear(tr, gear, t_in_gear, engine_on and shifter == controller.SHIFT_DRIVE,
                                             v, 1.0 if sport else accel, w_tr_out)
         if new_gear != gear:
@@ -172,7 +174,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
         # ---- torque requests and limits
         t_e_req, t_m_req, f_fric = controller.split(ct, br, mo, inv, ba, dc, en, tr, fd, red, rd, r_f, r_r, ct_s,
                                                     mode, accel, brake, v, soc, key, shifter, gear, w_e, w_m,
-                                                    motor_ok, derate)
+                                                    motor_ok, derate, w_m_mean)
         # the alternator's load (a conventional vehicle's 12 V supply) on the running engine
         p_acc = dcdc.accessory_power(dc, key_on)
         t_alt = 0.0

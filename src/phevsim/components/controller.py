@@ -235,13 +235,14 @@ def friction_after_regen_cut(f_friction, f_regen_asked, f_regen_got):
 
 @kernel
 def split(ct, br, mo, inv, ba, dc, en, tr, fd, rd, rr, r_front, r_rear, s, mode, accel, brake, v, soc,
-          key, shifter, gear, w_engine, w_motor, motor_ok, derate):
-    """Torque requests for this step: (engine torque, motor torque, friction brake force [N])."""
+          key, shifter, gear, w_engine, w_motor, motor_ok, derate, w_motor_mean=-1.0):
+    """Torque requests for this step: (engine torque, motor torque, friction brake force [N]).
+    ``w_motor_mean``: the motor speed expected over the step (for its battery-power limit; default: w_motor)."""
     propel = (key == KEY_RUN) and (shifter == SHIFT_DRIVE)
     key_on = key != KEY_OFF
     p_aux = dcdc.input_power(dc, dcdc.accessory_power(dc, key_on))
     regen_ok = update_regen(mo, s, w_motor) and motor_ok
-    t_mot_max, t_gen_max = motor_torque_limits(mo, inv, ba, dc, soc, w_motor, p_aux, derate)
+    t_mot_max, t_gen_max = motor_torque_limits(mo, inv, ba, dc, soc, max(w_motor, w_motor_mean), p_aux, derate)
     if not motor_ok or not ct.motor_enabled:
         t_mot_max = 0.0
         t_gen_max = 0.0
