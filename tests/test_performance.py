@@ -4,6 +4,7 @@ import functools
 import pytest
 
 from phevsim.performance import run_performance
+from phevsim.units import MPH_TO_MPS
 
 
 @functools.lru_cache(maxsize=None)
@@ -120,7 +121,7 @@ def test_launch_target_option(vehicle):
     f, r = run_performance(vehicle, "hybrid", launch_target_mph=60.0)
     assert f["launch_target_mph"] == pytest.approx(60.0)
     cyc = r.cycle
-    assert cyc.speed_mps.max() == pytest.approx(75 * 0.44704)   # the pass target is unchanged
+    assert cyc.speed_mps.max() == pytest.approx(75 * MPH_TO_MPS)   # the pass target is unchanged
     if vehicle == "thesis":
         assert f["launch_settle_s"] is not None and f["launch_overshoot_mph"] < 1.0
         assert f["accel_0_60_mph_s"] >= perf("thesis", "hybrid")[0]["accel_0_60_mph_s"]   # the taper

@@ -13,6 +13,7 @@ from phevsim import study as st
 from phevsim.advancements import ADVANCEMENTS
 from phevsim.cli import app
 from phevsim.performance import run_performance
+from phevsim.units import MPH_TO_MPS
 
 runner = CliRunner()
 PERF_KEYS = sb.figure_keys(sb.METRIC_SETS["performance"])
@@ -120,7 +121,7 @@ def test_cells_agree_with_runs_by_hand(perf_study):
     for dd, vehicle in (("apply", phevsim.load_vehicle("original", {"advancements.wheel_radius": True})),
                         ("remove", phevsim.load_vehicle("thesis", {"advancements.wheel_radius": False}))):
         c = rows[("wheel_radius", dd)]["metrics"]["motor_speed_at_60_mph_rpm"]
-        rpm = (60 * 0.44704 / vehicle.wheels.rear_radius_m * vehicle.reducer.ratio * vehicle.rear_differential.ratio
+        rpm = (60 * MPH_TO_MPS / vehicle.wheels.rear_radius_m * vehicle.reducer.ratio * vehicle.rear_differential.ratio
                * 60 / (2 * math.pi))
         assert c["simulated"] == pytest.approx(rpm, rel=1e-3)
         assert rows[("wheel_radius", dd)]["metrics"]["accessory_load_w"]["reduced"] == "na"

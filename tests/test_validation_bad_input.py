@@ -9,6 +9,7 @@ from typer.testing import CliRunner
 from phevsim import validation as v
 from phevsim.cli import app
 from phevsim.errors import InputError
+from phevsim.units import MPH_TO_MPS
 
 runner = CliRunner()
 
@@ -20,7 +21,7 @@ MAP = "time:\n  column: time_s\n  unit: s\nchannels:\n  speed_mps: speed_mps\n  
 def _log_rows():
     t = np.round(np.arange(0, 42.0 + 1e-9, 0.1), 1)
     mph = np.interp(t, [a for a, _ in CYCLE], [b for _, b in CYCLE])
-    return [f"{a:g},{b * 0.44704:.4f},0.9" for a, b in zip(t, mph)]
+    return [f"{a:g},{b * MPH_TO_MPS:.4f},0.9" for a, b in zip(t, mph)]
 
 
 @pytest.fixture()

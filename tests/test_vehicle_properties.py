@@ -433,6 +433,8 @@ any_cycle = st.one_of(st.sampled_from(ALL_CYCLES), random_segments)
 @_settings(30)
 @example(veh=("thesis", {"controller.mode": "cs"}), cycle="ramps", soc0=0.0, dt=0.005)
 @example(veh=("thesis", {"controller.mode": "auto"}), cycle="descent", soc0=1.0, dt=0.005)
+@example(veh=("thesis", {"controller.mode": "auto", "accessories.load_w": 0.0}), cycle="steps", soc0=1.192092896e-07,
+         dt=0.05)   # found by a 1500-example search before the mean-speed estimate: 5.1e-9 kWh (now 3.4e-11)
 @given(veh=vehicles(presets=["thesis", "original"]), cycle=any_cycle, soc0=edge_soc0s, dt=dts)
 def test_no_energy_from_nowhere_at_the_pack_limits(veh, cycle, soc0, dt):
     note(f"cycle {cycle}, soc0 {soc0!r}, dt {dt}")

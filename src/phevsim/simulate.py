@@ -139,7 +139,7 @@ def simulate(vehicle="thesis", cycle="udds", dt_s: float = 0.01, output_dt_s: fl
                          f"(e.g. {round(ratio) * dt_s:g})")
     if c.duration_s > MAX_CYCLE_S:
         raise InputError(f"cycle {c.name!r}: lasts {c.duration_s:.3g} s, beyond the {MAX_CYCLE_S:g} s "
-                         "(11.6 days) a run may simulate (check its time column's unit)")
+                         "a run may simulate (check its time column's unit)")
     n_bytes = int(c.duration_s / output_dt_s) * ac.N_CHANNELS * 8
     if n_bytes > MAX_OUTPUT_BYTES:
         raise InputError(f"--output-dt {output_dt_s:g}: {c.duration_s:g} s of output would take {n_bytes / 2**30:.1f} GiB "
