@@ -202,3 +202,34 @@ def test_eec_trailer_override_is_refused_not_dropped():
 def test_calibrate_refuses_what_it_cannot_use():
     assert "does not apply" in one_line_error("calibrate", "driver", "--vehicle", "nosuch")
     assert "has no motor" in one_line_error("calibrate", "performance", "--vehicle", "stock")
+
+
+# ---- the command-line parser's own errors, and what the summary reports -----------------------
+@pytest.mark.parametrize("args, named", [
+    (["run", "--dt", "abc"], "'--dt'"), (["run", "--soc0", "x"], "'--soc0'"),
+    (["performance", "--launch-target-mph", "abc"], "'--launch-target-mph'"), (["run", "--nosuch"], "--nosuch"),
+    (["calibrate"], "'what'"),
+])
+def test_parser_errors_are_one_line_exit_2(args, named):
+    """The installed entry point (the parser's errors never reach a command's guard)."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+    exe = Path(sys.executable).parent / "phevsim"
+    cmd = [str(exe)] if exe.exists() else [sys.executable, "-c", "from phevsim.cli import main; main()"]
+    r = subprocess.run(cmd + args, capture_output=True, text=True, timeout=300, env=dict(os.environ, COLUMNS="80"))
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    assert r.returncode == 2 and len(lines) == 1, r.stderr
+    assert lines[0].startswith("phevsim: error:") and named in lines[0] and "Traceback" not in r.stderr
+
+
+def test_validate_segments_needs_data():
+    assert "--segments" in one_line_error("validate", "--segments", "auto")
+
+
+def test_soc_end_is_the_final_state_whatever_the_output_rate():
+    a = simulate("thesis", "505", dt_s=0.01)
+    b = simulate("thesis", "505", dt_s=0.01, output_dt_s=400.0)
+    assert b.summary["soc_end"] == pytest.approx(a.summary["soc_end"], abs=1e-12)
+    assert b.summary["soc_end"] < a.summary["soc_start"] - 0.01

@@ -455,10 +455,18 @@ def vehicle_advancements(as_json: bool = JsonOpt):
 
 def main():
     try:
-        app()
-    except KeyboardInterrupt:
+        rc = app(standalone_mode=False)
+    except typer.TyperException as e:   # the parser's errors (bad option or value): one line, exit 2
+        msg = e.format_message() if hasattr(e, "format_message") else str(e)
+        if type(e).__name__ == "NoArgsIsHelpError":   # `phevsim` alone: the help, as before
+            print(msg, file=sys.stderr)
+        else:
+            print(f"phevsim: error: {' '.join(msg.split())}", file=sys.stderr)
+        sys.exit(getattr(e, "exit_code", 2))
+    except (KeyboardInterrupt, typer.Abort):
         err.print("phevsim: interrupted")
         sys.exit(130)
+    sys.exit(rc if isinstance(rc, int) else 0)
 
 
 if __name__ == "__main__":

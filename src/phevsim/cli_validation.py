@@ -25,8 +25,8 @@ SHORT = {"accel_0_60_hybrid_s": "0-60 hyb", "accel_0_60_motor_s": "0-60 mot", "m
 DataOpt = typer.Option(None, "--data", help="measured log (CSV, CAN .blf/.asc/.log, MDF, NMEA) to compare with")
 MapOpt = typer.Option(None, "--map", help="channel-map YAML of the log (docs/validation.md)")
 CycleOpt = typer.Option(None, "--cycle", "-c", help="cycle the log drove (default: the E&EC event, eec)")
-SegmentsOpt = typer.Option("auto", "--segments",
-                           help="alignment: auto (per segment if the cycle has segments), eec|cycle (per segment), "
+SegmentsOpt = typer.Option(None, "--segments",
+                           help="alignment: auto (the default: per segment if the cycle has segments), eec|cycle (per segment), "
                                 "none (one global offset)")
 FilterOpt = typer.Option(None, "--filter", help="filter the measured data, e.g. moving_average:21, rolling_mean:200s")
 OffsetOpt = typer.Option(None, "--offset", help="hand-set global offset t_measured - t_simulated, in s")
@@ -130,7 +130,7 @@ def print_log_comparison(cmp):
 @guarded
 def validate(vehicle: str = VehicleOpt, set_: Optional[List[str]] = SetOpt,
              data: Optional[Path] = DataOpt, map_: Optional[Path] = MapOpt, cycle: Optional[str] = CycleOpt,
-             segments: str = SegmentsOpt, filter_: Optional[str] = FilterOpt, offset: Optional[float] = OffsetOpt,
+             segments: Optional[str] = SegmentsOpt, filter_: Optional[str] = FilterOpt, offset: Optional[float] = OffsetOpt,
              segment_offset: Optional[List[str]] = typer.Option(
                  None, "--segment-offset", help="hand-set a segment's offset: NAME=SECONDS (repeatable)"),
              signals: Optional[str] = typer.Option(None, "--signals", help="compare only these columns (a,b,c)"),
@@ -142,10 +142,8 @@ def validate(vehicle: str = VehicleOpt, set_: Optional[List[str]] = SetOpt,
     if data is None:
         given = [n for n, v in (("--map", map_), ("--cycle", cycle), ("--filter", filter_), ("--offset", offset),
                                 ("--segment-offset", segment_offset or None), ("--signals", signals),
-                                ("--soc0", soc0))
+                                ("--soc0", soc0), ("--segments", segments))
                  if v is not None]
-        if segments != "auto":
-            given.append("--segments")
         if given:
             raise InputError(f"{given[0]}: only with a measured log (--data FILE)")
         from .scoreboard import run_scoreboard
@@ -166,7 +164,7 @@ def validate(vehicle: str = VehicleOpt, set_: Optional[List[str]] = SetOpt,
     _check_offset(offset)
     from .scoreboard import compare_log
     sig = [s.strip() for s in signals.split(",") if s.strip()] if signals else None
-    cmp = compare_log(vehicle, set_, data, map_, cycle=cycle, segments=segments, filter=filter_, offset_s=offset,
+    cmp = compare_log(vehicle, set_, data, map_, cycle=cycle, segments=segments or "auto", filter=filter_, offset_s=offset,
                       segment_offsets=_parse_segment_offsets(segment_offset), signals=sig, soc0=soc0, dt_s=dt)
     if as_json:
         emit_json(cmp.as_dict())
@@ -260,15 +258,16 @@ def report(vehicle: str = VehicleOpt, set_: Optional[List[str]] = SetOpt,
            out_dir: Path = typer.Option(..., "--out", help="directory of the report (writes DIR/index.html)"),
            force: bool = typer.Option(False, "--force", help="overwrite an existing DIR/index.html"),
            data: Optional[Path] = DataOpt, map_: Optional[Path] = MapOpt, cycle: Optional[str] = CycleOpt,
-           segments: str = SegmentsOpt, filter_: Optional[str] = FilterOpt, offset: Optional[float] = OffsetOpt,
+           segments: Optional[str] = SegmentsOpt, filter_: Optional[str] = FilterOpt, offset: Optional[float] = OffsetOpt,
            dt: float = typer.Option(0.01, "--dt", help="simulation time step, in s"),
            as_json: bool = JsonOpt):
     """Self-contained HTML validation report (scoreboard, performance and E&EC tables, energy audit,
     trace-following plots, and the comparison with a measured log given with --data/--map)."""
     from .report import build_report
-    if data is None and (cycle is not None or filter_ is not None or offset is not None or segments != "auto"):
+    if data is None and (cycle is not None or filter_ is not None or offset is not None or segments is not None):
         raise InputError("--cycle/--segments/--filter/--offset: only with a measured log (--data FILE)")
     _check_offset(offset)
+    segments = segments or "auto"
     if as_json:
         r = build_report(vehicle, set_, out_dir, force, data, map_, cycle, segments, filter_, offset, dt)
     else:

@@ -116,7 +116,7 @@ def _read_table(text: str, label: str, speed_unit: str | None = None) -> Cycle:
     if scol == "speed":
         if speed_unit is None:
             raise InputError(f"{label}: column 'speed' has no unit: name it speed_mps, speed_mph or speed_kmh, "
-                             f"or pass --speed-unit")
+                             f"or pass --speed-unit (run, audit)")
         scale = SPEED_UNITS[speed_unit]
     else:
         unit = scol[len("speed_"):]

@@ -210,9 +210,8 @@ def simulate(vehicle="thesis", cycle="udds", dt_s: float = 0.01, output_dt_s: fl
     df["target_speed_mph"] = df["target_speed_mps"] / MPH_TO_MPS
     if channels is not None:
         keep = ["time_s"] + [c for c in channels if c != "time_s"]
-        full_last_soc = float(df["soc"].iloc[-1])
         df = df[keep].copy()
-        df.attrs["soc_end"] = full_last_soc
+    df.attrs["soc_end"] = float(ks[kernel.KS_SOC])   # the state after the last step, whatever the output rate
     return Result(veh_cfg, c, dt_s, out_every * dt_s, acc, df, ct_s, th_s, soc0)
 
 
@@ -229,7 +228,7 @@ def make_summary(r: Result) -> dict:
     mode_time = a("time_cd") + a("time_cs")
     ct = r.controller_state
     th = r.thermal_state
-    soc_end = float(r.timeseries["soc"].iloc[-1]) if "soc" in r.timeseries else float(r.timeseries.attrs["soc_end"])
+    soc_end = float(r.timeseries.attrs["soc_end"])
     s = {
         "vehicle": r.vehicle.name,
         "cycle": r.cycle.name,
