@@ -11,6 +11,8 @@ from phevsim.cycles import load_cycle, read_csv
 from phevsim.errors import InputError, SimulationError
 from phevsim.simulate import simulate
 
+from entry_point import cli
+
 runner = CliRunner()
 SHORT = "time_s,speed_mps\n" + "".join(f"{t},{min(t, 60 - t) / 3:.3f}\n" for t in range(61))
 
@@ -212,16 +214,10 @@ def test_calibrate_refuses_what_it_cannot_use():
 ])
 def test_parser_errors_are_one_line_exit_2(args, named):
     """The installed entry point (the parser's errors never reach a command's guard)."""
-    import os
-    import subprocess
-    import sys
-    from pathlib import Path
-    exe = Path(sys.executable).parent / "phevsim"
-    cmd = [str(exe)] if exe.exists() else [sys.executable, "-c", "from phevsim.cli import main; main()"]
-    r = subprocess.run(cmd + args, capture_output=True, text=True, timeout=300, env=dict(os.environ, COLUMNS="80"))
-    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
-    assert r.returncode == 2 and len(lines) == 1, r.stderr
-    assert lines[0].startswith("phevsim: error:") and named in lines[0] and "Traceback" not in r.stderr
+    rc, _, stderr = cli(*args)
+    lines = [ln for ln in stderr.splitlines() if ln.strip()]
+    assert rc == 2 and len(lines) == 1, stderr
+    assert lines[0].startswith("phevsim: error:") and named in lines[0] and "Traceback" not in stderr
 
 
 def test_validate_segments_needs_data():

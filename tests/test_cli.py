@@ -1,11 +1,8 @@
 """The command line, run as a user runs it (the installed entry point in a subprocess), plus typer's
 CliRunner for the quicker functional checks (README "Commands")."""
-import functools
 import json
-import os
 import subprocess
 import sys
-from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -15,6 +12,8 @@ from typer.testing import CliRunner
 import phevsim
 from phevsim.advancements import ADVANCEMENTS
 from phevsim.cli import app
+
+from entry_point import cli
 
 SUMMARY_KEYS = [
     "distance_km", "cycle_distance_km", "distance_error_pct", "driving_time_s", "trace_miss_s", "trace_miss_pct",
@@ -42,25 +41,6 @@ README_CYCLES = ["udds", "hwfet", "us06", "us06_city", "us06_highway", "505", "w
 
 SHORT_CSV = "time_s,speed_mph\n" + "".join(
     f"{t},{v}\n" for t, v in [(0, 0), (3, 0), (10, 15), (20, 25), (30, 25), (38, 0), (42, 0)])
-
-
-def _entry_point():
-    exe = Path(sys.executable).parent / "phevsim"
-    return [str(exe)] if exe.exists() else [sys.executable, "-m", "phevsim.cli"]
-
-
-@functools.lru_cache(maxsize=None)
-def _cli(args: tuple, cwd: str | None = None):
-    env = dict(os.environ)
-    env["COLUMNS"] = "80"  # an ordinary terminal width, whatever the test runner's is
-    env.pop("NUMBA_DISABLE_JIT", None)
-    r = subprocess.run(_entry_point() + list(args), capture_output=True, text=True, timeout=600, env=env,
-                       cwd=cwd)
-    return r.returncode, r.stdout, r.stderr
-
-
-def cli(*args, cwd=None):
-    return _cli(tuple(str(a) for a in args), None if cwd is None else str(cwd))
 
 
 runner = CliRunner()

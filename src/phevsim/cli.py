@@ -16,6 +16,7 @@ from . import advancements as adv
 from . import config as cfgmod
 from . import cycles as cycmod
 from .errors import InputError, SimulationError
+from .performance import LAUNCH_TARGET_MPH, LAUNCH_TARGET_RANGE_MPH
 from .simulate import load_vehicle, simulate
 from .units import m_to_km, mps_to_mph
 
@@ -288,8 +289,9 @@ def performance(vehicle: str = VehicleOpt,
                 mode: str = typer.Option("hybrid", "--mode", help="hybrid (both axles, sport mode), motor, engine"),
                 set_: Optional[List[str]] = SetOpt, dt: float = typer.Option(0.01, "--dt"),
                 traction: bool = typer.Option(False, "--traction", help="turn the tyre traction limit on"),
-                launch_target: float = typer.Option(70.0, "--launch-target-mph",
-                                                    help="the launch's target speed (above 50, at most 100 mph)"),
+                launch_target: float = typer.Option(
+                    LAUNCH_TARGET_MPH, "--launch-target-mph",
+                    help="the launch's target speed (above {:g}, at most {:g} mph)".format(*LAUNCH_TARGET_RANGE_MPH)),
                 plot: Optional[Path] = typer.Option(None, "--plot", help="write the event plot (.png/.pdf/.svg)"),
                 force: bool = typer.Option(False, "--force", help="overwrite an existing --plot file"),
                 as_json: bool = JsonOpt):
