@@ -628,6 +628,7 @@ def test_driver_integral_limit(errs, which):
 
 
 def test_driver_integral_reset_when_stopped_not_when_target_zero():
+    # (speeds small enough that the command is not saturated, so the integral also takes its increment)
     # thesis: stopped -> reset (then this step's increment)
     s = driver.initial_state()
     s[driver.S_INTEGRAL] = 10.0
@@ -636,17 +637,59 @@ def test_driver_integral_reset_when_stopped_not_when_target_zero():
     # thesis: target zero but still rolling -> no reset
     s = driver.initial_state()
     s[driver.S_INTEGRAL] = 10.0
-    driver.step(DR, s, 0.0, 0.0, 5.0, 0.01)
-    assert s[driver.S_INTEGRAL] == pytest.approx(10.0 - DR.ki * 5.0 * 0.01)
+    driver.step(DR, s, 0.0, 0.0, 0.2, 0.01)
+    assert s[driver.S_INTEGRAL] == pytest.approx(10.0 - DR.ki * 0.2 * 0.01)
     # original: reset on a zero target, even while rolling; not when stopped with a target
     s = driver.initial_state()
     s[driver.S_INTEGRAL] = 10.0
-    driver.step(DR_ORIG, s, 0.0, 0.0, 5.0, 0.01)
-    assert s[driver.S_INTEGRAL] == pytest.approx(-DR_ORIG.ki * 5.0 * 0.01)
+    driver.step(DR_ORIG, s, 0.0, 0.0, 0.5, 0.01)
+    assert s[driver.S_INTEGRAL] == pytest.approx(-DR_ORIG.ki * 0.5 * 0.01)
     s = driver.initial_state()
     s[driver.S_INTEGRAL] = 10.0
     driver.step(DR_ORIG, s, 1.0, 1.0, 0.0, 0.01)
     assert s[driver.S_INTEGRAL] == pytest.approx(10.0 + DR_ORIG.ki * 1.0 * 0.01)
+
+
+def test_driver_anti_windup_holds_the_integral_at_full_pedal():
+    """Conditional integration: a wide-open command (error pushing further) leaves I where it is; an
+    unsaturated command, or an error that would unwind I, integrates. anti_windup false: always."""
+    for dr in (DR, DR_ORIG):
+        s = driver.initial_state()
+        s[driver.S_INTEGRAL] = 5.0
+        driver.step(dr, s, 30.0, 30.0, 10.0, 0.01)            # far below the target: u >> 100 %
+        assert s[driver.S_INTEGRAL] == 5.0
+        driver.step(dr, s, 0.0, 0.0, 25.0, 0.01)              # far above a zero target: u << -100 %
+        assert s[driver.S_INTEGRAL] in (5.0, 0.0)              # held (thesis) or reset by the target (original)
+        wound = dr._replace(anti_windup=False)
+        s = driver.initial_state()
+        s[driver.S_INTEGRAL] = 5.0
+        driver.step(wound, s, 30.0, 30.0, 10.0, 0.01)
+        assert s[driver.S_INTEGRAL] == pytest.approx(min(5.0 + dr.ki * 20.0 * 0.01, dr.i_lim))
+    # saturated, but the error has the other sign (overshoot with I at its limit): it unwinds
+    s = driver.initial_state()
+    s[driver.S_INTEGRAL] = DR_ORIG.i_lim
+    driver.step(DR_ORIG, s, 20.0, 20.0, 20.1, 0.01)           # u = 65 (-0.1) + 100 = 93.5 %: not saturated
+    assert s[driver.S_INTEGRAL] < DR_ORIG.i_lim
+    assert DR.anti_windup and DR_ORIG.anti_windup
+
+
+@PROPS
+@given(steps=st.lists(st.tuples(st.floats(0.5, 45.0, **finite), st.floats(0.5, 45.0, **finite)),
+                      min_size=1, max_size=60),
+       which=st.sampled_from(["thesis", "original"]), dt=step_dt)
+def test_driver_integral_never_grows_at_saturation(steps, which, dt):
+    """Property: whenever the command is saturated in the direction of the error, |I| does not grow."""
+    dr = DR if which == "thesis" else DR_ORIG
+    s = driver.initial_state()
+    for vt, v in steps:
+        i0 = s[driver.S_INTEGRAL]
+        e = vt - v
+        u = dr.kp * e + dr.kla * (vt - v) + dr.kff * v + i0
+        driver.step(dr, s, vt, vt, v, dt)
+        if abs(u) >= 100.0 and u * e > 0.0:
+            assert s[driver.S_INTEGRAL] == i0
+        else:
+            assert s[driver.S_INTEGRAL] == pytest.approx(max(-dr.i_lim, min(dr.i_lim, i0 + dr.ki * e * dt)))
 
 
 def test_driver_gains_spec():

@@ -106,18 +106,45 @@ def test_original_faults_are_visible():
     # the brake force passed as a torque: about three times the force, a much shorter stop
     assert o["braking_peak_decel_g"] > 1.3 * t["braking_peak_decel_g"]
     assert o["braking_60_1_mph_m"] < 0.7 * t["braking_60_1_mph_m"]
-    # SPEC §7: the original never reaches (settles on) the target speed; its +-100 % integral winds up in
-    # the launch, so it overshoots the launch target and is still off it when the hold ends
+    # SPEC §7: the original never reaches the target speed. Its integral is held while the pedal is
+    # saturated, so after the wide-open launch its P 65 / I 1 (no feed-forward) approaches the launch
+    # target from below and is still under it when the hold ends; the thesis reaches it and settles.
+    assert t["launch_target_reached_s"] is not None and t["launch_target_reached_s"] < 15.0
     assert t["launch_settle_s"] is not None and t["launch_settle_s"] < 15.0
     assert abs(t["launch_end_speed_error_mph"]) < 1.0
+    assert o["launch_target_reached_s"] is None and o["launch_overshoot_mph"] == 0.0
+    assert o["launch_peak_speed_mph"] < o["launch_target_mph"] - 0.5
+    assert o["launch_end_speed_error_mph"] < -0.5
+
+
+def test_original_never_reaches_60_mph_with_a_60_mph_launch_target():
+    """Issue #3: with a 60 mph launch target the original driver never reaches 60 mph in the launch
+    phase (no 0-60 figure); the thesis driver reaches it."""
+    o, _ = run_performance("original", "hybrid", launch_target_mph=60.0)
+    t, _ = run_performance("thesis", "hybrid", launch_target_mph=60.0)
+    assert o["launch_target_mph"] == pytest.approx(60.0)
+    assert o["accel_0_60_mph_s"] is None and o["accel_0_60_end_s"] is None
+    assert o["launch_target_reached_s"] is None and o["launch_peak_speed_mph"] < 60.0
+    assert t["accel_0_60_mph_s"] is not None and t["launch_target_reached_s"] is not None
+
+
+@pytest.mark.parametrize("target", [55.0, 65.0, 80.0])
+def test_original_never_reaches_any_launch_target(target):
+    o, _ = run_performance("original", "hybrid", launch_target_mph=target)
+    assert o["launch_target_reached_s"] is None and o["launch_peak_speed_mph"] < target
+
+
+def test_original_overshoots_without_anti_windup():
+    """The switch matters: with its integral winding up to +100 % at full pedal the original keeps the
+    pedal down past the target and overshoots it."""
+    o, _ = run_performance("original", "hybrid", {"driver.anti_windup": False})
+    assert o["launch_target_reached_s"] is not None and o["launch_overshoot_mph"] > 1.5
     assert o["launch_settle_s"] is None
-    assert o["launch_end_speed_error_mph"] > 1.5 and o["launch_overshoot_mph"] > 1.5
 
 
 @pytest.mark.parametrize("vehicle", ["thesis", "original"])
 def test_launch_target_option(vehicle):
-    """--launch-target-mph moves the launch target; with 60 mph the original still overshoots and never
-    settles (its integral winds up whatever the target), the thesis settles."""
+    """--launch-target-mph moves the launch target and nothing else; the thesis settles on 60 mph."""
     f, r = run_performance(vehicle, "hybrid", launch_target_mph=60.0)
     assert f["launch_target_mph"] == pytest.approx(60.0)
     cyc = r.cycle
@@ -126,7 +153,7 @@ def test_launch_target_option(vehicle):
         assert f["launch_settle_s"] is not None and f["launch_overshoot_mph"] < 1.0
         assert f["accel_0_60_mph_s"] >= perf("thesis", "hybrid")[0]["accel_0_60_mph_s"]   # the taper
     else:
-        assert f["launch_settle_s"] is None and f["launch_overshoot_mph"] > 1.5
+        assert f["launch_overshoot_mph"] == 0.0
 
 
 @pytest.mark.parametrize("bad", [50.0, 100.5, float("nan"), -1.0])

@@ -277,6 +277,7 @@ PERF_ROWS = [("accel_0_60_mph_s", "0-60 mph", "s"), ("accel_50_70_mph_s", "50-70
              ("launch_peak_accel_g", "peak acceleration (launch)", "g"),
              ("braking_peak_decel_g", "peak deceleration (braking)", "g"),
              ("launch_peak_speed_mph", "top speed in the launch", "mph"),
+             ("launch_target_reached_s", "launch: reached its target after", "s"),
              ("launch_settle_s", "launch: settled within 1 mph of its target after", "s"),
              ("launch_end_speed_error_mph", "launch: speed - target at the end of its hold", "mph"),
              ("braking_start_speed_mph", "speed at brake application", "mph"),

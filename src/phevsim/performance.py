@@ -17,10 +17,17 @@ Rules (measured on the simulated trace, interpolated between 100 Hz samples):
 * 50-70 mph: from the accelerator press at steady 50 mph (the pedal rising 5 % above its steady
   value; if the speed is below 50 mph then, from when it passes 50 mph) to the first time the speed
   reaches 70 mph.
+* The launch phase runs from the launch step to the end of the target's hold; a 0-60 mph counts only
+  if 60 mph is reached in it.
+* launch target reached: from the launch step to the first time the speed reaches the launch target
+  in the launch phase (``launch_target_reached_s``, null if it does not).
 * launch settle: from the launch step to the time after which the speed stays within +-1 mph of the
   launch target until the target leaves it (``launch_settle_s``, null if it is still outside at the
   end of the hold); with ``launch_end_speed_error_mph`` and ``launch_overshoot_mph``. The original
-  driver's integral (+-100 %) winds up in the launch: it overshoots and does not settle.
+  driver (P 65, I 1, no feed-forward, its integral held while the pedal is saturated) comes out of
+  the wide-open launch with no integral and must build its whole cruise pedal at 1 % per metre of
+  error: it approaches the target from below and never reaches it in the hold (SPEC §7), whatever
+  the target (at 60 mph: it never reaches 60 mph).
 * 60-0 mph: from the first brake-pedal application at the stop (steady 60 mph) to the first time the
   speed falls below 0.1 mph; distance integrated over that interval, reported with the speed at brake
   application (``braking_60_1_mph_m``: to 1 mph, defined also for a vehicle that never comes to rest).
@@ -142,23 +149,28 @@ def measure(result) -> dict:
         press0 = np.flatnonzero((t >= launch - PRE_S) & (df.accel_pedal.to_numpy() > 0))
         t0 = float(t[press0[0]]) if len(press0) else None
     out["rolling_at_launch"] = creeping
+    # the launch phase: from the launch step to the end of the target's hold (the hold is exactly constant)
+    tgt = df.target_speed_mps.to_numpy()
+    v_l = float(result.cycle.speed_mps[(result.cycle.time_s >= launch)][0])
+    out["launch_target_mph"] = v_l / MPH_TO_MPS
+    below = np.flatnonzero((t > launch + 1.0) & (tgt < v_l - 1e-6))
+    hold_end = float(t[below[0]]) if len(below) else float(t[-1])
+    out["launch_hold_end_s"] = hold_end
     t60 = _cross_up(t, v, 60 * MPH_TO_MPS, launch - PRE_S)
-    out["accel_0_60_mph_s"] = (t60 - t0) if (t0 is not None and t60 is not None and t60 < pass_) else None
+    if t60 is not None and t60 >= hold_end:   # 60 mph only after the launch phase: not a 0-60
+        t60 = None
+    out["accel_0_60_mph_s"] = (t60 - t0) if (t0 is not None and t60 is not None) else None
     out["accel_0_60_start_s"] = t0
     out["accel_0_60_end_s"] = t60
     w = (t >= launch - PRE_S) & (t < pass_ - PRE_S)
     out["launch_peak_speed_mph"] = float(v[w].max() / MPH_TO_MPS)
-    out["launch_target_mph"] = float(result.cycle.speed_mps[(result.cycle.time_s >= launch)][0] / MPH_TO_MPS)
     out["launch_peak_accel_mps2"] = float(acc[w].max())
     out["launch_peak_accel_g"] = out["launch_peak_accel_mps2"] / STANDARD_GRAVITY_MPS2
-    # launch hold: does the driver settle on the launch target? (SPEC §7: the original never does)
-    tgt = df.target_speed_mps.to_numpy()
-    v_l = out["launch_target_mph"] * MPH_TO_MPS
-    below = np.flatnonzero((t > launch + 1.0) & (tgt < v_l - 1e-6))   # the hold is exactly constant
-    hold_end = float(t[below[0]]) if len(below) else float(t[-1])
+    # does the driver reach, and settle on, the launch target? (SPEC §7: the original does neither)
+    t_reach = _cross_up(t, v, v_l, launch - PRE_S)
+    out["launch_target_reached_s"] = (t_reach - launch) if (t_reach is not None and t_reach < hold_end) else None
     wl = (t >= launch) & (t < hold_end - PRE_S)   # before the driver's look-ahead sees the target leave
     err = v[wl] - v_l
-    out["launch_hold_end_s"] = hold_end
     out["launch_end_speed_error_mph"] = float(err[-1] / MPH_TO_MPS)
     out["launch_overshoot_mph"] = float(max(err.max(), 0.0) / MPH_TO_MPS)
     outside = np.flatnonzero(np.abs(err) > SETTLE_BAND_MPH * MPH_TO_MPS)
@@ -216,6 +228,8 @@ def measure(result) -> dict:
         "accel_0_60_mph_s": "first wheel movement (> 0.1 mph) after the launch step -> first time >= 60 mph",
         "accel_50_70_mph_s": "accelerator press at steady 50 mph (or the 50 mph crossing after it) -> first time >= 70 mph",
         "braking_60_0_mph_m": "first brake application at the stop from steady 60 mph -> speed < 0.1 mph; distance over it",
+        "launch_target_reached_s": "launch step -> first time the speed reaches the launch target before its "
+                                   "hold ends (null: it does not)",
         "launch_settle_s": f"launch step -> from when the speed stays within +-{SETTLE_BAND_MPH:g} mph of the launch "
                            "target to the end of its hold (null: it does not)",
     }

@@ -3,6 +3,8 @@
     u [% pedal] = kp e + kp_lookahead e_ahead + k_speed v + I,    dI/dt = ki e,  |I| <= integral_limit
 
 with e = v_target(t) - v, e_ahead = v_target(t + lookahead) - v. u > 0 is accelerator, u < 0 brake.
+With ``anti_windup`` (both presets) dI/dt = 0 while |u| >= 100 % and u has the sign of e
+(conditional integration; docs/model.md "Driver" gives the reasons for this reading of SPEC §7).
 One signed pedal position moves at most full travel per ``pedal_full_travel_s``, so going from
 accelerator to brake passes through zero: the two pedals are never pressed together.
 
@@ -44,6 +46,9 @@ class DriverConfig(Section):
     pedal_full_travel_s: float = Field(0.3, gt=0, lt=5)
     reset_integral_when_stopped: bool = True
     hold_at_stop: bool = True
+    anti_windup: bool = Field(
+        True, description="conditional integration: I is held while the command is saturated (|u| >= 100 %) "
+                          "and the error has the sign of u")
     stopped_speed_mps: float = Field(0.05, gt=0, lt=2, description="below this the vehicle counts as stopped")
     hold_speed_mps: float = Field(0.5, ge=0, lt=5, description="the hold also engages below this speed")
     speed_bias_pct: float | None = Field(
@@ -63,6 +68,7 @@ class Driver(NamedTuple):
     rate: float          # pedal fraction per second
     reset_when_stopped: bool
     hold_at_stop: bool
+    anti_windup: bool
     v_stop: float
     v_hold: float
     target_scale: float  # 1 + speed bias
@@ -79,6 +85,7 @@ def pack(cfg: DriverConfig) -> Driver:
     return Driver(cfg.kp_pct_per_mps, cfg.ki_pct_per_m, cfg.integral_limit_pct, cfg.kp_lookahead_pct_per_mps,
                   cfg.lookahead_s, cfg.speed_feedforward_pct_per_mps, cfg.dead_zone_pct,
                   1.0 / cfg.pedal_full_travel_s, cfg.reset_integral_when_stopped, cfg.hold_at_stop,
+                  cfg.anti_windup,
                   cfg.stopped_speed_mps, cfg.hold_speed_mps, 1.0 + (cfg.speed_bias_pct or 0.0) / 100.0)
 
 
@@ -101,12 +108,14 @@ def step(dr, s, v_target, v_target_ahead, v, dt, schedule_hold=False):
     elif v_target <= 0.0:
         s[S_INTEGRAL] = 0.0
     e = v_target - v
-    s[S_INTEGRAL] += dr.ki * e * dt
+    u_p = dr.kp * e + dr.kla * (v_target_ahead - v) + dr.kff * v
+    if not dr.anti_windup or abs(u_p + s[S_INTEGRAL]) < 100.0 or (u_p + s[S_INTEGRAL]) * e < 0.0:
+        s[S_INTEGRAL] += dr.ki * e * dt
     if s[S_INTEGRAL] > dr.i_lim:
         s[S_INTEGRAL] = dr.i_lim
     elif s[S_INTEGRAL] < -dr.i_lim:
         s[S_INTEGRAL] = -dr.i_lim
-    u = dr.kp * e + dr.kla * (v_target_ahead - v) + dr.kff * v + s[S_INTEGRAL]
+    u = u_p + s[S_INTEGRAL]
     if abs(u) < dr.dead_zone:
         u = 0.0
     if dr.hold_at_stop:
