@@ -99,6 +99,39 @@ def test_vehicle_file_not_utf8_duplicate_key_and_bom(tmp_path):
     assert phevsim.load_vehicle(str(b)).chassis.mass_kg == 1800
 
 
+@pytest.mark.parametrize("base_text, field", [
+    ("base: thesis\nchassis:\n  bogus: 1\n", "chassis.bogus: unknown field"),
+    ("base: thesis\nengine:\n  fmep_bar: [1, .nan, 2]\n", "engine.fmep_bar.1: Input should be a finite number"),
+    ("base: thesis\nadvancements:\n  warp: true\n", "advancements.warp: no such advancement"),
+    ("base: thesis\nbattery:\n  cell_voltage_min_v: 3.5\n", "battery: Value error, cell_voltage_min_v"),
+    ("base: stock\ncontroller:\n  mode: auto\n", "accessories.supply: 'alternator' needs"),
+])
+def test_an_error_in_a_base_file_names_the_base_file(tmp_path, base_text, field):
+    """The error names the file where the bad value is written, through the base chain."""
+    (tmp_path / "common.yaml").write_text(base_text)
+    (tmp_path / "mine.yaml").write_text("base: common.yaml\nname: mine\n")
+    (tmp_path / "top.yaml").write_text("base: mine.yaml\n")
+    with pytest.raises(InputError) as e:
+        phevsim.load_vehicle(str(tmp_path / "mine.yaml"))
+    assert str(e.value).startswith(f"{tmp_path / 'mine.yaml'}: base: {tmp_path / 'common.yaml'}: {field}")
+    with pytest.raises(InputError, match=r"top.yaml: base: .*mine.yaml: base: .*common.yaml: "):
+        phevsim.load_vehicle(str(tmp_path / "top.yaml"))
+    # written in the inheriting file itself: that file is named, without the base
+    (tmp_path / "own.yaml").write_text(base_text)
+    with pytest.raises(InputError) as e:
+        phevsim.load_vehicle(str(tmp_path / "own.yaml"))
+    assert str(e.value).startswith(f"{tmp_path / 'own.yaml'}: {field}")
+
+
+def test_a_cross_field_rule_blames_the_user_file_or_set_not_the_preset(tmp_path):
+    with pytest.raises(InputError, match=r"^--set: accessories.supply"):
+        phevsim.load_vehicle("stock", {"controller.mode": "cd"})
+    f = tmp_path / "mine.yaml"
+    f.write_text("base: stock\ncontroller:\n  mode: auto\n")
+    with pytest.raises(InputError, match=rf"^{f}: accessories.supply"):
+        phevsim.load_vehicle(str(f))
+
+
 # ---- cycle files --------------------------------------------------------------------------------
 @pytest.mark.parametrize("text, words", [
     ("time_s,speed_mps,shifter\n0,0,4\n1,1,9\n2,0,4\n", "line 3: shifter 9 is not one of"),
@@ -229,3 +262,15 @@ def test_soc_end_is_the_final_state_whatever_the_output_rate():
     b = simulate("thesis", "505", dt_s=0.01, output_dt_s=400.0)
     assert b.summary["soc_end"] == pytest.approx(a.summary["soc_end"], abs=1e-12)
     assert b.summary["soc_end"] < a.summary["soc_start"] - 0.01
+
+
+def test_distance_error_pct_is_null_for_a_cycle_of_almost_no_distance():
+    """A % of (almost) nothing is no figure: a cycle under 1 m gives null, not 1e301 or a silent 0."""
+    import numpy as np
+
+    from phevsim.cycles import Cycle
+    t = np.arange(0.0, 30.0, 1.0)
+    for v, expect_null in ((1e-300, True), (0.0, True), (2.0, False)):
+        c = Cycle("tiny", t, np.where((t > 2) & (t < 27), v, 0.0))
+        s = simulate("thesis", c).summary
+        assert (s["distance_error_pct"] is None) == expect_null, (v, s["distance_error_pct"])

@@ -116,9 +116,8 @@ def make_cycle(spec):
 
 
 random_segments = st.lists(
-    # speeds 0 or at least 0.3 m/s: a target of 1e-300 m/s is no plausible cycle (the summary's distance
-    # error is relative to the cycle's distance and overflows for one)
-    st.tuples(st.integers(1, 25), st.one_of(st.just(0.0), st.floats(0.3, 33.0, **finite)),
+    # any speed, tiny ones too (a 1e-300 m/s target: the distance error in % is null below 1 m of cycle)
+    st.tuples(st.integers(1, 25), st.one_of(st.just(0.0), st.floats(0.0, 0.3, **finite), st.floats(0.3, 33.0, **finite)),
               st.floats(-0.08, 0.08, **finite)),
     min_size=2, max_size=6).map(tuple)
 

@@ -131,24 +131,40 @@ def _identity(name_or_path: str) -> str:
     return name_or_path if name_or_path in preset_names() else str(Path(name_or_path).resolve())
 
 
-def _load_chain(name_or_path: str, seen=()) -> tuple[dict, str]:
+def _leaf_paths(data: dict, prefix: str = ""):
+    """Dotted paths of the values in a nested mapping (a list is one value)."""
+    for k, v in data.items():
+        path = f"{prefix}{k}"
+        if isinstance(v, dict) and v:
+            yield from _leaf_paths(v, path + ".")
+        else:
+            yield path
+
+
+def _load_chain(name_or_path: str, seen=()) -> tuple[dict, str, dict]:
+    """(merged mapping, label, origins): origins maps each value's dotted path to the label of the file
+    that gave it, through the ``base:`` chain ("mine.yaml: base: common.yaml"), so that an error in a
+    value names the file where the value is written."""
     data, label = _read_yaml(name_or_path)
     base = data.pop("base", None)
-    if base is not None:
-        if not isinstance(base, str):
-            raise InputError(f"{label}: base must be a preset name or a file path")
-        if name_or_path not in preset_names() and base not in preset_names():
-            base = str(Path(name_or_path).parent / base)
-        if _identity(base) in seen + (_identity(name_or_path),):
-            raise InputError(f"{label}: base {base!r} loops back on itself")
-        try:
-            base_data, _ = _load_chain(base, seen + (_identity(name_or_path),))
-        except InputError as e:
-            if str(e).startswith(f"{label}:"):
-                raise
-            raise InputError(f"{label}: base: {e}") from None
-        data = _deep_merge(base_data, data)
-    return data, label
+    if base is None:
+        return data, label, {p: label for p in _leaf_paths(data)}
+    if not isinstance(base, str):
+        raise InputError(f"{label}: base must be a preset name or a file path")
+    if name_or_path not in preset_names() and base not in preset_names():
+        base = str(Path(name_or_path).parent / base)
+    if _identity(base) in seen + (_identity(name_or_path),):
+        raise InputError(f"{label}: base {base!r} loops back on itself")
+    try:
+        base_data, _, base_origins = _load_chain(base, seen + (_identity(name_or_path),))
+    except InputError as e:
+        if str(e).startswith(f"{label}:"):
+            raise
+        raise InputError(f"{label}: base: {e}") from None
+    merged = _deep_merge(base_data, data)
+    origins = {p: (label if _has_path(data, p) else f"{label}: base: {base_origins[p]}")
+               for p in _leaf_paths(merged)}
+    return merged, label, origins
 
 
 def _has_path(data: dict, path: str) -> bool:
@@ -240,16 +256,30 @@ def _fill_defaults(model: type[Section], data: dict) -> None:
         _fill_defaults(ann, sub)
 
 
-def _source(loc: str, overrides: dict, label: str) -> str:
-    """'--set' when the failing field (or the section of a cross-field rule) was given by an override."""
+def _source(loc: str, overrides: dict, label: str, origins: dict | None = None) -> str:
+    """Who gave the failing field (or the section of a cross-field rule): '--set' when an override did;
+    else the file that wrote it (``origins``, through the base chain); else ``label``. For a section
+    whose values come from several files, the one that is not a preset, if there is exactly one."""
     for p in overrides:
         if p == loc or p.startswith(loc + ".") or loc.startswith(p + "."):
             return "--set"
-    return label
+    if not origins:
+        return label
+    parts = loc.split(".")
+    for n in range(len(parts), 0, -1):   # a value, or a list item (its list is the value)
+        key = ".".join(parts[:n])
+        if key in origins:
+            return origins[key]
+    under = {o for p, o in origins.items() if p.startswith(loc + ".")}
+    if len(under) > 1:
+        under = {o for o in under if not o.rsplit(": ", 1)[-1].startswith("preset ")}
+    return under.pop() if len(under) == 1 else label
 
 
-def resolve(data: dict, overrides: dict | None = None, label: str = "vehicle") -> VehicleConfig:
-    """Apply advancements and overrides to a raw mapping and validate it."""
+def resolve(data: dict, overrides: dict | None = None, label: str = "vehicle",
+            origins: dict | None = None) -> VehicleConfig:
+    """Apply advancements and overrides to a raw mapping and validate it. Errors name ``--set``, or the
+    file that wrote the value (``origins``, from :func:`_load_chain`), or ``label``."""
     data = copy.deepcopy(data)
     overrides = overrides or {}
     for path, value in overrides.items():
@@ -259,7 +289,7 @@ def resolve(data: dict, overrides: dict | None = None, label: str = "vehicle") -
     if not isinstance(flags, dict):
         raise InputError(f"{label}: advancements must be a mapping of name: true|false")
     for name, val in flags.items():
-        src = _source(f"advancements.{name}", overrides, label)
+        src = _source(f"advancements.{name}", overrides, label, origins)
         if name != "all" and name not in adv.ADVANCEMENTS:
             raise InputError(f"{src}: advancements.{name}: no such advancement")
         if not isinstance(val, bool):
@@ -279,25 +309,39 @@ def resolve(data: dict, overrides: dict | None = None, label: str = "vehicle") -
         cfg = VehicleConfig.model_validate(data)
     except ValidationError as e:
         loc = ".".join(str(x) for x in e.errors()[0]["loc"])
-        raise InputError(_format_validation(e, _source(loc, overrides, label))) from None
-    _check_consistency(cfg, label)
+        raise InputError(_format_validation(e, _source(loc, overrides, label, origins))) from None
+    _check_consistency(cfg, lambda *paths: _rule_source(paths, overrides, label, origins))
     return cfg
 
 
-def _check_consistency(cfg: VehicleConfig, label: str) -> None:
-    """Rules across sections, each a one-line error naming the field."""
+def _rule_source(paths, overrides: dict, label: str, origins: dict | None) -> str:
+    """Who to blame for a rule across fields: '--set' if an override gave any of them, else the first
+    of them written in a file that is not a preset, else the file of the first."""
+    for p in paths:
+        if _source(p, overrides, "") == "--set":
+            return "--set"
+    given = [_source(p, {}, label, origins) for p in paths]
+    users = [g for g in given if not g.rsplit(": ", 1)[-1].startswith("preset ")]
+    return (users or given)[0]
+
+
+def _check_consistency(cfg: VehicleConfig, source) -> None:
+    """Rules across sections, each a one-line error naming the field; ``source(*paths)`` names who gave
+    the fields involved."""
     if cfg.accessories.supply == "alternator" and cfg.controller.mode != "cs":
+        label = source("accessories.supply", "controller.mode")
         raise InputError(f"{label}: accessories.supply: 'alternator' needs the engine running whenever the key is "
                          f"on, but controller.mode is {cfg.controller.mode!r} (its CD phase is electric only, "
                          "engine off); use controller.mode 'cs' or supply 'dcdc'")
     if not cfg.controller.motor_enabled and cfg.controller.mode != "cs":
+        label = source("controller.motor_enabled", "controller.mode")
         raise InputError(f"{label}: controller.motor_enabled: false (no motor) needs controller.mode 'cs', but it is "
                          f"{cfg.controller.mode!r}: in CD (electric only, engine off) the vehicle cannot move")
 
 
 def load_vehicle_config(name_or_path: str = "thesis", overrides=None) -> VehicleConfig:
-    data, label = _load_chain(str(name_or_path))
-    return resolve(data, parse_overrides(overrides), label)
+    data, label, origins = _load_chain(str(name_or_path))
+    return resolve(data, parse_overrides(overrides), label, origins)
 
 
 def dump_yaml(cfg: VehicleConfig) -> str:

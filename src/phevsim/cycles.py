@@ -15,15 +15,17 @@ from pathlib import Path
 
 import numpy as np
 
+from .components.controller import (KEY_ACC, KEY_CRANK, KEY_OFF, KEY_RUN, SHIFT_DRIVE, SHIFT_NEUTRAL,
+                                     SHIFT_PARK)
 from .errors import InputError, read_user_text
 from .units import SPEED_UNITS
 
-KEY_RUN = 2
-SHIFT_DRIVE = 4
 # the state columns' codes a cycle file may give: (allowed values, as the error message names them)
 STATE_CODES = {
-    "key": ((0, 1, 2, 3), "0 off, 1 accessory, 2 run, 3 crank"),
-    "shifter": ((1, 3, 4), "1 Park, 3 Neutral, 4 Drive (reverse is not modelled)"),
+    "key": ((KEY_OFF, KEY_ACC, KEY_RUN, KEY_CRANK),
+            f"{KEY_OFF} off, {KEY_ACC} accessory, {KEY_RUN} run, {KEY_CRANK} crank"),
+    "shifter": ((SHIFT_PARK, SHIFT_NEUTRAL, SHIFT_DRIVE),
+                f"{SHIFT_PARK} Park, {SHIFT_NEUTRAL} Neutral, {SHIFT_DRIVE} Drive (reverse is not modelled)"),
     "brake_hold": ((0, 1), "0, 1"),
 }
 

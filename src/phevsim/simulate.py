@@ -27,6 +27,7 @@ from .units import J_PER_KWH, J_PER_LGE, MPH_TO_MPS, j_to_wh, l_per_100km_to_mpg
 from .vehicle import build
 
 DEFAULT_SOC0 = 0.90
+MIN_DISTANCE_FOR_PCT_M = 1.0   # below this cycle distance the distance error in % is null (a % of nothing)
 
 
 def load_vehicle(name_or_path="thesis", overrides=None, **kw) -> cfgmod.VehicleConfig:
@@ -39,8 +40,8 @@ def load_vehicle(name_or_path="thesis", overrides=None, **kw) -> cfgmod.VehicleC
     if isinstance(name_or_path, cfgmod.VehicleConfig):
         data = name_or_path.model_dump()
         return cfgmod.resolve(data, merged, name_or_path.name) if merged else name_or_path
-    data, label = cfgmod._load_chain(str(name_or_path))
-    return cfgmod.resolve(data, merged, label)
+    data, label, origins = cfgmod._load_chain(str(name_or_path))
+    return cfgmod.resolve(data, merged, label, origins)
 
 
 def load_cycle(name_or_path, speed_unit=None) -> cyc.Cycle:
@@ -236,7 +237,8 @@ def make_summary(r: Result) -> dict:
         "duration_s": r.cycle.duration_s,
         "distance_km": m_to_km(dist),
         "cycle_distance_km": m_to_km(r.cycle.distance_m),
-        "distance_error_pct": 100.0 * (dist / r.cycle.distance_m - 1.0) if r.cycle.distance_m > 0 else 0.0,
+        "distance_error_pct": (100.0 * (dist / r.cycle.distance_m - 1.0)
+                               if r.cycle.distance_m >= MIN_DISTANCE_FOR_PCT_M else None),
         "driving_time_s": drive_t,
         "trace_miss_s": a("miss_time_s"),
         "trace_miss_pct": 100.0 * a("miss_time_s") / drive_t if drive_t > 0 else 0.0,

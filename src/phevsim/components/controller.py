@@ -41,13 +41,15 @@ S_PULSE_T0 = 5      # time the accelerator was pressed from standstill (-1: not 
 S_PULSE_VMAX = 6    # highest speed during that press
 N_STATE = 7
 
+# the cycle's key and shifter codes (SPEC §9; a cycle file is checked against these in phevsim.cycles)
 KEY_OFF = 0
 KEY_ACC = 1
 KEY_RUN = 2
 KEY_CRANK = 3
 SHIFT_PARK = 1
-MIN_POWER_LIMIT_RADPS = 1.0   # the motor's power limit is evaluated at least at this speed
+SHIFT_NEUTRAL = 3
 SHIFT_DRIVE = 4
+MIN_POWER_LIMIT_RADPS = 1.0   # the motor's power limit is evaluated at least at this speed
 
 
 class ControllerConfig(Section):
