@@ -109,13 +109,17 @@ def step(dr, s, v_target, v_target_ahead, v, dt, schedule_hold=False):
         s[S_INTEGRAL] = 0.0
     e = v_target - v
     u_p = dr.kp * e + dr.kla * (v_target_ahead - v) + dr.kff * v
-    if not dr.anti_windup or abs(u_p + s[S_INTEGRAL]) < 100.0 or (u_p + s[S_INTEGRAL]) * e < 0.0:
-        s[S_INTEGRAL] += dr.ki * e * dt
-    if s[S_INTEGRAL] > dr.i_lim:
-        s[S_INTEGRAL] = dr.i_lim
-    elif s[S_INTEGRAL] < -dr.i_lim:
-        s[S_INTEGRAL] = -dr.i_lim
-    u = u_p + s[S_INTEGRAL]
+    i = s[S_INTEGRAL]
+    u = u_p + i
+    # anti-windup: hold I while the command is saturated and the error would push it further
+    if not (dr.anti_windup and (u >= 100.0 or u <= -100.0) and u * e > 0.0):
+        i += dr.ki * e * dt
+        if i > dr.i_lim:
+            i = dr.i_lim
+        elif i < -dr.i_lim:
+            i = -dr.i_lim
+        s[S_INTEGRAL] = i
+        u = u_p + i
     if abs(u) < dr.dead_zone:
         u = 0.0
     if dr.hold_at_stop:
