@@ -105,6 +105,11 @@ def test_vehicle_file_not_utf8_duplicate_key_and_bom(tmp_path):
     ("base: thesis\nadvancements:\n  warp: true\n", "advancements.warp: no such advancement"),
     ("base: thesis\nbattery:\n  cell_voltage_min_v: 3.5\n", "battery: Value error, cell_voltage_min_v"),
     ("base: stock\ncontroller:\n  mode: auto\n", "accessories.supply: 'alternator' needs"),
+    ("base: thesis\n5: x\n", "5: Keys should be strings"),
+    ("base: thesis\ndriver: {yes: 1}\n", "driver.1: Keys should be strings"),
+    ("base: thesis\nchassis.drag_coefficient: 0.3\n", "chassis.drag_coefficient: unknown field"),
+    ("base: thesis\nchassis: [1, 2]\n", "chassis: must be a section (a mapping of fields), not [1, 2]"),
+    ("base: thesis\nadvancements: [a]\n", "advancements must be a mapping"),
 ])
 def test_an_error_in_a_base_file_names_the_base_file(tmp_path, base_text, field):
     """The error names the file where the bad value is written, through the base chain."""
@@ -123,6 +128,15 @@ def test_an_error_in_a_base_file_names_the_base_file(tmp_path, base_text, field)
     assert str(e.value).startswith(f"{tmp_path / 'own.yaml'}: {field}")
 
 
+def test_a_relative_base_is_named_by_its_normalised_path(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "common.yaml").write_text("base: thesis\nchassis:\n  bogus: 1\n")
+    (tmp_path / "sub" / "leaf.yaml").write_text("base: ../common.yaml\n")
+    with pytest.raises(InputError, match=r"^sub/leaf.yaml: base: common.yaml: chassis.bogus: unknown field$"):
+        phevsim.load_vehicle("sub/leaf.yaml")
+
+
 def test_a_cross_field_rule_blames_the_user_file_or_set_not_the_preset(tmp_path):
     with pytest.raises(InputError, match=r"^--set: accessories.supply"):
         phevsim.load_vehicle("stock", {"controller.mode": "cd"})
@@ -130,6 +144,12 @@ def test_a_cross_field_rule_blames_the_user_file_or_set_not_the_preset(tmp_path)
     f.write_text("base: stock\ncontroller:\n  mode: auto\n")
     with pytest.raises(InputError, match=rf"^{f}: accessories.supply"):
         phevsim.load_vehicle(str(f))
+    # both fields in a base, the conflict brought by the inheriting file: that file is named
+    (tmp_path / "alt_base.yaml").write_text("base: thesis\naccessories:\n  supply: alternator\ncontroller:\n  mode: cs\n")
+    top = tmp_path / "alt_top.yaml"
+    top.write_text("base: alt_base.yaml\ncontroller:\n  mode: cd\n")
+    with pytest.raises(InputError, match=rf"^{top}: accessories.supply"):
+        phevsim.load_vehicle(str(top))
 
 
 # ---- cycle files --------------------------------------------------------------------------------
@@ -274,3 +294,10 @@ def test_distance_error_pct_is_null_for_a_cycle_of_almost_no_distance():
         c = Cycle("tiny", t, np.where((t > 2) & (t < 27), v, 0.0))
         s = simulate("thesis", c).summary
         assert (s["distance_error_pct"] is None) == expect_null, (v, s["distance_error_pct"])
+
+
+def test_odd_keys_in_a_base_file_are_one_line_on_the_command_line(tmp_path):
+    (tmp_path / "k.yaml").write_text("base: thesis\n5: x\nchassis.mass_kg: 5\n")
+    (tmp_path / "kk.yaml").write_text("base: k.yaml\n")
+    line = one_line_error("run", "--vehicle", tmp_path / "kk.yaml", "--cycle", "udds")
+    assert "kk.yaml: base: " in line and "k.yaml: " in line

@@ -161,3 +161,25 @@ def test_launch_target_bad_values(bad):
     from phevsim.errors import InputError
     with pytest.raises(InputError, match="--launch-target-mph"):
         run_performance("thesis", "hybrid", launch_target_mph=bad)
+
+
+def test_plot_of_a_vehicle_with_missing_figures(tmp_path, monkeypatch):
+    """The original reaches no 60-0 figure: the plot says so ("not reached"), no nan, and is written."""
+    from phevsim import plotting
+    f, r = perf("original", "hybrid")
+    png = tmp_path / "p.png"
+    plotting.plot_performance(r, f, png)
+    assert png.stat().st_size > 10_000
+    titles = []
+    monkeypatch.setattr(plotting, "_save", lambda fig, path, dpi=110: titles.append(fig.axes[0].get_title()))
+    plotting.plot_performance(r, f, tmp_path / "q.png")
+    assert "60-0 not reached" in titles[0] and "nan" not in titles[0]
+
+
+def test_original_creeps_after_the_stop_in_motor_mode_too():
+    """The creep is the motor's creep torque held against a P-only brake (integral reset on a zero
+    target); engine only, with no torque converter modelled, the original does stop (docs/model.md)."""
+    m, _ = perf("original", "motor")
+    assert m["braking_end_s"] is None and m["after_stop_min_speed_mph"] > 0.3
+    e, _ = perf("original", "engine")
+    assert e["braking_end_s"] is not None

@@ -281,7 +281,9 @@ PERF_ROWS = [("accel_0_60_mph_s", "0-60 mph", "s"), ("accel_50_70_mph_s", "50-70
              ("launch_settle_s", "launch: settled within 1 mph of its target after", "s"),
              ("launch_end_speed_error_mph", "launch: speed - target at the end of its hold", "mph"),
              ("braking_start_speed_mph", "speed at brake application", "mph"),
-             ("after_stop_max_speed_mph", "speed after the stop (max)", "mph")]
+             ("braking_60_1_mph_m", "60-1 mph braking distance", "m"),
+             ("after_stop_max_speed_mph", "speed after the stop (max)", "mph"),
+             ("after_stop_min_speed_mph", "lowest speed from 1 s after brake application", "mph")]
 
 
 @app.command()

@@ -10,6 +10,7 @@ another file or preset (``base: thesis``), and it says which advancements are on
 from __future__ import annotations
 
 import copy
+import os
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -131,28 +132,44 @@ def _identity(name_or_path: str) -> str:
     return name_or_path if name_or_path in preset_names() else str(Path(name_or_path).resolve())
 
 
-def _leaf_paths(data: dict, prefix: str = ""):
-    """Dotted paths of the values in a nested mapping (a list is one value)."""
+def _leaf_paths(data: dict, prefix: tuple = ()):
+    """Key paths (tuples of the keys as written) of the values in a nested mapping; a list is one value."""
     for k, v in data.items():
-        path = f"{prefix}{k}"
+        path = prefix + (k,)
         if isinstance(v, dict) and v:
-            yield from _leaf_paths(v, path + ".")
+            yield from _leaf_paths(v, path)
         else:
             yield path
 
 
+def _has_keys(data: dict, keys: tuple) -> bool:
+    node = data
+    for k in keys:
+        if not isinstance(node, dict) or k not in node:
+            return False
+        node = node[k]
+    return True
+
+
+def _key(keys) -> tuple:
+    """An origins key: the path's parts as strings (a validation error's location, a dotted path)."""
+    if isinstance(keys, str):
+        return tuple(keys.split("."))
+    return tuple(str(int(k)) if isinstance(k, bool) else str(k) for k in keys)   # YAML yes: a key True, shown 1
+
+
 def _load_chain(name_or_path: str, seen=()) -> tuple[dict, str, dict]:
-    """(merged mapping, label, origins): origins maps each value's dotted path to the label of the file
-    that gave it, through the ``base:`` chain ("mine.yaml: base: common.yaml"), so that an error in a
-    value names the file where the value is written."""
+    """(merged mapping, label, origins): origins maps each value's key path (see :func:`_key`) to the
+    label of the file that gave it, through the ``base:`` chain ("mine.yaml: base: common.yaml"), so
+    that an error in a value names the file where the value is written."""
     data, label = _read_yaml(name_or_path)
     base = data.pop("base", None)
     if base is None:
-        return data, label, {p: label for p in _leaf_paths(data)}
+        return data, label, {_key(p): label for p in _leaf_paths(data)}
     if not isinstance(base, str):
         raise InputError(f"{label}: base must be a preset name or a file path")
     if name_or_path not in preset_names() and base not in preset_names():
-        base = str(Path(name_or_path).parent / base)
+        base = os.path.normpath(Path(name_or_path).parent / base)
     if _identity(base) in seen + (_identity(name_or_path),):
         raise InputError(f"{label}: base {base!r} loops back on itself")
     try:
@@ -162,8 +179,10 @@ def _load_chain(name_or_path: str, seen=()) -> tuple[dict, str, dict]:
             raise
         raise InputError(f"{label}: base: {e}") from None
     merged = _deep_merge(base_data, data)
-    origins = {p: (label if _has_path(data, p) else f"{label}: base: {base_origins[p]}")
-               for p in _leaf_paths(merged)}
+    origins = {}
+    for p in _leaf_paths(merged):
+        k = _key(p)
+        origins[k] = label if (_has_keys(data, p) or k not in base_origins) else f"{label}: base: {base_origins[k]}"
     return merged, label, origins
 
 
@@ -176,15 +195,17 @@ def _has_path(data: dict, path: str) -> bool:
     return True
 
 
-def _set_path(data: dict, path: str, value: Any, label: str):
+def _set_path(data: dict, path: str, value: Any, label: str, origins: dict | None = None):
     parts = path.split(".")
     node = data
-    for part in parts[:-1]:
+    for i, part in enumerate(parts[:-1]):
         nxt = node.get(part)
         if nxt is None:
             nxt = node[part] = {}
         if not isinstance(nxt, dict):
-            raise InputError(f"{label}: {path}: {part} is not a section")
+            where = ".".join(parts[:i + 1])
+            raise InputError(f"{_source(where, {}, label, origins)}: {where}: must be a section (a mapping of "
+                             f"fields), not {nxt!r}")
         node = nxt
     node[parts[-1]] = value
 
@@ -256,23 +277,29 @@ def _fill_defaults(model: type[Section], data: dict) -> None:
         _fill_defaults(ann, sub)
 
 
-def _source(loc: str, overrides: dict, label: str, origins: dict | None = None) -> str:
-    """Who gave the failing field (or the section of a cross-field rule): '--set' when an override did;
-    else the file that wrote it (``origins``, through the base chain); else ``label``. For a section
-    whose values come from several files, the one that is not a preset, if there is exactly one."""
+def _is_preset(origin: str) -> bool:
+    return origin.rsplit(": ", 1)[-1].startswith("preset ")
+
+
+def _source(loc, overrides: dict, label: str, origins: dict | None = None) -> str:
+    """Who gave the failing field or section ``loc`` (a dotted path or a validation error's location):
+    '--set' when an override did; else the file that wrote it (``origins``, through the base chain);
+    else ``label``. For a section whose values come from several files, the one that is not a preset,
+    if there is exactly one."""
+    loc = _key(loc)
     for p in overrides:
-        if p == loc or p.startswith(loc + ".") or loc.startswith(p + "."):
+        o = _key(p)
+        n = min(len(o), len(loc))
+        if o[:n] == loc[:n]:
             return "--set"
     if not origins:
         return label
-    parts = loc.split(".")
-    for n in range(len(parts), 0, -1):   # a value, or a list item (its list is the value)
-        key = ".".join(parts[:n])
-        if key in origins:
-            return origins[key]
-    under = {o for p, o in origins.items() if p.startswith(loc + ".")}
+    for n in range(len(loc), 0, -1):   # a value, or a list item (its list is the value)
+        if loc[:n] in origins:
+            return origins[loc[:n]]
+    under = {o for p, o in origins.items() if p[:len(loc)] == loc}
     if len(under) > 1:
-        under = {o for o in under if not o.rsplit(": ", 1)[-1].startswith("preset ")}
+        under = {o for o in under if not _is_preset(o)}
     return under.pop() if len(under) == 1 else label
 
 
@@ -284,10 +311,11 @@ def resolve(data: dict, overrides: dict | None = None, label: str = "vehicle",
     overrides = overrides or {}
     for path, value in overrides.items():
         if path.startswith("advancements."):
-            _set_path(data, path, value, label)
+            _set_path(data, path, value, "--set")
     flags = data.get("advancements") or {}
     if not isinstance(flags, dict):
-        raise InputError(f"{label}: advancements must be a mapping of name: true|false")
+        raise InputError(f"{_source('advancements', overrides, label, origins)}: advancements must be a mapping "
+                         "of name: true|false")
     for name, val in flags.items():
         src = _source(f"advancements.{name}", overrides, label, origins)
         if name != "all" and name not in adv.ADVANCEMENTS:
@@ -300,28 +328,28 @@ def resolve(data: dict, overrides: dict | None = None, label: str = "vehicle",
         on = flags.get(name, default)
         for path, (orig, thesis) in a.params.items():
             if path not in explicit:
-                _set_path(data, path, thesis if on else orig, label)
+                _set_path(data, path, thesis if on else orig, label, origins)
     for path, value in overrides.items():
         if not path.startswith("advancements."):
-            _set_path(data, path, value, label)
+            _set_path(data, path, value, "--set")
     _fill_defaults(VehicleConfig, data)
     try:
         cfg = VehicleConfig.model_validate(data)
     except ValidationError as e:
-        loc = ".".join(str(x) for x in e.errors()[0]["loc"])
+        loc = e.errors()[0]["loc"]
         raise InputError(_format_validation(e, _source(loc, overrides, label, origins))) from None
     _check_consistency(cfg, lambda *paths: _rule_source(paths, overrides, label, origins))
     return cfg
 
 
 def _rule_source(paths, overrides: dict, label: str, origins: dict | None) -> str:
-    """Who to blame for a rule across fields: '--set' if an override gave any of them, else the first
-    of them written in a file that is not a preset, else the file of the first."""
+    """Who to blame for a rule across fields: '--set' if an override gave any of them, else the most
+    derived file (fewest base steps) that is not a preset and wrote one of them, else the first's file."""
     for p in paths:
         if _source(p, overrides, "") == "--set":
             return "--set"
     given = [_source(p, {}, label, origins) for p in paths]
-    users = [g for g in given if not g.rsplit(": ", 1)[-1].startswith("preset ")]
+    users = sorted((g for g in given if not _is_preset(g)), key=lambda g: g.count(": base: "))
     return (users or given)[0]
 
 

@@ -71,9 +71,11 @@ def plot_performance(result, figs: dict, path: str | Path):
         a, b = figs.get(f"{key}_start_s"), figs.get(f"{key}_end_s")
         if a is not None and b is not None:
             axs[0].axvspan(a, b, color=c, alpha=0.15)
-    title = (f"{result.vehicle.name}, {figs.get('mode')}: 0-60 {figs.get('accel_0_60_mph_s') or float('nan'):.2f} s, "
-             f"50-70 {figs.get('accel_50_70_mph_s') or float('nan'):.2f} s, "
-             f"60-0 {figs.get('braking_60_0_mph_m') or float('nan'):.1f} m")
+    def shown(key, nd, unit):
+        v = figs.get(key)
+        return "not reached" if v is None else f"{v:.{nd}f} {unit}"
+    title = (f"{result.vehicle.name}, {figs.get('mode')}: 0-60 {shown('accel_0_60_mph_s', 2, 's')}, "
+             f"50-70 {shown('accel_50_70_mph_s', 2, 's')}, 60-0 {shown('braking_60_0_mph_m', 1, 'm')}")
     axs[0].set_title(title)
     axs[0].set_ylabel("speed [mph]")
     axs[0].legend(loc="upper right")
