@@ -298,8 +298,35 @@ def test_fuel_flow_increases_with_torque(w, a, b):
 def test_fuel_flow_positive_wherever_the_engine_runs(w, t):
     m = engine.fuel_rate(EN, w, min(t, engine.max_torque(EN, w)))
     assert math.isfinite(m) and m > 0.0
-    # a brake torque below zero (closed throttle) burns the zero-torque flow, not less
-    assert engine.fuel_rate(EN, w, -abs(t)) == pytest.approx(engine.fuel_rate(EN, w, 0.0))
+    # a brake torque below zero (closed throttle) burns the zero-torque flow, not less; with engine
+    # braking (the driveline turns the engine) the fuel is cut
+    assert engine.fuel_rate(EN, w, -abs(t) - 1e-6) == pytest.approx(engine.fuel_rate(EN, w, 0.0))
+    assert engine.fuel_rate(EN._replace(engine_braking=True), w, -abs(t) - 1e-6) == 0.0
+
+
+@PROPS
+@given(rpm=st.floats(300.0, 6700.0, **finite), resume=st.floats(800.0, 3000.0, **finite))
+def test_engine_braking_torque(rpm, resume):
+    """Closed-throttle torque: 0 without engine braking or below the fuel cut-off's resume speed; above it
+    minus the motoring torque (friction + closed-throttle pumping), which grows with speed."""
+    w = rpm * RPM_TO_RADPS
+    assert engine.min_torque(EN, w) == 0.0
+    eb = EN._replace(engine_braking=True, resume_radps=resume * RPM_TO_RADPS)
+    t = engine.min_torque(eb, w)
+    if rpm < resume:
+        assert t == 0.0
+    else:
+        assert -70.0 < t < -15.0   # a 2.4 L engine: about 25 N m at 1100 rpm to 60 N m at 6600 rpm
+        assert engine.min_torque(eb, w * 1.05) <= t + 1e-9 or w * 1.05 > eb.max_radps
+
+
+def test_engine_braking_motoring_torque_is_friction_plus_pumping(thesis_cfg):
+    cfg = thesis_cfg.engine
+    k = 1e5 * cfg.displacement_l * 1e-3 / (4 * math.pi)
+    n = 2.0   # krpm
+    fmep = cfg.fmep_bar[0] + cfg.fmep_bar[1] * n + cfg.fmep_bar[2] * n * n
+    assert float(engine.motoring_torque_nm(cfg, 2000.0)) == pytest.approx((fmep + cfg.pmep_bar) * k)
+    assert cfg.engine_braking is False and cfg.fuel_cutoff_resume_rpm == 1100.0
 
 
 def test_fuel_map_model_matches_kernel(thesis_cfg):

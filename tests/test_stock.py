@@ -164,3 +164,41 @@ def test_stock_scoreboard_and_four_cycle():
     assert fc["cs_fuel_lge_per_100km"] > 0
     r = runner.invoke(app, ["four-cycle", "--vehicle", "stock"])
     assert r.exit_code == 0, r.output
+
+
+# ---- engine braking with deceleration fuel cut-off (engine.engine_braking, off in every preset) ------
+@functools.lru_cache(maxsize=None)
+def _eb(vehicle, cycle, on):
+    ov = {"engine.engine_braking": on}
+    if vehicle == "thesis":
+        ov["controller.mode"] = "cs"
+    return phevsim.simulate(phevsim.load_vehicle(vehicle, ov), cycle, soc0=0.4)
+
+
+@pytest.mark.parametrize("vehicle, cycle", [("stock", "udds"), ("stock", "hwfet"), ("thesis", "udds")])
+def test_engine_braking_cuts_fuel_and_keeps_the_books(vehicle, cycle):
+    off, on = _eb(vehicle, cycle, False), _eb(vehicle, cycle, True)
+    ts = on.timeseries
+    braking = (ts.engine_on > 0) & (ts.engine_torque_nm < -1e-9)
+    assert braking.mean() > 0.03, "the engine brakes on a closed throttle"
+    assert (off.timeseries.engine_torque_nm >= 0).all()
+    # the fuel is cut whenever the engine brakes (the thesis has no alternator: exactly zero)
+    if vehicle == "thesis":
+        assert (ts.fuel_rate_gps[braking] == 0.0).all()
+    # only above the resume speed, never below
+    resume = on.vehicle.engine.fuel_cutoff_resume_rpm
+    assert (ts.engine_speed_rpm[braking] >= resume * 0.97).all()
+    assert on.summary["fuel_l"] < off.summary["fuel_l"]
+    assert on.summary["trace_miss_pct"] <= off.summary["trace_miss_pct"] + 0.5
+    audit = on.audit.as_dict()
+    assert abs(audit["audit_residual_pct"]) < 1e-6
+    assert all(r["loss_kwh"] >= -1e-9 for r in audit["components"])
+    eng = [r for r in audit["components"] if r["component"] == "engine"][0]
+    assert eng["loss_kwh"] > 0.0 and eng["out_neg_kwh"] < 0.0   # the driveline turned the engine
+
+
+def test_engine_braking_takes_from_regeneration_in_a_hybrid():
+    """In CS the engine's braking comes first; regeneration gets the rest of the brake demand, so the
+    pack recovers less: fuel and battery energy move in opposite directions."""
+    off, on = _eb("thesis", "udds", False), _eb("thesis", "udds", True)
+    assert on.summary["battery_net_kwh"] > off.summary["battery_net_kwh"]

@@ -135,6 +135,7 @@ OPTIONS = {"accessories.load_w": st.floats(0.0, 3000.0, **finite),
            "trailer.enabled": st.booleans(),
            "traction.enabled": st.booleans(),
            "traction.friction_coefficient": st.floats(0.3, 1.1, **finite),   # snow .. dry
+           "engine.engine_braking": st.booleans(),
            "advancements.all": st.booleans()}
 ELECTRIC = {"motor.peak_torque_nm": st.floats(120.0, 500.0, **finite),
             "motor.max_power_kw": st.floats(40.0, 200.0, **finite),
@@ -280,8 +281,9 @@ def _engine_start_speeds(r):
 
 
 def check_engine(r):
-    """Off: no torque, no fuel. On: at least idle speed, torque within [0, WOT(speed)] (fuel cut above
-    the red line: no torque there)."""
+    """Off: no torque, no fuel. On: at least idle speed, torque within [T_min, WOT(speed)] (fuel cut above
+    the red line: no torque there); T_min is 0, or with engine braking above the fuel cut-off's resume
+    speed minus the motoring torque and the alternator's load."""
     cfg, ts = r.vehicle, r.timeseries
     en = build(cfg).engine
     off = ts.engine_on.to_numpy() == 0
@@ -293,7 +295,15 @@ def check_engine(r):
     t_at = ts.time_s.to_numpy()[idx]
     lo = w0 < en.idle_radps * (1 - 1e-12)
     assert not lo.any(), f"engine below idle: {w0[lo].min() / RPM_TO_RADPS:.1f} rpm at t = {t_at[lo][0]:.3f} s"
-    assert (tq >= -1e-9).all(), f"negative engine torque {tq.min():.3g} N m"
+    t_min = np.zeros_like(w0)
+    if cfg.engine.engine_braking:
+        grid = en.w0 + en.dw * np.arange(len(en.motoring_nm))
+        al = cfg.alternator
+        t_alt = (min(cfg.accessories.load_w, al.rated_output_w) / al.efficiency / np.maximum(w0, 1e-9)
+                 if cfg.accessories.supply == "alternator" else 0.0)
+        t_min = np.where(w0 >= en.resume_radps, -np.interp(w0, grid, en.motoring_nm) - t_alt, 0.0)
+    low = tq < t_min - 1e-9
+    assert not low.any(), f"engine torque {tq[low][0]:.3g} N m below its minimum {t_min[low][0]:.3g} N m"
     grid = en.w0 + en.dw * np.arange(len(en.wot_nm))
     t_wot = np.where(w0 > en.max_radps, 0.0, np.interp(w0, grid, en.wot_nm))
     over = tq > t_wot * (1 + 1e-9) + 1e-9

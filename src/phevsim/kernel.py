@@ -174,7 +174,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
         # ---- torque requests and limits
         t_e_req, t_m_req, f_fric = controller.split(ct, br, mo, inv, ba, dc, en, tr, fd, red, rd, r_f, r_r, ct_s,
                                                     mode, accel, brake, v, soc, key, shifter, gear, w_e, w_m,
-                                                    motor_ok, derate, w_m_mean)
+                                                    motor_ok, derate, w_m_mean, locked)
         # the alternator's load (a conventional vehicle's 12 V supply) on the running engine
         p_acc = dcdc.accessory_power(dc, key_on)
         t_alt = 0.0
@@ -182,7 +182,11 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
             t_alt = alternator.load_torque(al, p_acc, w_e, engine.max_torque(en, w_e))
         t_e = 0.0
         if engine_on and gear > 0:
-            t_lo = engine.min_torque(en, w_e) if locked else 0.0
+            t_lo = 0.0
+            if locked:
+                t_min = engine.min_torque(en, w_e)
+                if t_min < 0.0:   # engine braking, fuel cut: the driveline turns the engine and the alternator
+                    t_lo = t_min - t_alt
             t_e = min(max(t_e_req, t_lo), max(engine.max_torque(en, w_e) - t_alt, t_lo))
             t_e *= transmission.shift_torque_factor(tr, t_in_gear, shifting)
         t_m = 0.0

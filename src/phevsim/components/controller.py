@@ -50,6 +50,7 @@ SHIFT_PARK = 1
 SHIFT_NEUTRAL = 3
 SHIFT_DRIVE = 4
 MIN_POWER_LIMIT_RADPS = 1.0   # the motor's power limit is evaluated at least at this speed
+CLOSED_THROTTLE = -1e9   # engine torque request: as low as the engine goes (the kernel clips it to its minimum)
 
 
 class ControllerConfig(Section):
@@ -237,9 +238,12 @@ def friction_after_regen_cut(f_friction, f_regen_asked, f_regen_got):
 
 @kernel
 def split(ct, br, mo, inv, ba, dc, en, tr, fd, rd, rr, r_front, r_rear, s, mode, accel, brake, v, soc,
-          key, shifter, gear, w_engine, w_motor, motor_ok, derate, w_motor_mean=-1.0):
+          key, shifter, gear, w_engine, w_motor, motor_ok, derate, w_motor_mean=-1.0, engine_locked=False):
     """Torque requests for this step: (engine torque, motor torque, friction brake force [N]).
-    ``w_motor_mean``: the motor speed expected over the step (for its battery-power limit; default: w_motor)."""
+    ``w_motor_mean``: the motor speed expected over the step (for its battery-power limit; default: w_motor).
+    ``engine_locked``: the running engine is coupled to the wheels (gear engaged, clutch locked); with
+    engine braking (``engine.engine_braking``) a closed throttle then asks for :data:`CLOSED_THROTTLE`
+    and the braking demand is reduced by the engine's braking force."""
     propel = (key == KEY_RUN) and (shifter == SHIFT_DRIVE)
     key_on = key != KEY_OFF
     p_aux = dcdc.input_power(dc, dcdc.accessory_power(dc, key_on))
@@ -254,11 +258,17 @@ def split(ct, br, mo, inv, ba, dc, en, tr, fd, rd, rr, r_front, r_rear, s, mode,
     if gear > 0:
         f_eng_max = engine_wheel_force(tr, fd, r_front, gear, engine.max_torque(en, w_engine))
 
+    # engine braking: the braking force of the closed-throttle, fuel-cut engine (0 without the feature)
+    f_eng_brake = 0.0
+    if engine_locked and gear > 0:
+        f_eng_brake = -engine_wheel_force(tr, fd, r_front, gear, engine.min_torque(en, w_engine))
+
     f_motor = 0.0
     f_engine = 0.0
     f_friction = 0.0
     f_b = brakes.demand_force(br, brake)
     if f_b > 0.0:
+        f_b = max(f_b - f_eng_brake, 0.0)
         f_regen = min(f_b, f_gen_max * ct.regen_fraction)
         f_motor = -f_regen
         f_friction = f_b - f_regen
@@ -285,5 +295,7 @@ def split(ct, br, mo, inv, ba, dc, en, tr, fd, rd, rr, r_front, r_rear, s, mode,
     if propel and accel <= 0.0 and not brakes.switch_on(br, brake) and v < ct.creep_speed_mps and motor_ok:
         f_motor += min(ct.creep_force_n * (1.0 - v / ct.creep_speed_mps), f_mot_max)
     t_engine = engine_torque_for_force(tr, fd, r_front, gear, f_engine) if gear > 0 else 0.0
+    if f_eng_brake > 0.0 and f_engine <= 0.0 and accel <= 0.0:   # closed throttle, engine not asked for work
+        t_engine = CLOSED_THROTTLE
     t_motor = motor_torque_for_force(rd, rr, r_rear, f_motor)
     return t_engine, t_motor, f_friction

@@ -11,8 +11,14 @@ pressure model (documented in docs/model.md, reproduced by ``fuel_map_model``):
 * T_pumping  = PMEP0 (1 - T/T_wot) V_d / (4 pi): throttling loss that vanishes at WOT
 * indicated efficiency eta_i = eta_i0 (1 - k_heat (1000/N)) (1 - k_rich x rich), with
   rich = max(0, (T/T_wot - 0.85)/0.15) the WOT enrichment
-* fuel power = T_i omega / eta_i; at T <= 0 (closed throttle) the fuel flow is that of zero torque
+* fuel power = T_i omega / eta_i; at T = 0 (closed throttle) the fuel flow is that of zero torque
   (no deceleration fuel cut-off in the reference model).
+
+Engine braking with deceleration fuel cut-off (``engine_braking``, SPEC §11 future work, off in every
+preset): with the clutch locked, a closed throttle and the engine above ``fuel_cutoff_resume_rpm``, the
+fuel is cut and the driveline turns the engine: its brake torque is minus the motoring torque
+T_mot = (FMEP(N) + PMEP0) V_d / (4 pi) (friction and closed-throttle pumping), plus any alternator load.
+Below the resume speed the engine fires again and its brake torque is zero, as without the feature.
 
 With the defaults the map gives a peak brake efficiency of 35-36 % near 2000-3000 rpm at 85 % load and
 an idle fuel flow of about 0.9 L/h of E85 (figures checked in tests/test_components.py).
@@ -44,7 +50,11 @@ class EngineConfig(Section):
     wot_torque_nm: list[float] = [160, 165, 190, 205, 220, 230, 225, 205, 185]
     inertia_kgm2: float = Field(0.25, ge=0, lt=5)
     launch_speed_rpm: float = Field(1000.0, gt=0, description="clutch-slip launch speed at full pedal (tuned)")
-    engine_braking: bool = Field(False, description="closed-throttle friction torque when engaged (future work)")
+    engine_braking: bool = Field(
+        False, description="engine braking with deceleration fuel cut-off: a closed throttle in gear, clutch "
+                           "locked, above fuel_cutoff_resume_rpm, cuts the fuel and the driveline turns the engine")
+    fuel_cutoff_resume_rpm: float = Field(1100.0, gt=0, lt=6000,
+                                          description="below this the fuel cut-off ends (engine_braking)")
     efficiency_bound: bool = Field(True, description="report efficiency clipped to [0, 1] (thesis fix)")
     # Willans / MEP fuel-map model
     indicated_efficiency: float = Field(0.425, gt=0.1, lt=0.6)
@@ -76,11 +86,12 @@ class Engine(NamedTuple):
     inertia_kgm2: float
     lhv_j_per_kg: float
     engine_braking: bool
+    resume_radps: float      # fuel cut-off ends below this speed
     efficiency_bound: bool
     w0: float
     dw: float
     wot_nm: np.ndarray       # WOT torque on the speed grid
-    fric_nm: np.ndarray      # friction torque on the speed grid (engine braking)
+    motoring_nm: np.ndarray  # friction + closed-throttle pumping torque on the speed grid (engine braking)
     t0: float
     dt_nm: float
     fuel_kgps: np.ndarray    # [speed, torque]
@@ -90,6 +101,11 @@ def friction_torque_nm(cfg: EngineConfig, speed_rpm):
     n = np.asarray(speed_rpm, float) / 1000.0
     f0, f1, f2 = cfg.fmep_bar
     return (f0 + f1 * n + f2 * n * n) * BAR_PA * cfg.displacement_l * 1e-3 / (4 * math.pi)
+
+
+def motoring_torque_nm(cfg: EngineConfig, speed_rpm):
+    """Torque that turns the unfuelled engine at a closed throttle: friction plus pumping (FMEP + PMEP0)."""
+    return friction_torque_nm(cfg, speed_rpm) + cfg.pmep_bar * BAR_PA * cfg.displacement_l * 1e-3 / (4 * math.pi)
 
 
 def wot_torque_curve_nm(cfg: EngineConfig, speed_rpm):
@@ -121,7 +137,8 @@ def pack(cfg: EngineConfig) -> Engine:
     fuel = fuel_map_model(cfg, rpm[:, None], t[None, :])
     return Engine(cfg.idle_speed_rpm * RPM_TO_RADPS, w_max, cfg.launch_speed_rpm * RPM_TO_RADPS,
                   cfg.inertia_kgm2, cfg.fuel.lower_heating_value_j_per_kg, cfg.engine_braking,
-                  cfg.efficiency_bound, 0.0, w[1] - w[0], wot, friction_torque_nm(cfg, rpm),
+                  cfg.fuel_cutoff_resume_rpm * RPM_TO_RADPS,
+                  cfg.efficiency_bound, 0.0, w[1] - w[0], wot, motoring_torque_nm(cfg, rpm),
                   0.0, t[1] - t[0], np.ascontiguousarray(fuel))
 
 
@@ -135,16 +152,21 @@ def max_torque(en, w):
 
 @kernel
 def min_torque(en, w):
-    """Closed-throttle torque: engine friction when engine braking is modelled, else zero."""
-    if en.engine_braking:
-        return -lookup1(en.w0, en.dw, en.fric_nm, w)
+    """Closed-throttle brake torque with the clutch locked: minus the motoring torque while the fuel is
+    cut (engine braking, above the resume speed), else zero."""
+    if en.engine_braking and w >= en.resume_radps:
+        return -lookup1(en.w0, en.dw, en.motoring_nm, w)
     return 0.0
 
 
 @kernel
 def fuel_rate(en, w, t):
-    """Fuel mass flow [kg/s] at speed w [rad/s] and brake torque t [N m] (engine on)."""
+    """Fuel mass flow [kg/s] at speed w [rad/s] and brake torque t [N m] (engine on). A negative brake
+    torque is the crank turned by the driveline: with engine braking the fuel is cut (nothing burnt),
+    without it the zero-torque flow is burnt."""
     if t < 0.0:
+        if en.engine_braking:
+            return 0.0
         t = 0.0
     return lookup2(en.w0, en.dw, en.t0, en.dt_nm, en.fuel_kgps, w, t)
 
