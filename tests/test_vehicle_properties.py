@@ -136,6 +136,7 @@ OPTIONS = {"accessories.load_w": st.floats(0.0, 3000.0, **finite),
            "traction.enabled": st.booleans(),
            "traction.friction_coefficient": st.floats(0.3, 1.1, **finite),   # snow .. dry
            "engine.engine_braking": st.booleans(),
+           "torque_converter.enabled": st.booleans(),
            "advancements.all": st.booleans()}
 ELECTRIC = {"motor.peak_torque_nm": st.floats(120.0, 500.0, **finite),
             "motor.max_power_kw": st.floats(40.0, 200.0, **finite),

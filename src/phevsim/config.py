@@ -32,6 +32,7 @@ from .components.gearing import GearStageConfig
 from .components.motor import MotorConfig
 from .components.inverter import InverterConfig
 from .components.thermal import ThermalConfig
+from .components.torque_converter import TorqueConverterConfig
 from .components.traction import TractionConfig
 from .components.transmission import TransmissionConfig
 from .components.wheels import WheelsConfig
@@ -49,6 +50,7 @@ class VehicleConfig(Section):
     traction: TractionConfig = TractionConfig()
     engine: EngineConfig = EngineConfig()
     transmission: TransmissionConfig = TransmissionConfig()
+    torque_converter: TorqueConverterConfig = TorqueConverterConfig()
     front_differential: GearStageConfig
     motor: MotorConfig
     inverter: InverterConfig = InverterConfig()

@@ -11,7 +11,7 @@ import math
 from . import accounts as ac
 from .components import alternator, battery, brakes, chassis, controller, dcdc, driver, engine, gearing, inverter
 from .components import motor
-from .components import thermal, traction, transmission
+from .components import thermal, torque_converter, traction, transmission
 from .interp import lookup1
 from .jit import kernel
 from .units import MPH_TO_MPS, RPM_TO_RADPS
@@ -44,7 +44,9 @@ KS_FAULT_DONE = 13
 KS_FAULT_SAW_OFF = 14
 KS_A_PREV = 15
 KS_N_OUT = 16
-N_KS = 17
+KS_CV_LOCKED = 17   # torque converter: lock-up clutch closed
+KS_CV_PUMP = 18     # torque converter: pump (engine) speed of the last step [rad/s]
+N_KS = 19
 
 MPH2 = 2.0 * MPH_TO_MPS            # trace-miss tolerance
 STOP_REST_MPS = 0.1 * MPH_TO_MPS   # "at rest"
@@ -78,6 +80,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
     br = veh.brakes
     en = veh.engine
     tr = veh.transmission
+    cv = veh.torque_converter
     fd = veh.front_differential
     mo = veh.motor
     inv = veh.inverter
@@ -112,6 +115,8 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
     fault_saw_off = ks[KS_FAULT_SAW_OFF] > 0.0
     a_prev = ks[KS_A_PREV]
     n_out = int(ks[KS_N_OUT])
+    cv_locked = ks[KS_CV_LOCKED] > 0.0
+    w_pump = ks[KS_CV_PUMP]
     err_code = ERR_NONE
     err_t = 0.0
 
@@ -156,8 +161,11 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
         w_m = v / r_r * rear_ratio
         # the motor speed expected over the step (powers are booked at its mean speed), for its power limit
         w_m_mean = (v + 0.5 * max(a_prev, 0.0) * dt) / r_r * rear_ratio
+        slip = 1.0   # engine / transmission-input speed through the unlocked converter (last step's pump speed)
+        if cv.enabled and not cv_locked and gear > 0 and w_pump > 0.0 and w_tr_out > 0.0:
+            slip = max(w_pump / (w_tr_out * transmission.ratio(tr, gear)), 1.0)
         new_gear = transmission.select_gear(tr, gear, t_in_gear, engine_on and shifter == controller.SHIFT_DRIVE,
-                                            v, 1.0 if sport else accel, w_tr_out)
+                                            v, 1.0 if sport else accel, w_tr_out, slip)
         if new_gear != gear:
             shifting = gear > 0 and new_gear > 0
             t_in_gear = 0.0
@@ -165,11 +173,25 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
             t_in_gear += dt
         gear = new_gear
         locked = False
+        converting = False   # the torque converter transmits, unlocked
         w_e = 0.0
+        w_tri = w_tr_out * transmission.ratio(tr, gear)
         if engine_on:
             w_e = en.idle_radps
             if gear > 0:
-                w_e, locked = transmission.launch_clutch(tr, gear, w_tr_out, en.idle_radps, en.launch_radps, accel)
+                if cv.enabled:
+                    cv_locked = torque_converter.update_lockup(cv, cv_locked, gear, w_tri, w_pump, accel,
+                                                               en.idle_radps)
+                    if cv_locked:
+                        w_e, locked = w_tri, True
+                    else:
+                        converting = True
+                        w_e = max(w_pump, w_tri, en.idle_radps)   # last step's pump speed, for the requests
+                else:
+                    w_e, locked = transmission.launch_clutch(tr, gear, w_tr_out, en.idle_radps, en.launch_radps,
+                                                             accel)
+        if not engine_on or gear <= 0:
+            cv_locked = False
 
         # ---- torque requests and limits
         t_e_req, t_m_req, f_fric = controller.split(ct, br, mo, inv, ba, dc, en, tr, fd, red, rd, r_f, r_r, ct_s,
@@ -181,7 +203,11 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
         if engine_on:
             t_alt = alternator.load_torque(al, p_acc, w_e, engine.max_torque(en, w_e))
         t_e = 0.0
-        if engine_on and gear > 0:
+        t_tri = 0.0   # transmission input torque: the engine's through the clutch, or the converter's turbine
+        if converting:
+            t_cmd = max(t_e_req, 0.0) * transmission.shift_torque_factor(tr, t_in_gear, shifting)
+            w_e, t_e, t_tri = torque_converter.solve(cv, en, w_tri, t_cmd, t_alt)
+        elif engine_on and gear > 0:
             t_lo = 0.0
             if locked:
                 t_min = engine.min_torque(en, w_e)
@@ -189,11 +215,13 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
                     t_lo = t_min - t_alt
             t_e = min(max(t_e_req, t_lo), max(engine.max_torque(en, w_e) - t_alt, t_lo))
             t_e *= transmission.shift_torque_factor(tr, t_in_gear, shifting)
+            t_tri = t_e
+        w_pump = w_e if converting else (w_tri if locked else 0.0)
         t_m = 0.0
         if motor_ok:
             t_lim = motor.max_torque(mo, w_m) * derate
             t_m = min(max(t_m_req, -t_lim), t_lim)
-        t_tr_out = transmission.output_torque(tr, gear, t_e)
+        t_tr_out = transmission.output_torque(tr, gear, t_tri)
         t_fd_out = gearing.stage_out(fd, t_tr_out)
         t_red_out = gearing.stage_out(red, t_m)
         t_rd_out = gearing.stage_out(rd, t_red_out)
@@ -207,7 +235,8 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
             k_r = traction.scale(f_rear, lim_r)
             if k_f < 1.0:
                 t_e *= k_f
-                t_tr_out = transmission.output_torque(tr, gear, t_e)
+                t_tri *= k_f
+                t_tr_out = transmission.output_torque(tr, gear, t_tri)
                 t_fd_out = gearing.stage_out(fd, t_tr_out)
                 f_front = t_fd_out / r_f
             if k_r < 1.0:
@@ -247,7 +276,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
         w_m_a = wr_a * rear_ratio
         p_eng = t_e * w_e_a
         p_alt_in = t_alt * w_e_a
-        p_clutch = t_e * w_tri_a
+        p_clutch = t_tri * w_tri_a
         p_tr = t_tr_out * w_tro_a
         p_fd = t_fd_out * wf_a
         p_m = t_m * w_m_a
@@ -435,6 +464,8 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
     ks[KS_FAULT_SAW_OFF] = 1.0 if fault_saw_off else 0.0
     ks[KS_A_PREV] = a_prev
     ks[KS_N_OUT] = n_out
+    ks[KS_CV_LOCKED] = 1.0 if cv_locked else 0.0
+    ks[KS_CV_PUMP] = w_pump
     return err_code, err_t
 
 

@@ -2,7 +2,7 @@
 from typing import NamedTuple
 
 from .components import (alternator, battery, brakes, chassis, controller, dcdc, driver, engine, gearing, inverter, motor,
-                         thermal, traction, transmission, wheels)
+                         thermal, torque_converter, traction, transmission, wheels)
 from .config import VehicleConfig
 
 
@@ -13,6 +13,7 @@ class Vehicle(NamedTuple):
     traction: traction.Traction
     engine: engine.Engine
     transmission: transmission.Transmission
+    torque_converter: torque_converter.TorqueConverter
     front_differential: gearing.GearStage
     motor: motor.Motor
     inverter: inverter.Inverter
@@ -34,6 +35,7 @@ def build(cfg: VehicleConfig) -> Vehicle:
         traction.pack(cfg.traction),
         engine.pack(cfg.engine),
         transmission.pack(cfg.transmission, cfg.front_differential.ratio, cfg.wheels.front_radius_m),
+        torque_converter.pack(cfg.torque_converter),
         gearing.pack(cfg.front_differential),
         motor.pack(cfg.motor),
         inverter.pack(cfg.inverter),

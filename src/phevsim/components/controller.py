@@ -260,7 +260,7 @@ def split(ct, br, mo, inv, ba, dc, en, tr, fd, rd, rr, r_front, r_rear, s, mode,
 
     # engine braking: the braking force of the closed-throttle, fuel-cut engine (0 without the feature)
     f_eng_brake = 0.0
-    if engine_locked and gear > 0:
+    if en.engine_braking and engine_locked and gear > 0:
         f_eng_brake = -engine_wheel_force(tr, fd, r_front, gear, engine.min_torque(en, w_engine))
 
     f_motor = 0.0

@@ -117,13 +117,15 @@ def schedule_gear(tr, v, pedal):
 
 
 @kernel
-def select_gear(tr, gear, time_in_gear, engine_on, v, pedal, w_per_ratio):
-    """Next gear. ``w_per_ratio``: transmission output speed [rad/s] (engine speed = it x ratio)."""
+def select_gear(tr, gear, time_in_gear, engine_on, v, pedal, w_per_ratio, slip=1.0):
+    """Next gear. ``w_per_ratio``: transmission output speed [rad/s] (engine speed = it x ratio x slip);
+    ``slip``: engine / transmission-input speed (> 1 through an unlocked torque converter), so that the
+    engine-speed limits (full-pedal upshift, kick-down) hold for the engine itself."""
     if not engine_on:
         return 0
     if gear == 0:
         return schedule_gear(tr, v, pedal)
-    if gear < tr.n_gears and v > tr.up_full_mps[gear - 1]:
+    if gear < tr.n_gears and v * slip > tr.up_full_mps[gear - 1]:
         return gear + 1   # over-speed: the full-pedal upshift point is reached, even within min_gear_time_s
     if time_in_gear < tr.min_gear_time_s:
         return gear
@@ -132,7 +134,7 @@ def select_gear(tr, gear, time_in_gear, engine_on, v, pedal, w_per_ratio):
     if gear > 1:
         if v < upshift_speed(tr, gear - 1, pedal) - tr.down_offset_mps:
             return gear - 1
-        if pedal >= tr.kickdown_pedal and w_per_ratio * tr.ratios[gear - 2] < tr.kickdown_max_radps:
+        if pedal >= tr.kickdown_pedal and w_per_ratio * slip * tr.ratios[gear - 2] < tr.kickdown_max_radps:
             return gear - 1
     return gear
 

@@ -1,0 +1,119 @@
+"""Torque converter with lock-up (components/torque_converter.py; off in every preset): the component's
+laws, and a vehicle driven with it (the books close, the pump never turns slower than the turbine,
+torque multiplication at launch, lock-up in the higher gears)."""
+import functools
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import phevsim
+from phevsim.components import torque_converter as tcm
+from phevsim.components.torque_converter import TorqueConverterConfig
+from phevsim.errors import InputError
+from phevsim.performance import run_performance
+from phevsim.units import RPM_TO_RADPS
+from phevsim.vehicle import build
+
+finite = dict(allow_nan=False, allow_infinity=False)
+VEH = build(phevsim.load_vehicle("stock", {"torque_converter.enabled": True}))
+CV, EN = VEH.torque_converter, VEH.engine
+PROPS = settings(max_examples=200, deadline=None)
+
+
+def test_off_in_every_preset():
+    for p in ("thesis", "original", "stock"):
+        assert phevsim.load_vehicle(p).torque_converter.enabled is False
+
+
+def test_stall_torque_follows_the_capacity_factor():
+    cfg = TorqueConverterConfig()
+    t_p, tr = tcm.pump_torque(CV, 2000 * RPM_TO_RADPS, 0.0)
+    assert t_p == pytest.approx((2000 / cfg.k_factor_rpm_per_sqrt_nm[0]) ** 2)
+    assert tr == pytest.approx(cfg.torque_ratio[0])
+
+
+@PROPS
+@given(w_t=st.floats(0.0, 600.0, **finite), t_req=st.floats(0.0, 300.0, **finite), t_alt=st.floats(0.0, 20.0, **finite))
+def test_solve_balances_the_engine_and_never_makes_energy(w_t, t_req, t_alt):
+    w_p, t_p, t_t = tcm.solve(CV, EN, w_t, t_req, t_alt)
+    assert math.isfinite(w_p) and math.isfinite(t_p) and math.isfinite(t_t)
+    assert w_p >= max(w_t, EN.idle_radps) - 1e-9 and w_p <= EN.max_radps + 1e-9
+    assert t_p >= 0.0 and t_p <= max(phevsim.components.engine.max_torque(EN, w_p) - t_alt, 0.0) + 1e-6
+    sr = w_t / w_p
+    assert t_t * w_t <= t_p * w_p * (1 + 1e-12) + 1e-9          # loss >= 0: efficiency SR x TR <= 1
+    assert t_t >= t_p - 1e-9                                    # torque ratio >= 1
+    # the converter absorbs what the engine gives (or the governor holds the floor speed)
+    k = np.interp(sr, np.linspace(0, 1, tcm.N_GRID), CV.k_radps)
+    assert t_p <= (w_p / k) ** 2 * (1 + 1e-9) + 1e-9            # never more than the converter takes
+    floor = w_p <= max(w_t, EN.idle_radps) + 1e-6
+    if not floor:
+        assert t_p == pytest.approx((w_p / k) ** 2, rel=1e-6)
+        assert t_p == pytest.approx(min(t_req, phevsim.components.engine.max_torque(EN, w_p) - t_alt), rel=1e-3, abs=0.05)
+
+
+def test_lockup_rules():
+    idle = EN.idle_radps
+    w = 2000 * RPM_TO_RADPS
+    assert not tcm.update_lockup(CV, False, 2, w, w, 0.2, idle)                 # below the lock-up gear
+    assert tcm.update_lockup(CV, False, 3, w, w / 0.9, 0.2, idle)               # SR 0.9 >= 0.85
+    assert not tcm.update_lockup(CV, False, 3, w, w / 0.5, 0.2, idle)           # still slipping
+    assert not tcm.update_lockup(CV, True, 3, w, w, 0.95, idle)                 # pedal past 0.9: opens
+    assert not tcm.update_lockup(CV, True, 4, 1.05 * idle, idle, 0.2, idle)     # engine near idle: opens
+    assert tcm.update_lockup(CV, True, 4, w, w, 0.2, idle)
+
+
+@pytest.mark.parametrize("field, value, words", [
+    ("torque_converter.torque_ratio", [2.0, 1.0], "same length"),
+    ("torque_converter.speed_ratio", [0.0, 0.5, 0.4, 0.6, 0.7, 0.8, 0.85, 0.9, 0.95, 1.0], "increase from 0 to 1"),
+    ("torque_converter.torque_ratio", [2.0, 1.82, 1.63, 1.43, 1.32, 1.3, 1.12, 1.05, 1.0, 1.0], "at most 1"),
+    ("torque_converter.k_factor_rpm_per_sqrt_nm", [150, 140, 152, 158, 165, 180, 195, 225, 300, 2000], "must not fall"),
+])
+def test_bad_curves_are_one_line_errors(field, value, words):
+    with pytest.raises(InputError, match=f"--set: torque_converter: .*{words}"):
+        phevsim.load_vehicle("stock", {field: value})
+
+
+@functools.lru_cache(maxsize=None)
+def _run(vehicle, cycle, on):
+    ov = {"torque_converter.enabled": on}
+    if vehicle == "thesis":
+        ov["controller.mode"] = "cs"
+    return phevsim.simulate(phevsim.load_vehicle(vehicle, ov), cycle, soc0=0.4)
+
+
+@pytest.mark.parametrize("vehicle, cycle", [("stock", "udds"), ("stock", "us06"), ("thesis", "udds")])
+def test_driving_with_a_converter_keeps_the_books(vehicle, cycle):
+    r = _run(vehicle, cycle, True)
+    a = r.audit.as_dict()
+    assert abs(a["audit_residual_pct"]) < 1e-6
+    assert all(c["loss_kwh"] >= -1e-9 for c in a["components"])
+    conv = [c for c in a["components"] if c["component"] == "clutch"][0]
+    assert conv["loss_kwh"] > _run(vehicle, cycle, False).audit.as_dict()["components"][1]["loss_kwh"]
+    ts = r.timeseries
+    on = (ts.engine_on > 0) & (ts.gear > 0)
+    cfg = r.vehicle
+    ratio = np.asarray(cfg.transmission.ratios)[np.maximum(ts.gear.to_numpy(), 1) - 1]
+    w_turbine = ts.speed_mps.to_numpy() / cfg.wheels.front_radius_m * cfg.front_differential.ratio * ratio
+    w_engine = ts.engine_speed_rpm.to_numpy() * RPM_TO_RADPS
+    assert (w_engine[on] >= 0.98 * w_turbine[on]).all(), "the pump turns at least as fast as the turbine"
+    assert ts.engine_speed_rpm.max() <= cfg.engine.max_speed_rpm + 1e-6
+    locked = on & np.isclose(w_engine, w_turbine, rtol=1e-3)
+    assert (ts.gear[locked & (ts.speed_mps > 15)] >= 3).all() and locked.mean() > 0.1
+    assert r.summary["trace_miss_pct"] <= 1.0
+
+
+def test_torque_multiplication_quickens_the_launch():
+    for vehicle, mode in (("thesis", "hybrid"), ("stock", "engine")):
+        off, _ = run_performance(vehicle, mode)
+        on, r = run_performance(vehicle, mode, {"torque_converter.enabled": True})
+        assert on["accel_0_60_mph_s"] < off["accel_0_60_mph_s"]
+        assert on["braking_end_s"] is not None and on["pedal_overlap_steps"] == 0
+        assert r.timeseries.engine_speed_rpm.max() <= 6700 + 1e-6
+
+
+def test_converter_costs_fuel_in_town():
+    """Slip and the load of the converter at idle in Drive: more fuel on UDDS than the launch clutch."""
+    assert _run("stock", "udds", True).summary["fuel_l"] > _run("stock", "udds", False).summary["fuel_l"]
