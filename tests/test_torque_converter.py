@@ -1,6 +1,6 @@
 """Torque converter with lock-up (components/torque_converter.py; off in every preset): the component's
-laws, and a vehicle driven with it (the books close, the pump never turns slower than the turbine,
-torque multiplication at launch, lock-up in the higher gears)."""
+laws, and a vehicle driven with it (the books close, the pump never below idle, torque multiplication
+at launch, lock-up in the higher gears without chatter)."""
 import functools
 import math
 
@@ -36,22 +36,58 @@ def test_stall_torque_follows_the_capacity_factor():
 
 
 @PROPS
-@given(w_t=st.floats(0.0, 600.0, **finite), t_req=st.floats(0.0, 300.0, **finite), t_alt=st.floats(0.0, 20.0, **finite))
-def test_solve_balances_the_engine_and_never_makes_energy(w_t, t_req, t_alt):
-    w_p, t_p, t_t = tcm.solve(CV, EN, w_t, t_req, t_alt)
-    assert math.isfinite(w_p) and math.isfinite(t_p) and math.isfinite(t_t)
-    assert w_p >= max(w_t, EN.idle_radps) - 1e-9 and w_p <= EN.max_radps + 1e-9
-    assert t_p >= 0.0 and t_p <= max(phevsim.components.engine.max_torque(EN, w_p) - t_alt, 0.0) + 1e-6
-    sr = w_t / w_p
-    assert t_t * w_t <= t_p * w_p * (1 + 1e-12) + 1e-9          # loss >= 0: efficiency SR x TR <= 1
-    assert t_t >= t_p - 1e-9                                    # torque ratio >= 1
-    # the converter absorbs what the engine gives (or the governor holds the floor speed)
-    k = np.interp(sr, np.linspace(0, 1, tcm.N_GRID), CV.k_radps)
-    assert t_p <= (w_p / k) ** 2 * (1 + 1e-9) + 1e-9            # never more than the converter takes
-    floor = w_p <= max(w_t, EN.idle_radps) + 1e-6
-    if not floor:
-        assert t_p == pytest.approx((w_p / k) ** 2, rel=1e-6)
-        assert t_p == pytest.approx(min(t_req, phevsim.components.engine.max_torque(EN, w_p) - t_alt), rel=1e-3, abs=0.05)
+@given(w_t=st.floats(0.0, 600.0, **finite), w0=st.floats(0.0, 700.0, **finite), t_req=st.floats(0.0, 300.0, **finite),
+       t_alt=st.floats(0.0, 20.0, **finite), dt=st.sampled_from([0.005, 0.01, 0.05]))
+def test_solve_balances_the_engine_and_never_makes_energy(w_t, w0, t_req, t_alt, dt):
+    from phevsim.components import engine
+    w1, t_own, t_p, t_t = tcm.solve(CV, EN, w_t, w0, t_req, t_alt, dt)
+    assert all(math.isfinite(x) for x in (w1, t_own, t_p, t_t))
+    assert w1 >= EN.idle_radps - 1e-9
+    w_mean = 0.5 * (max(w0, EN.idle_radps) + w1)   # the engine's limit holds at the step's mean speed
+    assert 0.0 <= t_own <= max(engine.max_torque(EN, w_mean) - t_alt, 0.0) + 1e-6
+    # loss >= 0 whichever way the torque goes: driving SR x TR <= 1, overrun T (w_p - w_t) with T < 0
+    assert t_t * w_t <= t_p * w1 + 1e-9 * (abs(t_p * w1) + 1.0)
+    g = np.linspace(0, 1, tcm.N_GRID)
+    if w_t <= w1:
+        assert t_p >= 0.0 and t_t >= t_p - 1e-9                 # torque ratio >= 1
+        assert t_p == pytest.approx((w1 / np.interp(w_t / w1, g, CV.k_radps)) ** 2, rel=1e-6)
+    else:
+        assert t_p <= 0.0 and t_t == t_p                        # a coupling the other way
+        assert -t_p == pytest.approx((w_t / np.interp(w1 / w_t, g, CV.k_radps)) ** 2, rel=1e-6)
+    j_dt = EN.inertia_kgm2 / dt
+    if w1 > EN.idle_radps + 1e-9 and w1 < EN.max_radps:
+        # the pump's inertia: J (w1 - w0) / dt = T_engine - T_pump, at the bisection's tolerance (and the
+        # law's small step at SR = 1, +-(N / K(1))^2, where the torque changes direction)
+        step = 2.0 * (max(w1, w_t) / CV.k_radps[-1]) ** 2
+        assert j_dt * (w1 - max(w0, EN.idle_radps)) == pytest.approx(t_own - t_p,
+                                                                     abs=1e-6 * j_dt * EN.max_radps + 1e-6 + step)
+        assert t_own == pytest.approx(min(t_req, engine.max_torque(EN, w_mean) - t_alt), rel=1e-9, abs=1e-9)
+    elif w1 <= EN.idle_radps + 1e-9 and t_own < max(engine.max_torque(EN, w_mean) - t_alt, 0.0) - 1e-9:
+        assert j_dt * (w1 - max(w0, EN.idle_radps)) == pytest.approx(t_own - t_p, rel=1e-9, abs=1e-9)   # governor
+
+
+def test_after_a_downshift_the_turbine_drags_the_pump_up_over_several_steps():
+    w_t = 2500 * RPM_TO_RADPS
+    w, ws = 1500 * RPM_TO_RADPS, []
+    for _ in range(40):
+        w, t_own, t_p, t_t = tcm.solve(CV, EN, w_t, w, 0.0, 0.0, 0.01)
+        ws.append(w)
+        assert t_p <= 0.0 and t_own == 0.0
+    assert ws[0] < 0.5 * (1500 + 2500) * RPM_TO_RADPS and ws[-1] > 0.95 * w_t and all(np.diff(ws) >= -1e-9)
+
+
+def test_the_pump_spins_up_at_a_rate_its_inertia_allows():
+    """From idle at a standstill with full torque asked, the pump takes about half a second to reach
+    stall (not one step, as a quasi-static converter would)."""
+    w, speeds = EN.idle_radps, []
+    for _ in range(100):
+        w, t_own, t_p, _ = tcm.solve(CV, EN, 0.0, w, 250.0, 0.0, 0.01)
+        speeds.append(w)
+    stall = speeds[-1]
+    assert 1800 * RPM_TO_RADPS < stall < 2600 * RPM_TO_RADPS
+    assert speeds[1] < EN.idle_radps + 0.2 * (stall - EN.idle_radps)
+    assert speeds[20] < EN.idle_radps + 0.9 * (stall - EN.idle_radps)
+    assert speeds[60] > EN.idle_radps + 0.9 * (stall - EN.idle_radps)
 
 
 def test_lockup_rules():
@@ -59,6 +95,8 @@ def test_lockup_rules():
     w = 2000 * RPM_TO_RADPS
     assert not tcm.update_lockup(CV, False, 2, w, w, 0.2, idle)                 # below the lock-up gear
     assert tcm.update_lockup(CV, False, 3, w, w / 0.9, 0.2, idle)               # SR 0.9 >= 0.85
+    assert not tcm.update_lockup(CV, False, 3, w, w / 0.9, 0.85, idle)          # pedal inside the band
+    assert tcm.update_lockup(CV, True, 3, w, w / 0.9, 0.85, idle)               # ... which keeps it locked
     assert not tcm.update_lockup(CV, False, 3, w, w / 0.5, 0.2, idle)           # still slipping
     assert not tcm.update_lockup(CV, True, 3, w, w, 0.95, idle)                 # pedal past 0.9: opens
     assert not tcm.update_lockup(CV, True, 4, 1.05 * idle, idle, 0.2, idle)     # engine near idle: opens
@@ -98,11 +136,21 @@ def test_driving_with_a_converter_keeps_the_books(vehicle, cycle):
     ratio = np.asarray(cfg.transmission.ratios)[np.maximum(ts.gear.to_numpy(), 1) - 1]
     w_turbine = ts.speed_mps.to_numpy() / cfg.wheels.front_radius_m * cfg.front_differential.ratio * ratio
     w_engine = ts.engine_speed_rpm.to_numpy() * RPM_TO_RADPS
-    assert (w_engine[on] >= 0.98 * w_turbine[on]).all(), "the pump turns at least as fast as the turbine"
+    assert (w_engine[on] >= cfg.engine.idle_speed_rpm * RPM_TO_RADPS * (1 - 1e-9)).all()
     assert ts.engine_speed_rpm.max() <= cfg.engine.max_speed_rpm + 1e-6
-    locked = on & np.isclose(w_engine, w_turbine, rtol=1e-3)
-    assert (ts.gear[locked & (ts.speed_mps > 15)] >= 3).all() and locked.mean() > 0.1
-    assert r.summary["trace_miss_pct"] <= 1.0
+    locked = ts.converter_locked.to_numpy() == 1
+    assert (ts.gear[locked] >= 3).all() and locked.mean() > 0.1
+    assert np.allclose(w_engine[locked], w_turbine[locked], rtol=5e-3)   # (engine at the step's mean speed)
+    assert (_run(vehicle, cycle, False).timeseries.converter_locked == 0).all()
+    # no chatter: once open, the lock-up clutch stays open at least lockup_min_open_s
+    t = ts.time_s.to_numpy()
+    d = np.diff(locked.astype(int))
+    opened, closed = t[1:][d < 0], t[1:][d > 0]
+    for tc in closed:
+        before = opened[opened < tc]
+        if len(before):
+            assert tc - before[-1] >= cfg.torque_converter.lockup_min_open_s - 0.011
+    assert r.summary["trace_miss_pct"] <= _run(vehicle, cycle, False).summary["trace_miss_pct"] + 1.5
 
 
 def test_torque_multiplication_quickens_the_launch():

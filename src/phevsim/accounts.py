@@ -22,6 +22,10 @@ ACCOUNTS = [
     "pedal_overlap_steps",
     # 12 V supply of a conventional vehicle (engine shaft -> alternator -> accessories)
     "alternator_in", "alternator_out",
+    # torque converter: the unlocked engine's rotor energy (per step, and moved in or out at lock-up changes)
+    "engine_rotor_steps", "engine_rotor_transfers",
+    # what enters the launch clutch or the converter's pump (the engine's output less its rotor's change)
+    "pump_in_pos", "pump_in_neg",
 ]
 A = {name: i for i, name in enumerate(ACCOUNTS)}
 N_ACCOUNTS = len(ACCOUNTS)
@@ -34,7 +38,7 @@ CHANNELS = [
     "friction_brake_force_n", "regen_enabled", "front_force_n", "rear_force_n", "effective_mass_kg",
     "accessory_power_kw", "motor_temp_c", "inverter_temp_c", "coolant_temp_c", "feed_pump_duty",
     "scavenge_pump_duty", "inverter_pump_duty", "fan_state", "motor_derate", "motor_available",
-    "sport_mode",
+    "sport_mode", "converter_locked",
 ]
 C = {name: i for i, name in enumerate(CHANNELS)}
 N_CHANNELS = len(CHANNELS)
@@ -108,6 +112,10 @@ A_REGEN_CUT_EVENTS = 63
 A_PEDAL_OVERLAP_STEPS = 64
 A_ALTERNATOR_IN = 65
 A_ALTERNATOR_OUT = 66
+A_ENGINE_ROTOR_STEPS = 67
+A_ENGINE_ROTOR_TRANSFERS = 68
+A_PUMP_IN_POS = 69
+A_PUMP_IN_NEG = 70
 C_TIME_S = 0
 C_TARGET_SPEED_MPS = 1
 C_SPEED_MPS = 2
@@ -149,6 +157,7 @@ C_FAN_STATE = 37
 C_MOTOR_DERATE = 38
 C_MOTOR_AVAILABLE = 39
 C_SPORT_MODE = 40
+C_CONVERTER_LOCKED = 41
 
 
 def _check():

@@ -59,7 +59,7 @@ class Audit:
         # battery: in = chemical energy released (discharging) or stored (charging, negative)
         self.rows = [
             FlowRow("engine", k("fuel"), 0.0, k("engine_out_pos") + k("alternator_in"), k("engine_out_neg")),
-            FlowRow("clutch", k("engine_out_pos"), k("engine_out_neg"), k("clutch_out_pos"), k("clutch_out_neg")),
+            FlowRow("clutch", k("pump_in_pos"), k("pump_in_neg"), k("clutch_out_pos"), k("clutch_out_neg")),
             FlowRow("transmission", k("clutch_out_pos"), k("clutch_out_neg"), k("transmission_out_pos"),
                     k("transmission_out_neg")),
             FlowRow("front_differential", k("transmission_out_pos"), k("transmission_out_neg"),
@@ -101,7 +101,8 @@ class Audit:
     @property
     def stored_change_kwh(self):
         r = self.road
-        return {"kinetic": r["kinetic_change_kwh"], "potential": r["grade_pos_kwh"] + r["grade_neg_kwh"]}
+        return {"kinetic": r["kinetic_change_kwh"], "potential": r["grade_pos_kwh"] + r["grade_neg_kwh"],
+                "engine_rotor": self._k("engine_rotor_steps") + self._k("engine_rotor_transfers")}
 
     @property
     def residual_kwh(self):

@@ -46,7 +46,9 @@ KS_A_PREV = 15
 KS_N_OUT = 16
 KS_CV_LOCKED = 17   # torque converter: lock-up clutch closed
 KS_CV_PUMP = 18     # torque converter: pump (engine) speed of the last step [rad/s]
-N_KS = 19
+KS_CV_OPEN_S = 19   # torque converter: time since the lock-up clutch last opened [s]
+KS_CV_CONVERTING = 20   # torque converter: it transmitted unlocked in the last step
+N_KS = 21
 
 MPH2 = 2.0 * MPH_TO_MPS            # trace-miss tolerance
 STOP_REST_MPS = 0.1 * MPH_TO_MPS   # "at rest"
@@ -117,6 +119,8 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
     n_out = int(ks[KS_N_OUT])
     cv_locked = ks[KS_CV_LOCKED] > 0.0
     w_pump = ks[KS_CV_PUMP]
+    cv_open_s = ks[KS_CV_OPEN_S]
+    conv_prev = ks[KS_CV_CONVERTING] > 0.0
     err_code = ERR_NONE
     err_t = 0.0
 
@@ -180,8 +184,10 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
             w_e = en.idle_radps
             if gear > 0:
                 if cv.enabled:
+                    was_locked = cv_locked
                     cv_locked = torque_converter.update_lockup(cv, cv_locked, gear, w_tri, w_pump, accel,
-                                                               en.idle_radps)
+                                                               en.idle_radps, cv_open_s)
+                    cv_open_s = 0.0 if was_locked and not cv_locked else cv_open_s + dt
                     if cv_locked:
                         w_e, locked = w_tri, True
                     else:
@@ -202,11 +208,14 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
         t_alt = 0.0
         if engine_on:
             t_alt = alternator.load_torque(al, p_acc, w_e, engine.max_torque(en, w_e))
-        t_e = 0.0
-        t_tri = 0.0   # transmission input torque: the engine's through the clutch, or the converter's turbine
+        t_e = 0.0      # engine torque into the driveline (through the clutch, or into the converter's pump)
+        t_e_own = 0.0  # the engine's own brake torque (sets the fuel); differs from t_e while the pump spins up
+        t_tri = 0.0    # transmission input torque: the engine's through the clutch, or the converter's turbine
+        w_e0 = w_e
         if converting:
             t_cmd = max(t_e_req, 0.0) * transmission.shift_torque_factor(tr, t_in_gear, shifting)
-            w_e, t_e, t_tri = torque_converter.solve(cv, en, w_tri, t_cmd, t_alt)
+            w_e0 = max(w_pump, en.idle_radps)
+            w_e, t_e_own, t_e, t_tri = torque_converter.solve(cv, en, w_tri, w_pump, t_cmd, t_alt, dt)
         elif engine_on and gear > 0:
             t_lo = 0.0
             if locked:
@@ -214,9 +223,12 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
                 if t_min < 0.0:   # engine braking, fuel cut: the driveline turns the engine and the alternator
                     t_lo = t_min - t_alt
             t_e = min(max(t_e_req, t_lo), max(engine.max_torque(en, w_e) - t_alt, t_lo))
-            t_e *= transmission.shift_torque_factor(tr, t_in_gear, shifting)
+            if t_e > 0.0:   # the shift's torque cut reduces the engine's drive, not its braking
+                t_e *= transmission.shift_torque_factor(tr, t_in_gear, shifting)
             t_tri = t_e
-        w_pump = w_e if converting else (w_tri if locked else 0.0)
+            t_e_own = t_e
+        w_pump_prev = w_pump
+        w_pump = w_e if engine_on else 0.0   # the engine's speed at the step's end (idle in neutral)
         t_m = 0.0
         if motor_ok:
             t_lim = motor.max_torque(mo, w_m) * derate
@@ -235,6 +247,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
             k_r = traction.scale(f_rear, lim_r)
             if k_f < 1.0:
                 t_e *= k_f
+                t_e_own *= k_f
                 t_tri *= k_f
                 t_tr_out = transmission.output_torque(tr, gear, t_tri)
                 t_fd_out = gearing.stage_out(fd, t_tr_out)
@@ -272,9 +285,20 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
         wr_a = v_avg / r_r
         w_tro_a = wf_a * fd.ratio
         w_tri_a = w_tro_a * transmission.ratio(tr, gear)
-        w_e_a = w_tri_a if locked else w_e
+        w_e_a = w_tri_a if locked else (0.5 * (w_e0 + w_e) if converting else w_e)
         w_m_a = wr_a * rear_ratio
-        p_eng = t_e * w_e_a
+        p_eng = t_e_own * w_e_a   # the engine's work; through the converter part of it spins up its rotor
+        if converting:
+            acc[ac.A_ENGINE_ROTOR_STEPS] += (t_e_own - t_e) * w_e_a * dt
+            if not conv_prev:   # the rotor's energy leaves the vehicle's effective mass (or the idling engine)
+                e_rot = 0.5 * en.inertia_kgm2 * w_e0 * w_e0
+                acc[ac.A_ENGINE_ROTOR_TRANSFERS] += e_rot
+                acc[ac.A_SHIFT_EXCHANGE] -= e_rot
+        elif conv_prev:   # lock-up (or neutral, or engine off): the rotor's energy goes back
+            e_rot = 0.5 * en.inertia_kgm2 * w_pump_prev * w_pump_prev
+            acc[ac.A_ENGINE_ROTOR_TRANSFERS] -= e_rot
+            acc[ac.A_SHIFT_EXCHANGE] += e_rot
+        conv_prev = converting
         p_alt_in = t_alt * w_e_a
         p_clutch = t_tri * w_tri_a
         p_tr = t_tr_out * w_tro_a
@@ -282,7 +306,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
         p_m = t_m * w_m_a
         p_red = t_red_out * wr_a * rd.ratio
         p_rd = t_rd_out * wr_a
-        mdot = engine.fuel_rate(en, w_e_a, t_e + t_alt) if engine_on else 0.0
+        mdot = engine.fuel_rate(en, w_e_a, t_e_own + t_alt) if engine_on else 0.0
         p_fuel = mdot * en.lhv_j_per_kg
         p_elec = motor.electrical_power(mo, w_m_a, t_m)
         p_dc = inverter.dc_power(inv, p_elec)
@@ -305,6 +329,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
         acc[ac.A_FUEL] += p_fuel * dt
         acc[ac.A_FUEL_KG] += mdot * dt
         _book(acc, ac.A_ENGINE_OUT_POS, ac.A_ENGINE_OUT_NEG, p_eng, dt)
+        _book(acc, ac.A_PUMP_IN_POS, ac.A_PUMP_IN_NEG, t_e * w_e_a, dt)
         _book(acc, ac.A_CLUTCH_OUT_POS, ac.A_CLUTCH_OUT_NEG, p_clutch, dt)
         _book(acc, ac.A_TRANSMISSION_OUT_POS, ac.A_TRANSMISSION_OUT_NEG, p_tr, dt)
         _book(acc, ac.A_FRONT_DIFF_OUT_POS, ac.A_FRONT_DIFF_OUT_NEG, p_fd, dt)
@@ -416,10 +441,10 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
             o[ac.C_GEAR] = gear
             o[ac.C_ENGINE_ON] = 1.0 if engine_on else 0.0
             o[ac.C_ENGINE_SPEED_RPM] = w_e_a / RPM_TO_RADPS
-            o[ac.C_ENGINE_TORQUE_NM] = t_e + t_alt
-            o[ac.C_ENGINE_POWER_KW] = (p_eng + p_alt_in) * 1e-3
+            o[ac.C_ENGINE_TORQUE_NM] = t_e_own + t_alt
+            o[ac.C_ENGINE_POWER_KW] = (t_e_own + t_alt) * w_e_a * 1e-3
             o[ac.C_FUEL_RATE_GPS] = mdot * 1e3
-            o[ac.C_ENGINE_EFFICIENCY] = engine.efficiency(en, p_eng + p_alt_in, p_fuel)
+            o[ac.C_ENGINE_EFFICIENCY] = engine.efficiency(en, (t_e_own + t_alt) * w_e_a, p_fuel)
             o[ac.C_MOTOR_SPEED_RPM] = w_m_a / RPM_TO_RADPS
             o[ac.C_MOTOR_TORQUE_NM] = t_m
             o[ac.C_MOTOR_MECH_POWER_KW] = p_m * 1e-3
@@ -445,6 +470,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
             o[ac.C_MOTOR_DERATE] = derate
             o[ac.C_MOTOR_AVAILABLE] = 1.0 if motor_ok else 0.0
             o[ac.C_SPORT_MODE] = ct_s[controller.S_SPORT]
+            o[ac.C_CONVERTER_LOCKED] = 1.0 if (cv.enabled and locked) else 0.0
             n_out += 1
 
     ks[KS_V] = v
@@ -466,6 +492,8 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
     ks[KS_N_OUT] = n_out
     ks[KS_CV_LOCKED] = 1.0 if cv_locked else 0.0
     ks[KS_CV_PUMP] = w_pump
+    ks[KS_CV_OPEN_S] = cv_open_s
+    ks[KS_CV_CONVERTING] = 1.0 if conv_prev else 0.0
     return err_code, err_t
 
 

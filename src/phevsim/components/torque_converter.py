@@ -8,16 +8,20 @@ Between the engine (pump) and the automatic's input (turbine), unlocked:
     T_t = TR(SR) T_p                               turbine torque, TR the torque ratio (>= 1)
     loss = T_p w_p - T_t w_t = T_p w_p (1 - SR TR) >= 0   (SR TR, the efficiency, is at most 1)
 
-Quasi-static, as in ADVISOR-type models: the pump speed is the one at which the converter absorbs
-the engine's torque, ``T_engine(w_p) = T_p(w_p, w_t)`` (found by bisection); the engine's inertia is
-not coupled while unlocked. The pump never turns slower than the turbine or than idle: at the floor
-the idle governor gives whatever torque the converter takes there (this is the creep in Drive and
-the extra idle fuel in Drive).
+The pump speed is a state: the engine's inertia J follows ``J dw_p/dt = T_engine(w_p) - T_p(w_p, w_t)``,
+integrated implicitly each step (:func:`solve`). The pump never turns slower than idle: there the
+idle governor gives whatever torque holds it (this is the creep in Drive and the extra idle fuel in
+Drive). When the turbine turns faster than the pump (overrun: after a downshift, or coasting), the
+converter passes torque the other way as a coupling, ``T = -(N_t / K(w_p / w_t))^2``, and drags the
+pump up. The engine's own torque (which also spins up its inertia) sets the fuel; the audit's
+``clutch`` row takes what enters the pump, and the rotor's energy is a stored term of its own.
 
-Lock-up: the clutch locks in ``lockup_min_gear`` or above once the speed ratio reaches
-``lockup_speed_ratio`` with the accelerator at most ``lockup_max_pedal``; it opens again below that
-gear, above that pedal, or when the locked engine would fall below ``unlock_speed_factor`` x idle.
-Locked, the engine turns with the turbine (the rigid coupling of the launch-clutch model).
+Lock-up: the clutch locks in ``lockup_min_gear`` or above once the speed ratio is between
+``lockup_speed_ratio`` and 1 (the pump no slower than the turbine), with the accelerator at most
+``lockup_max_pedal`` - ``lockup_pedal_band``, and not before it has been open ``lockup_min_open_s``.
+It opens again below that gear, above ``lockup_max_pedal``, or when the locked engine would fall
+below ``unlock_speed_factor`` x idle. Locked, the engine turns with the turbine (the rigid coupling
+of the launch-clutch model).
 """
 from typing import NamedTuple
 
@@ -41,7 +45,11 @@ class TorqueConverterConfig(Section):
     k_factor_rpm_per_sqrt_nm: list[float] = [150, 150, 152, 158, 165, 180, 195, 225, 300, 2000]
     lockup_min_gear: int = Field(3, ge=1, le=6)
     lockup_speed_ratio: float = Field(0.85, gt=0.0, lt=1.0)
-    lockup_max_pedal: float = Field(0.9, gt=0.0, le=1.0)
+    lockup_max_pedal: float = Field(0.9, gt=0.0, le=1.0, description="the clutch opens above this accelerator")
+    lockup_pedal_band: float = Field(0.1, ge=0.0, lt=1.0,
+                                     description="it closes again only below lockup_max_pedal minus this")
+    lockup_min_open_s: float = Field(1.0, ge=0.0, lt=30.0,
+                                     description="once open, the clutch stays open at least this long")
     unlock_speed_factor: float = Field(1.1, ge=1.0, lt=3.0,
                                        description="the clutch opens when the locked engine would turn slower than this x idle")
 
@@ -68,6 +76,8 @@ class TorqueConverter(NamedTuple):
     lockup_min_gear: int
     lockup_sr: float
     lockup_max_pedal: float
+    lockup_pedal_band: float
+    lockup_min_open_s: float
     unlock_factor: float
 
 
@@ -77,50 +87,71 @@ def pack(cfg: TorqueConverterConfig) -> TorqueConverter:
     tr = np.minimum(tr, np.where(g > 0, 1.0 / np.maximum(g, 1e-12), tr))   # keep SR x TR <= 1 between the points
     k = np.interp(g, cfg.speed_ratio, cfg.k_factor_rpm_per_sqrt_nm) * RPM_TO_RADPS
     return TorqueConverter(cfg.enabled, g[1] - g[0], np.ascontiguousarray(tr), np.ascontiguousarray(k),
-                           cfg.lockup_min_gear, cfg.lockup_speed_ratio, cfg.lockup_max_pedal, cfg.unlock_speed_factor)
+                           cfg.lockup_min_gear, cfg.lockup_speed_ratio, cfg.lockup_max_pedal, cfg.lockup_pedal_band,
+                           cfg.lockup_min_open_s, cfg.unlock_speed_factor)
 
 
 @kernel
 def pump_torque(cv, w_pump, w_turbine):
-    """(pump torque [N m], torque ratio) at pump and turbine speeds [rad/s], w_pump >= w_turbine >= 0."""
-    sr = w_turbine / w_pump if w_pump > 0.0 else 0.0
-    if sr > 1.0:
-        sr = 1.0
-    k = lookup1(0.0, cv.d_sr, cv.k_radps, sr)
-    q = w_pump / k
-    return q * q, lookup1(0.0, cv.d_sr, cv.tr, sr)
+    """(pump torque [N m], torque ratio) at pump and turbine speeds [rad/s]. Driving (pump faster than the
+    turbine, SR <= 1): T_p = (N_p / K(SR))^2 > 0. Overrun (the turbine faster, after a downshift or when
+    coasting): the converter works as a coupling the other way, T_p = -(N_t / K(1 / SR))^2 < 0, torque
+    ratio 1, so the turbine drags the pump up (and the loss T (w_p - w_t) stays >= 0)."""
+    if w_turbine <= w_pump:
+        sr = w_turbine / w_pump if w_pump > 0.0 else 0.0
+        q = w_pump / lookup1(0.0, cv.d_sr, cv.k_radps, sr)
+        return q * q, lookup1(0.0, cv.d_sr, cv.tr, sr)
+    q = w_turbine / lookup1(0.0, cv.d_sr, cv.k_radps, w_pump / w_turbine)
+    return -q * q, 1.0
 
 
 @kernel
-def update_lockup(cv, locked, gear, w_turbine, w_pump_prev, accel, idle_radps):
-    """The lock-up clutch's state for this step."""
+def update_lockup(cv, locked, gear, w_turbine, w_pump_prev, accel, idle_radps, open_s=1e9):
+    """The lock-up clutch's state for this step; ``open_s``: how long it has been open."""
     if gear < cv.lockup_min_gear or accel > cv.lockup_max_pedal or w_turbine < cv.unlock_factor * idle_radps:
         return False
     if locked:
         return True
-    return w_pump_prev > 0.0 and w_turbine >= cv.lockup_sr * w_pump_prev
+    return (open_s >= cv.lockup_min_open_s and accel <= cv.lockup_max_pedal - cv.lockup_pedal_band
+            and w_pump_prev > 0.0 and cv.lockup_sr * w_pump_prev <= w_turbine <= w_pump_prev)
 
 
 @kernel
-def solve(cv, en, w_turbine, t_request, t_alt):
-    """Unlocked converter: (pump speed [rad/s], pump torque [N m], turbine torque [N m]) for an engine
-    asked for ``t_request`` (>= 0) at the crank, with ``t_alt`` of alternator load on top."""
-    lo = max(w_turbine, en.idle_radps)
-    hi = en.max_radps
-    t_avail = max(engine.max_torque(en, lo) - t_alt, 0.0)
-    t_e = min(t_request, t_avail)
-    t_p, tr = pump_torque(cv, lo, w_turbine)
-    if t_p >= t_e:   # the floor: the governor holds idle (or the turbine's speed) against the converter
-        t = min(t_p, t_avail)
-        return lo, t, tr * t
-    for _ in range(BISECTION_STEPS):   # T_engine(w) - T_pump(w) > 0 at lo, < 0 at hi (no torque past red line)
+def solve(cv, en, w_turbine, w_pump0, t_request, t_alt, dt):
+    """Unlocked converter over one step: (pump speed at the step's end [rad/s], the engine's own brake
+    torque [N m], pump torque [N m], turbine torque [N m], both < 0 in overrun) for an engine asked for
+    ``t_request`` (>= 0) at the crank with ``t_alt`` of alternator load on top, the pump starting at
+    ``w_pump0``.
+
+    The engine and pump inertia J (``engine.inertia_kgm2``) follows J dw/dt = T_engine(w) - T_pump(w),
+    integrated implicitly (backward Euler, stable at any step): the end speed w solves
+    g(w) = J (w - w0) / dt + T_pump(w) - T_engine(w) = 0, g increasing in w, by bisection. Below the floor
+    (idle) the idle governor gives the torque that holds it."""
+    w0 = max(w_pump0, en.idle_radps)
+    j_dt = en.inertia_kgm2 / dt
+    lo = en.idle_radps
+    g, t_e, t_p, tr = _balance(cv, en, lo, w0, w_turbine, t_request, t_alt, j_dt)
+    if g >= 0.0:   # idle: the governor holds it against the converter
+        t_max = max(engine.max_torque(en, 0.5 * (w0 + lo)) - t_alt, 0.0)
+        return lo, min(t_p + j_dt * (lo - w0), t_max), t_p, tr * t_p
+    hi = max(en.max_radps, w_turbine, w0)
+    g, t_e, t_p, tr = _balance(cv, en, hi, w0, w_turbine, t_request, t_alt, j_dt)
+    if g <= 0.0:   # (not reached in practice: past the red line)
+        return hi, t_e, t_p, tr * t_p
+    for _ in range(BISECTION_STEPS):
         mid = 0.5 * (lo + hi)
-        t_e = min(t_request, max(engine.max_torque(en, mid) - t_alt, 0.0))
-        t_p, tr = pump_torque(cv, mid, w_turbine)
-        if t_e > t_p:
+        if _balance(cv, en, mid, w0, w_turbine, t_request, t_alt, j_dt)[0] < 0.0:
             lo = mid
         else:
             hi = mid
-    t_p, tr = pump_torque(cv, lo, w_turbine)
-    t = min(t_p, max(engine.max_torque(en, lo) - t_alt, 0.0))
-    return lo, t, tr * t
+    g, t_e, t_p, tr = _balance(cv, en, hi, w0, w_turbine, t_request, t_alt, j_dt)
+    return hi, t_e, t_p, tr * t_p
+
+
+@kernel
+def _balance(cv, en, w, w0, w_turbine, t_request, t_alt, j_dt):
+    """(g, engine torque, pump torque, torque ratio) at an end speed w: g = J (w - w0)/dt + T_p - T_engine,
+    the engine's limit taken at the step's mean speed (where its power and fuel are booked)."""
+    t_e = min(t_request, max(engine.max_torque(en, 0.5 * (w0 + w)) - t_alt, 0.0))
+    t_p, tr = pump_torque(cv, w, w_turbine)
+    return j_dt * (w - w0) + t_p - t_e, t_e, t_p, tr
