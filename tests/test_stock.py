@@ -202,3 +202,17 @@ def test_engine_braking_takes_from_regeneration_in_a_hybrid():
     pack recovers less: fuel and battery energy move in opposite directions."""
     off, on = _eb("thesis", "udds", False), _eb("thesis", "udds", True)
     assert on.summary["battery_net_kwh"] > off.summary["battery_net_kwh"]
+
+
+def test_engine_braking_never_lengthens_a_stop():
+    """The engine's braking is taken off the brake demand, and a braking downshift's torque cut does not
+    reduce it, so a full-pedal stop is no longer with engine braking than without."""
+    for vehicle, mode in (("thesis", "hybrid"), ("stock", "engine")):
+        off, _ = run_performance(vehicle, mode)
+        on, _ = run_performance(vehicle, mode, {"engine.engine_braking": True})
+        assert on["braking_60_0_mph_m"] <= off["braking_60_0_mph_m"] + 0.05
+
+
+def test_fuel_cutoff_resume_speed_must_exceed_idle():
+    with pytest.raises(InputError, match="--set: engine: .*fuel_cutoff_resume_rpm .* must be above idle_speed_rpm"):
+        phevsim.load_vehicle("stock", {"engine.fuel_cutoff_resume_rpm": 500})
