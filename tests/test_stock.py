@@ -215,4 +215,6 @@ def test_engine_braking_never_lengthens_a_stop():
 
 def test_fuel_cutoff_resume_speed_must_exceed_idle():
     with pytest.raises(InputError, match="--set: engine: .*fuel_cutoff_resume_rpm .* must be above idle_speed_rpm"):
-        phevsim.load_vehicle("stock", {"engine.fuel_cutoff_resume_rpm": 500})
+        phevsim.load_vehicle("stock", {"engine.fuel_cutoff_resume_rpm": 500, "engine.engine_braking": True})
+    # without engine braking the resume speed plays no part: a higher idle alone is accepted
+    assert phevsim.load_vehicle("stock", {"engine.idle_speed_rpm": 1200}).engine.idle_speed_rpm == 1200

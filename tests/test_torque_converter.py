@@ -50,20 +50,38 @@ def test_solve_balances_the_engine_and_never_makes_energy(w_t, w0, t_req, t_alt,
     g = np.linspace(0, 1, tcm.N_GRID)
     if w_t <= w1:
         assert t_p >= 0.0 and t_t >= t_p - 1e-9                 # torque ratio >= 1
-        assert t_p == pytest.approx((w1 / np.interp(w_t / w1, g, CV.k_radps)) ** 2, rel=1e-6)
+        assert t_p == pytest.approx(np.interp(w_t / w1, g, CV.cap) * w1 ** 2, rel=1e-6, abs=1e-9)
     else:
         assert t_p <= 0.0 and t_t == t_p                        # a coupling the other way
-        assert -t_p == pytest.approx((w_t / np.interp(w1 / w_t, g, CV.k_radps)) ** 2, rel=1e-6)
+        assert -t_p == pytest.approx(np.interp(w1 / w_t, g, CV.cap) * w_t ** 2, rel=1e-6, abs=1e-9)
     j_dt = EN.inertia_kgm2 / dt
     if w1 > EN.idle_radps + 1e-9 and w1 < EN.max_radps:
-        # the pump's inertia: J (w1 - w0) / dt = T_engine - T_pump, at the bisection's tolerance (and the
-        # law's small step at SR = 1, +-(N / K(1))^2, where the torque changes direction)
-        step = 2.0 * (max(w1, w_t) / CV.k_radps[-1]) ** 2
-        assert j_dt * (w1 - max(w0, EN.idle_radps)) == pytest.approx(t_own - t_p,
-                                                                     abs=1e-6 * j_dt * EN.max_radps + 1e-6 + step)
+        # the pump's inertia: J (w1 - w0) / dt = T_engine - T_pump, at the bisection's tolerance (the law
+        # is continuous: no torque at SR = 1 from either side)
+        assert j_dt * (w1 - max(w0, EN.idle_radps)) == pytest.approx(t_own - t_p, abs=1e-6 * j_dt * EN.max_radps + 1e-6)
         assert t_own == pytest.approx(min(t_req, engine.max_torque(EN, w_mean) - t_alt), rel=1e-9, abs=1e-9)
     elif w1 <= EN.idle_radps + 1e-9 and t_own < max(engine.max_torque(EN, w_mean) - t_alt, 0.0) - 1e-9:
         assert j_dt * (w1 - max(w0, EN.idle_radps)) == pytest.approx(t_own - t_p, rel=1e-9, abs=1e-9)   # governor
+
+
+def test_no_torque_at_coupling_and_none_back_on_a_power_on_downshift():
+    w = 3000 * RPM_TO_RADPS
+    assert tcm.pump_torque(CV, w, w) == (0.0, 1.0)
+    assert tcm.pump_torque(CV, 0.9 * w, w)[0] < 0.0                      # overrun drags the pump
+    assert tcm.pump_torque(CV, 0.9 * w, w, False) == (0.0, 1.0)          # ... unless under power
+    w1, t_own, t_p, t_t = tcm.solve(CV, EN, w, 0.6 * w, 200.0, 0.0, 0.01, False)
+    assert t_p == 0.0 and t_t == 0.0 and w1 > 0.6 * w and t_own > 0.0   # the engine flares on its own
+
+
+def test_a_kick_down_never_brakes_the_car():
+    """Full pedal through a downshift with the converter open: the drive force may dip, never go negative."""
+    for vehicle in ("stock", "thesis"):
+        ov = {"torque_converter.enabled": True}
+        if vehicle == "thesis":
+            ov["controller.mode"] = "cs"
+        ts = phevsim.simulate(phevsim.load_vehicle(vehicle, ov), "us06", soc0=0.4).timeseries
+        hard = ts.accel_pedal > 0.8
+        assert (ts.front_force_n[hard] > -500.0).all(), ts.front_force_n[hard].min()
 
 
 def test_after_a_downshift_the_turbine_drags_the_pump_up_over_several_steps():
@@ -108,6 +126,7 @@ def test_lockup_rules():
     ("torque_converter.speed_ratio", [0.0, 0.5, 0.4, 0.6, 0.7, 0.8, 0.85, 0.9, 0.95, 1.0], "increase from 0 to 1"),
     ("torque_converter.torque_ratio", [2.0, 1.82, 1.63, 1.43, 1.32, 1.3, 1.12, 1.05, 1.0, 1.0], "at most 1"),
     ("torque_converter.k_factor_rpm_per_sqrt_nm", [150, 140, 152, 158, 165, 180, 195, 225, 300, 2000], "must not fall"),
+    ("torque_converter.lockup_pedal_band", 0.95, "could never lock"),
 ])
 def test_bad_curves_are_one_line_errors(field, value, words):
     with pytest.raises(InputError, match=f"--set: torque_converter: .*{words}"):

@@ -48,7 +48,8 @@ KS_CV_LOCKED = 17   # torque converter: lock-up clutch closed
 KS_CV_PUMP = 18     # torque converter: pump (engine) speed of the last step [rad/s]
 KS_CV_OPEN_S = 19   # torque converter: time since the lock-up clutch last opened [s]
 KS_CV_CONVERTING = 20   # torque converter: it transmitted unlocked in the last step
-N_KS = 21
+KS_SHIFT_UP = 21    # the last gear change was an upshift
+N_KS = 22
 
 MPH2 = 2.0 * MPH_TO_MPS            # trace-miss tolerance
 STOP_REST_MPS = 0.1 * MPH_TO_MPS   # "at rest"
@@ -106,6 +107,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
     gear = int(ks[KS_GEAR])
     t_in_gear = ks[KS_T_IN_GEAR]
     shifting = ks[KS_SHIFTING] > 0.0
+    shift_up = ks[KS_SHIFT_UP] > 0.0
     m_eff_prev = ks[KS_M_EFF_PREV]
     in_stop = ks[KS_IN_STOP] > 0.0
     stop_len = ks[KS_STOP_LEN]
@@ -172,6 +174,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
                                             v, 1.0 if sport else accel, w_tr_out, slip)
         if new_gear != gear:
             shifting = gear > 0 and new_gear > 0
+            shift_up = new_gear > gear
             t_in_gear = 0.0
         else:
             t_in_gear += dt
@@ -213,9 +216,15 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
         t_tri = 0.0    # transmission input torque: the engine's through the clutch, or the converter's turbine
         w_e0 = w_e
         if converting:
-            t_cmd = max(t_e_req, 0.0) * transmission.shift_torque_factor(tr, t_in_gear, shifting)
+            # an upshift cuts the engine's torque; a downshift lets it flare, the on-coming clutch taking
+            # no drag from the turbine while under power (no overrun torque)
+            downshift = shifting and not shift_up and t_in_gear < tr.shift_time_s
+            t_cmd = max(t_e_req, 0.0)
+            if not downshift:
+                t_cmd *= transmission.shift_torque_factor(tr, t_in_gear, shifting)
             w_e0 = max(w_pump, en.idle_radps)
-            w_e, t_e_own, t_e, t_tri = torque_converter.solve(cv, en, w_tri, w_pump, t_cmd, t_alt, dt)
+            w_e, t_e_own, t_e, t_tri = torque_converter.solve(cv, en, w_tri, w_pump, t_cmd, t_alt, dt,
+                                                              not (downshift and accel > 0.0))
         elif engine_on and gear > 0:
             t_lo = 0.0
             if locked:
@@ -479,6 +488,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
     ks[KS_GEAR] = gear
     ks[KS_T_IN_GEAR] = t_in_gear
     ks[KS_SHIFTING] = 1.0 if shifting else 0.0
+    ks[KS_SHIFT_UP] = 1.0 if shift_up else 0.0
     ks[KS_M_EFF_PREV] = m_eff_prev
     ks[KS_IN_STOP] = 1.0 if in_stop else 0.0
     ks[KS_STOP_LEN] = stop_len

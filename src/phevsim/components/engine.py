@@ -66,7 +66,7 @@ class EngineConfig(Section):
 
     @model_validator(mode="after")
     def _curve(self):
-        if self.fuel_cutoff_resume_rpm <= self.idle_speed_rpm:
+        if self.engine_braking and self.fuel_cutoff_resume_rpm <= self.idle_speed_rpm:
             raise ValueError(f"fuel_cutoff_resume_rpm ({self.fuel_cutoff_resume_rpm:g}) must be above idle_speed_rpm "
                              f"({self.idle_speed_rpm:g}): the fuel comes back before the engine falls to idle")
         if len(self.wot_speed_rpm) != len(self.wot_torque_nm) or len(self.wot_speed_rpm) < 2:

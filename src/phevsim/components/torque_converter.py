@@ -65,6 +65,9 @@ class TorqueConverterConfig(Section):
                              "at most 1 at every point")
         if any(k <= 0 for k in kf) or any(b < a for a, b in zip(kf, kf[1:])):
             raise ValueError("k_factor_rpm_per_sqrt_nm must be positive and must not fall as the speed ratio rises")
+        if self.lockup_pedal_band >= self.lockup_max_pedal:
+            raise ValueError(f"lockup_pedal_band ({self.lockup_pedal_band:g}) must be below lockup_max_pedal "
+                             f"({self.lockup_max_pedal:g}), or the clutch could never lock")
         return self
 
 
@@ -72,7 +75,7 @@ class TorqueConverter(NamedTuple):
     enabled: bool
     d_sr: float
     tr: np.ndarray          # torque ratio on the uniform speed-ratio grid
-    k_radps: np.ndarray     # capacity factor [rad/s per sqrt(N m)] on the grid
+    cap: np.ndarray         # capacity coefficient 1 / K^2 [N m / (rad/s)^2] on the grid, 0 at SR = 1
     lockup_min_gear: int
     lockup_sr: float
     lockup_max_pedal: float
@@ -86,23 +89,28 @@ def pack(cfg: TorqueConverterConfig) -> TorqueConverter:
     tr = np.interp(g, cfg.speed_ratio, cfg.torque_ratio)
     tr = np.minimum(tr, np.where(g > 0, 1.0 / np.maximum(g, 1e-12), tr))   # keep SR x TR <= 1 between the points
     k = np.interp(g, cfg.speed_ratio, cfg.k_factor_rpm_per_sqrt_nm) * RPM_TO_RADPS
-    return TorqueConverter(cfg.enabled, g[1] - g[0], np.ascontiguousarray(tr), np.ascontiguousarray(k),
+    cap = 1.0 / (k * k)
+    cap[-1] = 0.0   # no torque at SR = 1 (pump and turbine together), from either side: the law is continuous
+    return TorqueConverter(cfg.enabled, g[1] - g[0], np.ascontiguousarray(tr), np.ascontiguousarray(cap),
                            cfg.lockup_min_gear, cfg.lockup_speed_ratio, cfg.lockup_max_pedal, cfg.lockup_pedal_band,
                            cfg.lockup_min_open_s, cfg.unlock_speed_factor)
 
 
 @kernel
-def pump_torque(cv, w_pump, w_turbine):
+def pump_torque(cv, w_pump, w_turbine, overrun=True):
     """(pump torque [N m], torque ratio) at pump and turbine speeds [rad/s]. Driving (pump faster than the
     turbine, SR <= 1): T_p = (N_p / K(SR))^2 > 0. Overrun (the turbine faster, after a downshift or when
     coasting): the converter works as a coupling the other way, T_p = -(N_t / K(1 / SR))^2 < 0, torque
-    ratio 1, so the turbine drags the pump up (and the loss T (w_p - w_t) stays >= 0)."""
+    ratio 1, so the turbine drags the pump up (and the loss T (w_p - w_t) stays >= 0). The last capacity
+    point is taken as infinite (no torque at SR = 1), so the torque is continuous. ``overrun`` false
+    (a power-on downshift, whose on-coming clutch waits for the engine to flare): nothing passes while the
+    turbine is the faster."""
     if w_turbine <= w_pump:
         sr = w_turbine / w_pump if w_pump > 0.0 else 0.0
-        q = w_pump / lookup1(0.0, cv.d_sr, cv.k_radps, sr)
-        return q * q, lookup1(0.0, cv.d_sr, cv.tr, sr)
-    q = w_turbine / lookup1(0.0, cv.d_sr, cv.k_radps, w_pump / w_turbine)
-    return -q * q, 1.0
+        return lookup1(0.0, cv.d_sr, cv.cap, sr) * w_pump * w_pump, lookup1(0.0, cv.d_sr, cv.tr, sr)
+    if not overrun:
+        return 0.0, 1.0
+    return -lookup1(0.0, cv.d_sr, cv.cap, w_pump / w_turbine) * w_turbine * w_turbine, 1.0
 
 
 @kernel
@@ -117,11 +125,11 @@ def update_lockup(cv, locked, gear, w_turbine, w_pump_prev, accel, idle_radps, o
 
 
 @kernel
-def solve(cv, en, w_turbine, w_pump0, t_request, t_alt, dt):
+def solve(cv, en, w_turbine, w_pump0, t_request, t_alt, dt, overrun=True):
     """Unlocked converter over one step: (pump speed at the step's end [rad/s], the engine's own brake
     torque [N m], pump torque [N m], turbine torque [N m], both < 0 in overrun) for an engine asked for
     ``t_request`` (>= 0) at the crank with ``t_alt`` of alternator load on top, the pump starting at
-    ``w_pump0``.
+    ``w_pump0``; ``overrun`` as in :func:`pump_torque`.
 
     The engine and pump inertia J (``engine.inertia_kgm2``) follows J dw/dt = T_engine(w) - T_pump(w),
     integrated implicitly (backward Euler, stable at any step): the end speed w solves
@@ -130,28 +138,28 @@ def solve(cv, en, w_turbine, w_pump0, t_request, t_alt, dt):
     w0 = max(w_pump0, en.idle_radps)
     j_dt = en.inertia_kgm2 / dt
     lo = en.idle_radps
-    g, t_e, t_p, tr = _balance(cv, en, lo, w0, w_turbine, t_request, t_alt, j_dt)
+    g, t_e, t_p, tr = _balance(cv, en, lo, w0, w_turbine, t_request, t_alt, j_dt, overrun)
     if g >= 0.0:   # idle: the governor holds it against the converter
         t_max = max(engine.max_torque(en, 0.5 * (w0 + lo)) - t_alt, 0.0)
         return lo, min(t_p + j_dt * (lo - w0), t_max), t_p, tr * t_p
-    hi = max(en.max_radps, w_turbine, w0)
-    g, t_e, t_p, tr = _balance(cv, en, hi, w0, w_turbine, t_request, t_alt, j_dt)
+    hi = max(en.max_radps, w0)   # the engine's red line bounds the pump, even dragged in overrun
+    g, t_e, t_p, tr = _balance(cv, en, hi, w0, w_turbine, t_request, t_alt, j_dt, overrun)
     if g <= 0.0:   # (not reached in practice: past the red line)
         return hi, t_e, t_p, tr * t_p
     for _ in range(BISECTION_STEPS):
         mid = 0.5 * (lo + hi)
-        if _balance(cv, en, mid, w0, w_turbine, t_request, t_alt, j_dt)[0] < 0.0:
+        if _balance(cv, en, mid, w0, w_turbine, t_request, t_alt, j_dt, overrun)[0] < 0.0:
             lo = mid
         else:
             hi = mid
-    g, t_e, t_p, tr = _balance(cv, en, hi, w0, w_turbine, t_request, t_alt, j_dt)
+    g, t_e, t_p, tr = _balance(cv, en, hi, w0, w_turbine, t_request, t_alt, j_dt, overrun)
     return hi, t_e, t_p, tr * t_p
 
 
 @kernel
-def _balance(cv, en, w, w0, w_turbine, t_request, t_alt, j_dt):
+def _balance(cv, en, w, w0, w_turbine, t_request, t_alt, j_dt, overrun):
     """(g, engine torque, pump torque, torque ratio) at an end speed w: g = J (w - w0)/dt + T_p - T_engine,
     the engine's limit taken at the step's mean speed (where its power and fuel are booked)."""
     t_e = min(t_request, max(engine.max_torque(en, 0.5 * (w0 + w)) - t_alt, 0.0))
-    t_p, tr = pump_torque(cv, w, w_turbine)
+    t_p, tr = pump_torque(cv, w, w_turbine, overrun)
     return j_dt * (w - w0) + t_p - t_e, t_e, t_p, tr
