@@ -300,11 +300,11 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
         if converting:
             acc[ac.A_ENGINE_ROTOR_STEPS] += (t_e_own - t_e) * w_e_a * dt
             if not conv_prev:   # the rotor's energy leaves the vehicle's effective mass (or the idling engine)
-                e_rot = 0.5 * en.inertia_kgm2 * w_e0 * w_e0
+                e_rot = torque_converter.rotor_energy(en, w_e0)
                 acc[ac.A_ENGINE_ROTOR_TRANSFERS] += e_rot
                 acc[ac.A_SHIFT_EXCHANGE] -= e_rot
         elif conv_prev:   # lock-up (or neutral, or engine off): the rotor's energy goes back
-            e_rot = 0.5 * en.inertia_kgm2 * w_pump_prev * w_pump_prev
+            e_rot = torque_converter.rotor_energy(en, w_pump_prev)
             acc[ac.A_ENGINE_ROTOR_TRANSFERS] -= e_rot
             acc[ac.A_SHIFT_EXCHANGE] += e_rot
         conv_prev = converting
