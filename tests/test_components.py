@@ -316,7 +316,7 @@ def test_engine_braking_torque(rpm, resume):
     if rpm < resume:
         assert t == 0.0
     else:
-        assert -70.0 < t < -15.0   # a 2.4 L engine: about 25 N m at 1100 rpm to 60 N m at 6600 rpm
+        assert -70.0 < t < -15.0   # a 2.4 L engine: about 27 N m at 1100 rpm to 60 N m at 6600 rpm
         assert engine.min_torque(eb, w * 1.05) <= t + 1e-9 or w * 1.05 > eb.max_radps
 
 
@@ -326,6 +326,9 @@ def test_engine_braking_motoring_torque_is_friction_plus_pumping(thesis_cfg):
     n = 2.0   # krpm
     fmep = cfg.fmep_bar[0] + cfg.fmep_bar[1] * n + cfg.fmep_bar[2] * n * n
     assert float(engine.motoring_torque_nm(cfg, 2000.0)) == pytest.approx((fmep + cfg.pmep_bar) * k)
+    # the figures docs/model.md quotes: about 27 N m at the 1100 rpm resume speed, 60 N m at 6600 rpm
+    assert float(engine.motoring_torque_nm(cfg, 1100.0)) == pytest.approx(27.2, abs=0.1)
+    assert float(engine.motoring_torque_nm(cfg, 6600.0)) == pytest.approx(59.9, abs=0.1)
     assert cfg.engine_braking is False and cfg.fuel_cutoff_resume_rpm == 1100.0
 
 

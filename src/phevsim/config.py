@@ -189,12 +189,7 @@ def _load_chain(name_or_path: str, seen=()) -> tuple[dict, str, dict]:
 
 
 def _has_path(data: dict, path: str) -> bool:
-    node = data
-    for part in path.split("."):
-        if not isinstance(node, dict) or part not in node:
-            return False
-        node = node[part]
-    return True
+    return _has_keys(data, tuple(path.split(".")))
 
 
 def _set_path(data: dict, path: str, value: Any, label: str, origins: dict | None = None):

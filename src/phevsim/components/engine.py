@@ -32,7 +32,7 @@ from pydantic import Field, model_validator
 from ..interp import lookup1, lookup2
 from ..jit import kernel
 from ..schema import Section
-from ..units import BAR_PA, RPM_TO_RADPS
+from ..units import BAR_PA, M3_PER_L, RPM_TO_RADPS
 
 
 class FuelConfig(Section):
@@ -100,15 +100,20 @@ class Engine(NamedTuple):
     fuel_kgps: np.ndarray    # [speed, torque]
 
 
+def mep_torque_nm(cfg: EngineConfig, mep_bar):
+    """Torque [N m] of a mean effective pressure [bar] on a four-stroke engine: MEP V_d / (4 pi)."""
+    return mep_bar * BAR_PA * cfg.displacement_l * M3_PER_L / (4 * math.pi)
+
+
 def friction_torque_nm(cfg: EngineConfig, speed_rpm):
     n = np.asarray(speed_rpm, float) / 1000.0
     f0, f1, f2 = cfg.fmep_bar
-    return (f0 + f1 * n + f2 * n * n) * BAR_PA * cfg.displacement_l * 1e-3 / (4 * math.pi)
+    return mep_torque_nm(cfg, f0 + f1 * n + f2 * n * n)
 
 
 def motoring_torque_nm(cfg: EngineConfig, speed_rpm):
     """Torque that turns the unfuelled engine at a closed throttle: friction plus pumping (FMEP + PMEP0)."""
-    return friction_torque_nm(cfg, speed_rpm) + cfg.pmep_bar * BAR_PA * cfg.displacement_l * 1e-3 / (4 * math.pi)
+    return friction_torque_nm(cfg, speed_rpm) + mep_torque_nm(cfg, cfg.pmep_bar)
 
 
 def wot_torque_curve_nm(cfg: EngineConfig, speed_rpm):
@@ -121,8 +126,7 @@ def fuel_map_model(cfg: EngineConfig, speed_rpm, torque_nm):
     t = np.maximum(np.asarray(torque_nm, float), 0.0)
     wot = wot_torque_curve_nm(cfg, n)
     load = np.clip(t / wot, 0.0, 1.0)
-    k = BAR_PA * cfg.displacement_l * 1e-3 / (4 * math.pi)
-    t_ind = t + friction_torque_nm(cfg, n) + cfg.pmep_bar * (1.0 - load) * k
+    t_ind = t + friction_torque_nm(cfg, n) + mep_torque_nm(cfg, cfg.pmep_bar * (1.0 - load))
     rich = np.clip((load - 0.85) / 0.15, 0.0, 1.0)
     eta_i = (cfg.indicated_efficiency * (1.0 - cfg.heat_loss_coefficient * np.minimum(1000.0 / n, 2.0))
              * (1.0 - cfg.enrichment_loss * rich))
