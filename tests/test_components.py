@@ -183,7 +183,7 @@ def test_shift_maps_on_the_stock_car():
         mpg[m] = r.summary["fuel_mpg"]
         assert r.summary["trace_miss_pct"] < 0.05
         assert abs(r.audit.residual_kwh) < 1e-6 * r.audit.road["required_pos_kwh"]
-    assert mpg == pytest.approx({"normal": 25.52, "eco": 26.93, "sport": 23.84}, abs=0.01)
+    assert mpg == pytest.approx({"normal": 26.44, "eco": 27.75, "sport": 24.60}, abs=0.01)
     eco, _ = run_performance("thesis", "hybrid", {"transmission.shift_map": "eco"})
     base, _ = run_performance("thesis", "hybrid")
     assert eco["accel_0_60_mph_s"] == pytest.approx(base["accel_0_60_mph_s"], abs=1e-9)
@@ -240,8 +240,8 @@ def test_a_schedule_downshift_goes_straight_to_the_schedule_gear(gear, mph, peda
     v = mph * MPH_TO_MPS
     g = transmission.select_gear(TR, gear, 5.0, True, v, pedal, _w_out(v))
     if g < gear:   # below the kick-down pedal: a schedule downshift, as far as the schedule asks, no further
-        assert g == 1 or v >= transmission.upshift_speed(TR, g - 1, pedal) - TR.down_offset_mps
-        assert v < transmission.upshift_speed(TR, g, pedal) - TR.down_offset_mps
+        assert g == 1 or v >= transmission.downshift_speed(TR, g - 1, pedal)
+        assert v < transmission.downshift_speed(TR, g, pedal)
 
 
 def test_kickdown_at_high_pedal():
@@ -273,6 +273,102 @@ def test_full_pedal_at_cruise_downshifts_with_the_thesis_schedule():
     assert seq[-1] < 5
     rpm = _w_out(v) * TR.ratios[seq[-1] - 1] / RPM_TO_RADPS
     assert rpm <= 6500.0
+
+
+_CT = _THESIS.controller
+_EN = _THESIS.engine
+
+
+def _state_with_motor_force(f_motor_n):
+    from phevsim.components import controller
+    s = controller.initial_state(_CT, 0.5)
+    s[controller.S_F_MOTOR_MAX] = f_motor_n
+    return s
+
+
+@PROPS
+@given(v=st.floats(5.0, 45.0, **finite), pedal=st.floats(0.01, 1.0, **finite), g=st.integers(1, 5),
+       f_motor=st.floats(0.0, 6000.0, **finite))
+def test_pedal_in_gear_asks_for_the_same_wheel_force(v, pedal, g, f_motor):
+    """controller.pedal_in_gear: the pedal in the next gear asks, by the CS demand law, for the force the
+    present pedal asks for in the present gear (or is 1 when the next gear cannot give it)."""
+    from phevsim.components import controller
+    w_out = _w_out(v)
+    s = _state_with_motor_force(f_motor)
+    p_new = controller.pedal_in_gear(_CT, TR, FD, _EN, R_F, s, pedal, g, g + 1, w_out)
+    assert 0.0 < p_new <= 1.0
+
+    def available(gear):
+        w_e = max(w_out * TR.ratios[gear - 1], _EN.idle_radps)
+        return f_motor + controller.engine_wheel_force(TR, FD, R_F, gear, engine.max_torque(_EN, w_e))
+
+    asked = pedal ** _CT.pedal_exponent * available(g)
+    if p_new < 1.0:
+        assert p_new ** _CT.pedal_exponent * available(g + 1) == pytest.approx(asked, rel=1e-9)
+    else:
+        assert available(g + 1) <= asked * (1 + 1e-12)
+    assert controller.pedal_in_gear(_CT, TR, FD, _EN, R_F, s, 0.0, g, g + 1, w_out) == 0.0
+
+
+@PROPS
+@given(v=st.floats(3.0, 45.0, **finite), pedal=st.floats(0.0, 1.0, **finite), p_new=st.floats(0.0, 1.0, **finite),
+       g=st.integers(1, 5))
+def test_an_upshift_the_guard_keeps_is_not_undone(v, pedal, p_new, g):
+    """transmission.keeps_upshift: when it lets a schedule upshift through, the schedule neither shifts
+    back down nor kicks down at the pedal the new gear needs; over-speed upshifts always pass."""
+    w_out = _w_out(v)
+    new = transmission.select_gear(TR, g, 5.0, True, v, pedal, w_out)
+    assume(new == g + 1)
+    kept = transmission.keeps_upshift(TR, g, new, v, p_new, w_out)
+    if transmission.over_speed(TR, g, v):
+        assert kept
+    elif kept:
+        assert transmission.select_gear(TR, new, 5.0, True, v, p_new, w_out) >= new
+    # at the same pedal (a driver who needs no more pedal in the new gear) the guard never objects
+    assert transmission.keeps_upshift(TR, g, new, v, pedal, w_out) or pedal >= TR.kickdown_pedal
+
+
+def test_the_guard_holds_an_upshift_the_schedule_would_undo():
+    tr_off = build(phevsim.load_vehicle("thesis", {"transmission.anti_hunting": False})).transmission
+    v = 45.0 * MPH_TO_MPS
+    w_out = _w_out(v)
+    assert transmission.select_gear(TR, 4, 5.0, True, v, 0.28, w_out) == 5
+    # if in 5th the driver needs 0.52, the 5 -> 4 downshift line at 0.52 (about 48 mph) lies above 45 mph
+    assert transmission.downshift_speed(TR, 4, 0.52) > v
+    assert transmission.select_gear(TR, 5, 5.0, True, v, 0.52, w_out) == 4
+    assert not transmission.keeps_upshift(TR, 4, 5, v, 0.52, w_out)
+    assert transmission.keeps_upshift(tr_off, 4, 5, v, 0.52, w_out)
+    # at 0.45 the downshift line is at about 39 mph: the upshift is kept
+    assert transmission.keeps_upshift(TR, 4, 5, v, 0.45, w_out)
+
+
+@PROPS
+@given(v=st.floats(0.0, 60.0, **finite), pedal=st.floats(0.0, 1.0, **finite), g=st.integers(1, 5))
+def test_the_downshift_line_lies_below_the_upshift_line_in_speed_and_pedal(v, pedal, g):
+    """The schedule's hysteresis: at any pedal the downshift line is at least ``downshift_offset_mph``
+    below the upshift line, and at light pedal exactly that far (SPEC §3: 3-5 mph); above it the
+    downshift line is the upshift line of ``downshift_pedal_offset`` less pedal."""
+    up = transmission.upshift_speed(TR, g, pedal)
+    down = transmission.downshift_speed(TR, g, pedal)
+    assert down <= up - TR.down_offset_mps + 1e-12
+    assert down == pytest.approx(transmission.upshift_speed(TR, g, pedal - TR.down_pedal_offset)
+                                 - TR.down_offset_mps)
+    if pedal <= TR.light_pedal:
+        assert up - down == pytest.approx(TR.down_offset_mps)
+
+
+@PROPS
+@given(p1=st.floats(0.0, 1.0, **finite), p2=st.floats(0.0, 1.0, **finite))
+def test_shift_cut_rises_with_pedal_between_its_light_and_full_values(p1, p2):
+    lo, hi = TR.shift_torque_cut_light, TR.shift_torque_cut
+    c1, c2 = transmission.shift_cut(TR, p1), transmission.shift_cut(TR, p2)
+    assert min(lo, hi) <= c1 <= max(lo, hi)
+    if p1 <= p2:
+        assert c1 <= c2 + 1e-12
+    assert transmission.shift_cut(TR, TR.light_pedal) == pytest.approx(lo)
+    assert transmission.shift_cut(TR, 1.0) == pytest.approx(hi)
+    assert transmission.shift_torque_factor(TR, 0.1, True, c1) == pytest.approx(1.0 - c1)
+    assert transmission.shift_torque_factor(TR, TR.shift_time_s + 0.01, True, c1) == 1.0
 
 
 @PROPS
@@ -1027,12 +1123,12 @@ def test_brake_split_from_load_moves_the_stop_s_braking_to_the_front():
         a = r.audit.road
         return a["brake_front_kwh"] / (a["brake_front_kwh"] + a["brake_rear_kwh"])
     assert front(r0) == pytest.approx(0.60, abs=1e-6)
-    assert front(r1) == pytest.approx(0.723, abs=0.001)    # docs/model.md: the 0.9 g stop loads the front
+    assert front(r1) == pytest.approx(0.724, abs=0.001)    # docs/model.md: the 0.9 g stop loads the front
     _, r2 = run_performance("thesis", "hybrid", {"brakes.split_from_load": True,
                                                   "traction.pitch_gradient_deg_per_g": 2.0})
     assert front(r2) - front(r1) == pytest.approx(0.006, abs=0.001)    # docs/model.md: +0.6 points at 2 deg/g
     _, r3 = run_performance("thesis", "hybrid", {"brakes.split_from_load": True, "traction.enabled": True})
-    assert front(r3) == pytest.approx(0.984, abs=0.001)                 # docs/model.md: 98 % with traction
+    assert front(r3) == pytest.approx(0.985, abs=0.001)                 # docs/model.md: 98.5 % with traction
     # the driver asks for the same total force: the stop is as long, and the books close
     assert load["braking_60_0_mph_m"] == pytest.approx(fixed["braking_60_0_mph_m"], rel=1e-3)
     assert abs(r1.audit.residual_kwh) < 1e-6 * r1.audit.road["required_pos_kwh"]

@@ -238,7 +238,7 @@ def test_the_dyno_preset_keeps_the_event_and_the_launches():
     assert m["cd_range_km"] == pytest.approx(48.49, abs=0.01)
     assert m["cd_cs_switch_time_s"] == pytest.approx(3049, abs=1)
     assert m["cd_battery_energy_kwh"] == pytest.approx(15.85, abs=0.01)
-    assert m["cs_fuel_lge_per_100km"] == pytest.approx(13.36, abs=0.01)
+    assert m["cs_fuel_lge_per_100km"] == pytest.approx(13.17, abs=0.01)
     assert m["motor_max_temp_c"] == pytest.approx(67, abs=0.5)
     hyb, _ = run_performance("thesis_dyno", "hybrid")
     mot, _ = run_performance("thesis_dyno", "motor")

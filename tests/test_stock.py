@@ -1,6 +1,8 @@
 """The conventional `stock` preset: engine only, gasoline, 12 V loads on an alternator."""
 import functools
 
+import numpy as np
+
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -218,3 +220,45 @@ def test_fuel_cutoff_resume_speed_must_exceed_idle():
         phevsim.load_vehicle("stock", {"engine.fuel_cutoff_resume_rpm": 500, "engine.engine_braking": True})
     # without engine braking the resume speed plays no part: a higher idle alone is accepted
     assert phevsim.load_vehicle("stock", {"engine.idle_speed_rpm": 1200}).engine.idle_speed_rpm == 1200
+
+
+def _shifts(ts, t0, t1):
+    g = ts.gear.values[(ts.time_s.values >= t0) & (ts.time_s.values < t1)]
+    return int(np.count_nonzero(np.diff(g)))
+
+
+# the shift logic before the schedule's pedal hysteresis, the shift-back guard and the load-dependent cut
+OLD_SHIFTING = {"transmission.downshift_pedal_offset": 0.0, "transmission.anti_hunting": False,
+                "transmission.shift_torque_cut_light": 0.9}
+
+
+@functools.lru_cache(maxsize=None)
+def _cruise_with_converter(new_logic):
+    old = {} if new_logic else OLD_SHIFTING
+    _, r = run_performance("stock", "engine", {"torque_converter.enabled": True, **old})
+    return r.timeseries
+
+
+def test_steady_cruise_does_not_hunt_between_gears():
+    """The stock car with its converter at a steady 50 and 60 mph (the performance cycle's holds before
+    the pass and the stop): with the earlier shift logic it hunts 4 <-> 5 every 1-2 s (the upshift
+    lowers the wheel force at the pedal, the driver presses, the pressed pedal calls the downshift);
+    now it settles."""
+    from phevsim.performance import event_times, performance_cycle
+    _, t_pass, t_stop = event_times(performance_cycle())
+    windows = [(t_pass - 14.0, t_pass - 2.0), (t_stop - 14.0, t_stop - 2.0)]   # before the driver sees the step
+    assert [_shifts(_cruise_with_converter(True), *w) for w in windows] == [0, 0]
+    assert all(_shifts(_cruise_with_converter(False), *w) >= 4 for w in windows)
+
+
+def _hwfet_shifts(over):
+    return _shifts(phevsim.simulate(phevsim.load_vehicle("stock", over), "hwfet").timeseries, 0.0, 1e9)
+
+
+def test_each_remedy_calms_the_highway_cycle():
+    """docs/model.md, "Shift busyness": stock HWFET shifts with each remedy on its own, and with all."""
+    old = _hwfet_shifts(OLD_SHIFTING)
+    guard_only = _hwfet_shifts({**OLD_SHIFTING, "transmission.anti_hunting": True})
+    cut_only = _hwfet_shifts({**OLD_SHIFTING, "transmission.shift_torque_cut_light": 0.3})
+    shipped = _shifts(run("hwfet").timeseries, 0.0, 1e9)
+    assert (old, guard_only, cut_only, shipped) == (376, 163, 337, 98)

@@ -51,7 +51,8 @@ KS_CV_CONVERTING = 20   # torque converter: it transmitted unlocked in the last 
 KS_SHIFT_UP = 21    # the last gear change was an upshift
 KS_MOTOR_RATING = 22     # motor's peak/continuous rating state (rating.py)
 KS_BATTERY_RATING = 23   # battery's discharge rating state
-N_KS = 24
+KS_SHIFT_CUT = 24   # the engine torque cut of the shift in progress (transmission.shift_cut)
+N_KS = 25
 
 MPH2 = 2.0 * MPH_TO_MPS            # trace-miss tolerance
 STOP_REST_MPS = 0.1 * MPH_TO_MPS   # "at rest"
@@ -110,6 +111,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
     t_in_gear = ks[KS_T_IN_GEAR]
     shifting = ks[KS_SHIFTING] > 0.0
     shift_up = ks[KS_SHIFT_UP] > 0.0
+    shift_cut = ks[KS_SHIFT_CUT]
     m_eff_prev = ks[KS_M_EFF_PREV]
     in_stop = ks[KS_IN_STOP] > 0.0
     stop_len = ks[KS_STOP_LEN]
@@ -178,9 +180,14 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
             slip = max(w_pump / (w_tr_out * transmission.ratio(tr, gear)), 1.0)
         new_gear = transmission.select_gear(tr, gear, t_in_gear, engine_on and shifter == controller.SHIFT_DRIVE,
                                             v, 1.0 if sport else accel, w_tr_out, slip, sport)
+        if new_gear > gear > 0 and not sport:   # the shift-back guard: would the new gear hold?
+            p_new = controller.pedal_in_gear(ct, tr, fd, en, r_f, ct_s, accel, gear, new_gear, w_tr_out)
+            if not transmission.keeps_upshift(tr, gear, new_gear, v, p_new, w_tr_out, slip, sport):
+                new_gear = gear
         if new_gear != gear:
             shifting = gear > 0 and new_gear > 0
             shift_up = new_gear > gear
+            shift_cut = transmission.shift_cut(tr, 1.0 if sport else accel)
             t_in_gear = 0.0
         else:
             t_in_gear += dt
@@ -227,7 +234,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
             downshift = shifting and not shift_up and t_in_gear < tr.shift_time_s
             t_cmd = max(t_e_req, 0.0)
             if not downshift:
-                t_cmd *= transmission.shift_torque_factor(tr, t_in_gear, shifting)
+                t_cmd *= transmission.shift_torque_factor(tr, t_in_gear, shifting, shift_cut)
             w_e0 = max(w_pump, en.idle_radps)
             w_e, t_e_own, t_e, t_tri = torque_converter.solve(cv, en, w_tri, w_pump, t_cmd, t_alt, dt,
                                                               not (downshift and accel > 0.0))
@@ -239,7 +246,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
                     t_lo = t_min - t_alt
             t_e = min(max(t_e_req, t_lo), max(engine.max_torque(en, w_e) - t_alt, t_lo))
             if t_e > 0.0:   # the shift's torque cut reduces the engine's drive, not its braking
-                t_e *= transmission.shift_torque_factor(tr, t_in_gear, shifting)
+                t_e *= transmission.shift_torque_factor(tr, t_in_gear, shifting, shift_cut)
             t_tri = t_e
             t_e_own = t_e
         w_pump_prev = w_pump
@@ -511,6 +518,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
     ks[KS_T_IN_GEAR] = t_in_gear
     ks[KS_SHIFTING] = 1.0 if shifting else 0.0
     ks[KS_SHIFT_UP] = 1.0 if shift_up else 0.0
+    ks[KS_SHIFT_CUT] = shift_cut
     ks[KS_M_EFF_PREV] = m_eff_prev
     ks[KS_IN_STOP] = 1.0 if in_stop else 0.0
     ks[KS_STOP_LEN] = stop_len

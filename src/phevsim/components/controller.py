@@ -39,7 +39,8 @@ S_SWITCH_DIST = 3
 S_SPORT = 4
 S_PULSE_T0 = 5      # time the accelerator was pressed from standstill (-1: not pressed)
 S_PULSE_VMAX = 6    # highest speed during that press
-N_STATE = 7
+S_F_MOTOR_MAX = 7   # the motor's available wheel force at the last step [N] (for the shift-back guard)
+N_STATE = 8
 
 # the cycle's key and shifter codes (SPEC §9; a cycle file is checked against these in phevsim.cycles)
 KEY_OFF = 0
@@ -211,6 +212,25 @@ def motor_torque_limits(mo, inv, ba, dc, soc, w, p_aux_w, derate, battery_h=0.0)
 
 
 @kernel_inline
+def pedal_in_gear(ct, tr, fd, en, r_front, s, accel, gear, new_gear, w_tr_out):
+    """The accelerator pedal that asks, in ``new_gear``, for the wheel force that ``accel`` asks for in
+    ``gear`` under the charge-sustaining demand law (pedal^k of the engine's force in the gear plus the
+    motor's, the motor's as at the last step); 1 if the new gear cannot give that force. The
+    transmission's shift-back guard (transmission.keeps_upshift) asks it before an upshift."""
+    if accel <= 0.0:
+        return accel
+    f_m = s[S_F_MOTOR_MAX]
+    w_old = max(w_tr_out * transmission.ratio(tr, gear), en.idle_radps)
+    w_new = max(w_tr_out * transmission.ratio(tr, new_gear), en.idle_radps)
+    f_old = f_m + engine_wheel_force(tr, fd, r_front, gear, engine.max_torque(en, w_old))
+    f_new = f_m + engine_wheel_force(tr, fd, r_front, new_gear, engine.max_torque(en, w_new))
+    share = accel ** ct.pedal_exponent * f_old / f_new if f_new > 0.0 else 1.0
+    if share >= 1.0:
+        return 1.0
+    return share ** (1.0 / ct.pedal_exponent)
+
+
+@kernel_inline
 def motor_wheel_force(rd, rr, r_rear, t_motor):
     return gearing.stage_out(rr, gearing.stage_out(rd, t_motor)) / r_rear
 
@@ -257,6 +277,7 @@ def split(ct, br, mo, inv, ba, dc, en, tr, fd, rd, rr, r_front, r_rear, s, mode,
         t_mot_max = 0.0
         t_gen_max = 0.0
     f_mot_max = motor_wheel_force(rd, rr, r_rear, t_mot_max)
+    s[S_F_MOTOR_MAX] = f_mot_max
     f_gen_max = -motor_wheel_force(rd, rr, r_rear, -t_gen_max) if regen_ok else 0.0
     f_eng_max = 0.0
     if gear > 0:

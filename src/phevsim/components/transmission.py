@@ -17,7 +17,14 @@ Shift schedule (an assumption; the production maps are not public, SPEC §3):
   upshift point (the engine at ``full_pedal_upshift_rpm``) the gear goes up whatever the time in gear,
   so a kick-down followed by motor assist cannot drag the engine past its red line;
 * shift execution: for ``shift_time_s`` after a change between two gears (not from neutral) the
-  engine torque is cut by ``shift_torque_cut`` (SPEC §11: about 0.5 s, 30-90 %).
+  engine torque is cut (SPEC §11: about 0.5 s, 30-90 %): by ``shift_torque_cut`` at full pedal,
+  by ``shift_torque_cut_light`` at or below ``light_pedal``, linearly between, at the pedal of the
+  shift's start (transmission controllers cut most at high load);
+* shift-back guard (``anti_hunting``): a schedule upshift is not taken when the pedal the driver
+  would need in the new gear, for the same wheel force, makes the schedule shift straight back down
+  (the controller gives that pedal, controller.pedal_in_gear). Without it a cruise between two
+  gears' lines hunts: the upshift lowers the wheel force at the pedal, the driver presses further,
+  and the pressed pedal calls the downshift.
 
 Eco and sport shift-map pairs (SPEC §11): each map is a pair of light-pedal upshift speeds and a
 full-pedal upshift engine speed (its downshifts follow from it as above). ``shift_map`` picks the map
@@ -49,11 +56,16 @@ class TransmissionConfig(Section):
     light_pedal: float = Field(0.25, ge=0, lt=1)
     full_pedal_upshift_rpm: float = Field(6500.0, gt=1000)
     downshift_offset_mph: float = Field(4.0, ge=0)
+    downshift_pedal_offset: float = Field(0.15, ge=0, lt=1, description="the downshift line at a pedal is the "
+                                          "upshift line at this much less pedal (and downshift_offset_mph lower)")
     kickdown_pedal: float = Field(0.90, gt=0, le=1.0)
     kickdown_max_rpm: float = Field(5500.0, gt=1000)
     min_gear_time_s: float = Field(1.0, ge=0)
     shift_time_s: float = Field(0.5, ge=0, lt=3, description="shift execution: duration of a gear change")
-    shift_torque_cut: float = Field(0.9, ge=0, le=1, description="engine torque cut during a shift (0-1, tuned)")
+    shift_torque_cut: float = Field(0.9, ge=0, le=1, description="engine torque cut during a shift at full "
+                                                                 "pedal (0-1, tuned)")
+    shift_torque_cut_light: float = Field(0.3, ge=0, le=1, description="the cut at or below light_pedal "
+                                                                       "(0-1, assumed)")
     shift_map: Literal["normal", "eco", "sport"] = Field("normal", description="the map of normal driving")
     eco_upshift_scale: float = Field(0.85, gt=0.3, le=1.0, description="eco map: light-pedal upshift speeds "
                                                                        "x this")
@@ -61,6 +73,8 @@ class TransmissionConfig(Section):
     sport_upshift_scale: float = Field(1.25, ge=1.0, lt=3.0, description="sport map: light-pedal upshift "
                                                                        "speeds x this")
     sport_full_pedal_upshift_rpm: float = Field(6500.0, gt=1000)
+    anti_hunting: bool = Field(True, description="shift-back guard: no schedule upshift into a gear the "
+                                                 "schedule would leave again at the pedal it needs")
 
     @model_validator(mode="after")
     def _check(self):
@@ -84,11 +98,14 @@ class Transmission(NamedTuple):
     up_full_mps: np.ndarray
     light_pedal: float
     down_offset_mps: float
+    down_pedal_offset: float
     kickdown_pedal: float
     kickdown_max_radps: float
     min_gear_time_s: float
     shift_time_s: float
     shift_torque_cut: float
+    shift_torque_cut_light: float
+    anti_hunting: bool
 
 
 def shift_map(cfg: TransmissionConfig, name: str, final_ratio: float, wheel_radius_m: float):
@@ -110,9 +127,10 @@ def pack(cfg: TransmissionConfig, final_ratio: float, wheel_radius_m: float) -> 
     up_full = np.ascontiguousarray(np.array([m[1] for m in maps]).reshape(2, len(ratios) - 1))
     return Transmission(ratios, len(ratios), cfg.efficiency, cfg.reverse_flow_loss, cfg.inertia_in_kgm2,
                         cfg.inertia_out_kgm2, up_light, up_full,
-                        cfg.light_pedal, cfg.downshift_offset_mph * MPH_TO_MPS, cfg.kickdown_pedal,
+                        cfg.light_pedal, cfg.downshift_offset_mph * MPH_TO_MPS, cfg.downshift_pedal_offset,
+                        cfg.kickdown_pedal,
                         cfg.kickdown_max_rpm * RPM_TO_RADPS, cfg.min_gear_time_s, cfg.shift_time_s,
-                        cfg.shift_torque_cut)
+                        cfg.shift_torque_cut, cfg.shift_torque_cut_light, cfg.anti_hunting)
 
 
 @kernel
@@ -137,6 +155,13 @@ def upshift_speed(tr, gear, pedal, sport=False):
 
 
 @kernel
+def downshift_speed(tr, gear, pedal, sport=False):
+    """Vehicle speed [m/s] below which the gear+1 -> gear downshift happens at this pedal: the upshift
+    line at ``downshift_pedal_offset`` less pedal, ``downshift_offset_mph`` lower."""
+    return upshift_speed(tr, gear, pedal - tr.down_pedal_offset, sport) - tr.down_offset_mps
+
+
+@kernel
 def schedule_gear(tr, v, pedal, sport=False):
     """Gear the schedule picks from rest of shift history (used when the engine is started)."""
     g = 1
@@ -153,23 +178,30 @@ def select_gear(tr, gear, time_in_gear, engine_on, v, pedal, w_per_ratio, slip=1
     sport map (sport mode)."""
     if not engine_on:
         return 0
-    m = 1 if sport else 0
     if gear == 0:
         return schedule_gear(tr, v, pedal, sport)
-    if gear < tr.n_gears and v * slip > tr.up_full_mps[m, gear - 1]:
+    if over_speed(tr, gear, v, slip, sport):
         return gear + 1   # over-speed: the full-pedal upshift point is reached, even within min_gear_time_s
     if time_in_gear < tr.min_gear_time_s:
         return gear
     if gear < tr.n_gears and v > upshift_speed(tr, gear, pedal, sport):
         return gear + 1
+    return downshift_gear(tr, gear, v, pedal, w_per_ratio, slip, sport)
+
+
+@kernel
+def downshift_gear(tr, gear, v, pedal, w_per_ratio, slip=1.0, sport=False):
+    """The gear the schedule shifts down to from ``gear`` at this speed and pedal (``gear`` itself if
+    none): a schedule downshift, straight to the gear the schedule asks for (skip-shift), or a
+    kick-down, to the lowest gear that keeps the engine below ``kickdown_max_rpm``."""
     if gear > 1:
-        if v < upshift_speed(tr, gear - 1, pedal, sport) - tr.down_offset_mps:
-            g = gear - 1   # skip-shift: straight to the gear the schedule asks for at this pedal
-            while g > 1 and v < upshift_speed(tr, g - 1, pedal, sport) - tr.down_offset_mps:
+        if v < downshift_speed(tr, gear - 1, pedal, sport):
+            g = gear - 1
+            while g > 1 and v < downshift_speed(tr, g - 1, pedal, sport):
                 g -= 1
             return g
         if pedal >= tr.kickdown_pedal and w_per_ratio * slip * tr.ratios[gear - 2] < tr.kickdown_max_radps:
-            g = gear - 1   # skip-shift kick-down: the lowest gear that keeps the engine below kickdown_max_rpm
+            g = gear - 1
             while g > 1 and w_per_ratio * slip * tr.ratios[g - 2] < tr.kickdown_max_radps:
                 g -= 1
             return g
@@ -177,10 +209,40 @@ def select_gear(tr, gear, time_in_gear, engine_on, v, pedal, w_per_ratio, slip=1
 
 
 @kernel
-def shift_torque_factor(tr, time_in_gear, shifting):
-    """Share of the engine torque passed while a shift executes."""
+def over_speed(tr, gear, v, slip=1.0, sport=False):
+    """The engine has reached the full-pedal upshift point in ``gear`` (the upshift is then forced)."""
+    return 0 < gear < tr.n_gears and v * slip > tr.up_full_mps[1 if sport else 0, gear - 1]
+
+
+@kernel
+def keeps_upshift(tr, gear, new_gear, v, pedal_new, w_per_ratio, slip=1.0, sport=False):
+    """Shift-back guard (``anti_hunting``): a schedule upshift ``gear -> new_gear`` is taken only if the
+    schedule would still take it at the pedal the driver needs in ``new_gear`` for the same wheel force,
+    ``pedal_new``: the speed is above the upshift line at that pedal (so at least the schedule's
+    hysteresis away from the downshift line) and the pedal calls no kick-down. Over-speed upshifts are
+    always taken."""
+    if not tr.anti_hunting or new_gear <= gear or gear <= 0 or over_speed(tr, gear, v, slip, sport):
+        return True
+    return downshift_gear(tr, new_gear, v, pedal_new, w_per_ratio, slip, sport) == new_gear
+
+
+@kernel
+def shift_cut(tr, pedal):
+    """The engine torque cut of a shift started at this pedal: ``shift_torque_cut_light`` at or below
+    ``light_pedal``, rising linearly to ``shift_torque_cut`` at full pedal."""
+    x = (pedal - tr.light_pedal) / (1.0 - tr.light_pedal)
+    if x < 0.0:
+        x = 0.0
+    elif x > 1.0:
+        x = 1.0
+    return tr.shift_torque_cut_light * (1.0 - x) + tr.shift_torque_cut * x
+
+
+@kernel
+def shift_torque_factor(tr, time_in_gear, shifting, cut):
+    """Share of the engine torque passed while a shift executes (``cut``: the shift's, shift_cut)."""
     if shifting and time_in_gear < tr.shift_time_s:
-        return 1.0 - tr.shift_torque_cut
+        return 1.0 - cut
     return 1.0
 
 
