@@ -14,7 +14,7 @@ import phevsim
 from phevsim.components import battery, brakes, chassis, dcdc, driver, engine, gearing, inverter, motor
 from phevsim.components import transmission, wheels
 from phevsim.components.transmission import TransmissionConfig
-from phevsim.units import MPH_TO_MPS, RPM_TO_RADPS
+from phevsim.units import J_PER_KWH, MPH_TO_MPS, RPM_TO_RADPS
 from phevsim.vehicle import build
 
 PROPS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -183,7 +183,7 @@ def test_shift_maps_on_the_stock_car():
         mpg[m] = r.summary["fuel_mpg"]
         assert r.summary["trace_miss_pct"] < 0.05
         assert abs(r.audit.residual_kwh) < 1e-6 * r.audit.road["required_pos_kwh"]
-    assert mpg == pytest.approx({"normal": 26.44, "eco": 27.75, "sport": 24.60}, abs=0.01)
+    assert mpg == pytest.approx({"normal": 26.43, "eco": 27.74, "sport": 24.59}, abs=0.01)
     eco, _ = run_performance("thesis", "hybrid", {"transmission.shift_map": "eco"})
     base, _ = run_performance("thesis", "hybrid")
     assert eco["accel_0_60_mph_s"] == pytest.approx(base["accel_0_60_mph_s"], abs=1e-9)
@@ -1175,3 +1175,41 @@ def test_parasitic_drag_is_its_own_sink_and_only_opposes_motion():
     assert rest.timeseries.speed_mps.max() == 0.0 and rest.audit.sinks_kwh["parasitic"] < 1e-7   # held, no work
     dyno = phevsim.load_vehicle("thesis_dyno")
     assert dyno.chassis.rolling_coefficient == 0.010 and dyno.chassis.parasitic_drag_n == f
+
+
+# ----------------------------------------------------------------------------- launch clutch rotor
+@PROPS
+@given(w0=st.floats(50.0, 400.0, **finite), w=st.floats(50.0, 400.0, **finite), t_drive=st.floats(0.0, 250.0, **finite),
+       t_max=st.floats(0.0, 250.0, **finite), dt=st.floats(0.001, 0.1, **finite))
+def test_launch_clutch_torques_pay_the_rotor_exactly(w0, w, t_drive, t_max, dt):
+    """transmission.launch_clutch_torques: (engine - clutch) torque times the step's mean speed is the
+    rotor's energy change; the clutch never passes negative torque; slowing down the engine gives its
+    drive and no more, speeding up it stays within its full load (unless the spin-up alone needs more)."""
+    j = 0.25
+    t_own, t_clutch = transmission.launch_clutch_torques(j, w0, w, t_drive, t_max, dt)
+    assert (t_own - t_clutch) * 0.5 * (w0 + w) * dt == pytest.approx(0.5 * j * (w * w - w0 * w0), rel=1e-9, abs=1e-9)
+    assert t_clutch >= -1e-12
+    if w <= w0:
+        assert t_own == t_drive
+    else:
+        assert t_own <= max(t_max, j * (w - w0) / dt) + 1e-9
+        assert t_clutch <= t_drive + 1e-9
+
+
+def test_a_launch_pays_for_its_rotor():
+    """docs/model.md, "Launch clutch slip": on a gentle launch to 10 mph (1st gear, the clutch slips,
+    then locks) the inertia exchange is the idling rotor entering the books at the engagement and a
+    few joules at the lock; the audit closes."""
+    from phevsim.cycles import Cycle
+    t = np.arange(0.0, 30.01, 0.1)
+    v = np.interp(t, [0, 3, 8, 30], [0, 0, 10 * MPH_TO_MPS, 10 * MPH_TO_MPS])
+    r = phevsim.simulate(phevsim.load_vehicle("stock"), Cycle("launch10", t, v))
+    a = r.audit.as_dict()
+    en = phevsim.load_vehicle("stock").engine
+    idle_rotor_j = 0.5 * en.inertia_kgm2 * (en.idle_speed_rpm * RPM_TO_RADPS) ** 2
+    exchange_j = a["road"]["shift_inertia_exchange_kwh"] * J_PER_KWH
+    assert set(r.timeseries.gear.unique()) == {1}
+    assert r.timeseries.accel_pedal.max() > 0.1
+    assert exchange_j == pytest.approx(-idle_rotor_j, abs=10.0)
+    assert abs(a["stored_change_kwh"]["engine_rotor"]) * J_PER_KWH < 1e-6   # locked at the end: back in m_eff
+    assert abs(a["audit_residual_pct"]) < 1e-8

@@ -12,6 +12,7 @@ import phevsim
 from phevsim.cli import app
 from phevsim.components import alternator
 from phevsim.errors import InputError
+from phevsim.units import J_PER_KWH
 from phevsim.performance import run_performance
 
 runner = CliRunner()
@@ -52,8 +53,10 @@ def test_alternator_carries_the_accessories_from_the_engine():
     # the loads are served all the time the engine runs (the engine runs all the time the key is on)
     on_h = r.account("engine_on_s") / 3600.0
     assert r.audit.road["accessories_kwh"] == pytest.approx(0.600 * on_h, rel=0.01)
-    # the engine's output covers the clutch and the alternator
-    assert rows["engine"]["out_pos_kwh"] == pytest.approx(rows["clutch"]["in_pos_kwh"] + alt["in_pos_kwh"])
+    # the engine's output covers the clutch, the alternator and, while the launch clutch slips, what
+    # spins its rotor up (J -> kWh)
+    rotor_kwh = r.account("engine_rotor_steps") / J_PER_KWH
+    assert rows["engine"]["out_pos_kwh"] == pytest.approx(rows["clutch"]["in_pos_kwh"] + alt["in_pos_kwh"] + rotor_kwh)
 
 
 def test_more_accessory_load_burns_more_fuel():

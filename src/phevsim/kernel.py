@@ -47,7 +47,7 @@ KS_N_OUT = 16
 KS_CV_LOCKED = 17   # torque converter: lock-up clutch closed
 KS_CV_PUMP = 18     # torque converter: pump (engine) speed of the last step [rad/s]
 KS_CV_OPEN_S = 19   # torque converter: time since the lock-up clutch last opened [s]
-KS_CV_CONVERTING = 20   # torque converter: it transmitted unlocked in the last step
+KS_CV_CONVERTING = 20   # the engine's rotor turned apart from the wheels in the last step (converter or clutch slip)
 KS_SHIFT_UP = 21    # the last gear change was an upshift
 KS_MOTOR_RATING = 22     # motor's peak/continuous rating state (rating.py)
 KS_BATTERY_RATING = 23   # battery's discharge rating state
@@ -194,6 +194,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
         gear = new_gear
         locked = False
         converting = False   # the torque converter transmits, unlocked
+        slipping = False     # the launch clutch slips (no converter)
         w_e = 0.0
         w_tri = w_tr_out * transmission.ratio(tr, gear)
         if engine_on:
@@ -244,11 +245,19 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
                 t_min = engine.min_torque(en, w_e)
                 if t_min < 0.0:   # engine braking, fuel cut: the driveline turns the engine and the alternator
                     t_lo = t_min - t_alt
-            t_e = min(max(t_e_req, t_lo), max(engine.max_torque(en, w_e) - t_alt, t_lo))
+            if not locked:   # the launch clutch slips: the engine's rotor follows the slip speed
+                slipping = True
+                w_e0 = max(w_pump, en.idle_radps)
+                w_e = transmission.slip_speed_reached(en, w_e0, w_e, t_alt, dt)
+            # the full-load limit at the speed the engine's work is booked at (the step's mean, slipping)
+            t_max_e = engine.max_torque(en, 0.5 * (w_e0 + w_e) if slipping else w_e) - t_alt
+            t_e = min(max(t_e_req, t_lo), max(t_max_e, t_lo))
             if t_e > 0.0:   # the shift's torque cut reduces the engine's drive, not its braking
                 t_e *= transmission.shift_torque_factor(tr, t_in_gear, shifting, shift_cut)
-            t_tri = t_e
             t_e_own = t_e
+            if slipping:
+                t_e_own, t_e = transmission.launch_clutch_torques(en.inertia_kgm2, w_e0, w_e, t_e, t_max_e, dt)
+            t_tri = t_e
         w_pump_prev = w_pump
         w_pump = w_e if engine_on else 0.0   # the engine's speed at the step's end (idle in neutral)
         t_m = 0.0
@@ -312,20 +321,21 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
         wr_a = v_avg / r_r
         w_tro_a = wf_a * fd.ratio
         w_tri_a = w_tro_a * transmission.ratio(tr, gear)
-        w_e_a = w_tri_a if locked else (0.5 * (w_e0 + w_e) if converting else w_e)
+        rotor_free = converting or slipping   # the engine's rotor turns apart from the wheels
+        w_e_a = w_tri_a if locked else (0.5 * (w_e0 + w_e) if rotor_free else w_e)
         w_m_a = wr_a * rear_ratio
-        p_eng = t_e_own * w_e_a   # the engine's work; through the converter part of it spins up its rotor
-        if converting:
+        p_eng = t_e_own * w_e_a   # the engine's work; unlocked, part of it spins up its rotor
+        if rotor_free:
             acc[ac.A_ENGINE_ROTOR_STEPS] += (t_e_own - t_e) * w_e_a * dt
             if not conv_prev:   # the rotor's energy leaves the vehicle's effective mass (or the idling engine)
-                e_rot = torque_converter.rotor_energy(en, w_e0)
+                e_rot = engine.rotor_energy(en, w_e0)
                 acc[ac.A_ENGINE_ROTOR_TRANSFERS] += e_rot
                 acc[ac.A_SHIFT_EXCHANGE] -= e_rot
         elif conv_prev:   # lock-up (or neutral, or engine off): the rotor's energy goes back
-            e_rot = torque_converter.rotor_energy(en, w_pump_prev)
+            e_rot = engine.rotor_energy(en, w_pump_prev)
             acc[ac.A_ENGINE_ROTOR_TRANSFERS] -= e_rot
             acc[ac.A_SHIFT_EXCHANGE] += e_rot
-        conv_prev = converting
+        conv_prev = rotor_free
         p_alt_in = t_alt * w_e_a
         p_clutch = t_tri * w_tri_a
         p_tr = t_tr_out * w_tro_a

@@ -158,6 +158,12 @@ def max_torque(en, w):
 
 
 @kernel
+def rotor_energy(en, w):
+    """Kinetic energy [J] of the engine's rotor (crank, flywheel, and a converter's pump) at w [rad/s]."""
+    return 0.5 * en.inertia_kgm2 * w * w
+
+
+@kernel
 def min_torque(en, w):
     """Closed-throttle brake torque with the clutch locked: minus the motoring torque while the fuel is
     cut (engine braking, above the resume speed), else zero."""

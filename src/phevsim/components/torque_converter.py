@@ -114,12 +114,6 @@ def pump_torque(cv, w_pump, w_turbine, overrun=True):
 
 
 @kernel
-def rotor_energy(en, w):
-    """Kinetic energy [J] of the engine's rotor (crank, flywheel, pump) turning at w [rad/s]."""
-    return 0.5 * en.inertia_kgm2 * w * w
-
-
-@kernel
 def update_lockup(cv, locked, gear, w_turbine, w_pump_prev, accel, idle_radps, open_s=1e9):
     """The lock-up clutch's state for this step; ``open_s``: how long it has been open."""
     if gear < cv.lockup_min_gear or accel > cv.lockup_max_pedal or w_turbine < cv.unlock_factor * idle_radps:

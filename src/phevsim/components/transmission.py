@@ -40,6 +40,7 @@ from pydantic import Field, model_validator
 
 from ..jit import kernel
 from ..schema import Section
+from . import engine
 from .gearing import input_torque as stage_input_torque
 from .gearing import output_torque as stage_output_torque
 from .gearing import reflected_inertia
@@ -278,3 +279,37 @@ def launch_clutch(tr, gear, w_out, idle_radps, launch_radps, accel):
     if w_coupled >= w_slip:
         return w_coupled, True
     return w_slip, False
+
+
+@kernel
+def slip_speed_reached(en, w_e0, w_slip, t_alt, dt):
+    """The engine's speed at the step's end while the launch clutch slips: the slip speed, unless the
+    engine's full-load torque (less the alternator's ``t_alt``) cannot spin its rotor up that far in one
+    step (an engagement from idle with the pedal already down); then the speed to which that torque,
+    at the step's mean speed, spins it, the clutch passing nothing (bisection)."""
+    j_dt = en.inertia_kgm2 / dt
+    if w_slip <= w_e0 or j_dt * (w_slip - w_e0) <= engine.max_torque(en, 0.5 * (w_e0 + w_slip)) - t_alt:
+        return w_slip
+    lo, hi = w_e0, w_slip
+    for _ in range(50):
+        mid = 0.5 * (lo + hi)
+        if j_dt * (mid - w_e0) <= engine.max_torque(en, 0.5 * (w_e0 + mid)) - t_alt:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+@kernel
+def launch_clutch_torques(j_engine, w_e0, w_e, t_drive, t_max, dt):
+    """Torques while the launch clutch slips: (the engine's own torque, the clutch's input torque).
+    The engine turns at the slip speed; its rotor (inertia ``j_engine``) goes from ``w_e0`` to ``w_e``
+    over the step, so ``j_engine (w_e - w_e0) / dt`` of torque spins it. Speeding up, the engine gives
+    that on top of ``t_drive`` (within ``t_max``, the rest coming off the clutch's share, which never
+    goes below zero); slowing down, the rotor's energy passes through the clutch with ``t_drive``. The
+    difference, times the step's mean engine speed, is the rotor's energy change exactly."""
+    spin = j_engine * (w_e - w_e0) / dt
+    if spin <= 0.0:
+        return t_drive, t_drive - spin
+    t_own = min(t_drive + spin, max(t_max, spin))
+    return t_own, t_own - spin
