@@ -1213,3 +1213,17 @@ def test_a_launch_pays_for_its_rotor():
     assert exchange_j == pytest.approx(-idle_rotor_j, abs=10.0)
     assert abs(a["stored_change_kwh"]["engine_rotor"]) * J_PER_KWH < 1e-6   # locked at the end: back in m_eff
     assert abs(a["audit_residual_pct"]) < 1e-8
+
+
+def test_the_traction_limit_cuts_the_drive_not_the_rotor():
+    """With the front at its grip on a slipping launch (stock, engine only, mu 0.5) the engine's drive is
+    cut but its rotor still follows the slip speed: at the end, at rest in 1st with the clutch slipping at
+    idle, the rotor's stored energy is exactly the idling rotor's (it was 10 J short when the cut scaled
+    the rotor's share too)."""
+    from phevsim.performance import run_performance
+    _, r = run_performance("stock", "engine", {"traction.enabled": True, "traction.friction_coefficient": 0.5})
+    en = phevsim.load_vehicle("stock").engine
+    ts = r.timeseries
+    assert ts.gear.iloc[-1] == 1 and ts.speed_mps.iloc[-1] == 0.0
+    idle_rotor_j = 0.5 * en.inertia_kgm2 * (en.idle_speed_rpm * RPM_TO_RADPS) ** 2
+    assert r.audit.as_dict()["stored_change_kwh"]["engine_rotor"] * J_PER_KWH == pytest.approx(idle_rotor_j, rel=1e-9)
