@@ -280,10 +280,12 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
             lim_f, lim_r = traction.axle_limits(tc, ch.vehicle_mass_kg, ch.gravity_mps2, grade, a_prev)
             k_f = traction.scale(f_front, lim_f)
             k_r = traction.scale(f_rear, lim_r)
-            if k_f < 1.0:   # the drive is cut; what the engine gives its own rotor (unlocked) is not
-                rotor_part = t_e_own - t_e
+            if k_f < 1.0:
+                if slipping and t_e_own >= t_e:   # the drive is cut, not what spins the rotor up
+                    t_e_own -= (1.0 - k_f) * t_e
+                else:
+                    t_e_own *= k_f
                 t_e *= k_f
-                t_e_own = t_e + rotor_part
                 t_tri *= k_f
                 t_tr_out = transmission.output_torque(tr, gear, t_tri)
                 t_fd_out = gearing.stage_out(fd, t_tr_out)
