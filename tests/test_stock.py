@@ -265,3 +265,21 @@ def test_each_remedy_calms_the_highway_cycle():
     cut_only = _hwfet_shifts({**OLD_SHIFTING, "transmission.shift_torque_cut_light": 0.3})
     shipped = _shifts(run("hwfet").timeseries, 0.0, 1e9)
     assert (old, guard_only, cut_only, shipped) == (376, 163, 337, 98)
+
+
+def _shift_backs(ts, within_s=2.5):
+    """Gear changes undone within ``within_s`` (n -> m -> n, both in gear)."""
+    g, t = ts.gear.values, ts.time_s.values
+    idx = np.nonzero(np.diff(g))[0]
+    return sum(1 for a, b in zip(idx[:-1], idx[1:])
+               if g[a] > 0 and g[a + 1] > 0 and g[b + 1] == g[a] and t[b] - t[a] < within_s)
+
+
+def test_the_thesis_in_cs_no_longer_shifts_back_on_the_highway():
+    """docs/model.md, "Shift busyness": the thesis in CS on HWFET, 44 shifts (13 undone within 2.5 s)
+    with the earlier shift logic, 18 (none undone) now."""
+    def hwfet(over):
+        return phevsim.simulate(phevsim.load_vehicle("thesis", {"controller.mode": "cs", **over}), "hwfet").timeseries
+    new, old = hwfet({}), hwfet(OLD_SHIFTING)
+    assert (_shifts(new, 0.0, 1e9), _shift_backs(new)) == (18, 0)
+    assert (_shifts(old, 0.0, 1e9), _shift_backs(old)) == (44, 13)

@@ -142,15 +142,19 @@ def ratio(tr, gear):
 
 
 @kernel
+def load_share(tr, pedal):
+    """Where the pedal lies between light pedal (0) and full pedal (1), clipped: the axis along which
+    the upshift speeds and the shift's torque cut rise."""
+    x = (pedal - tr.light_pedal) / (1.0 - tr.light_pedal)
+    return min(max(x, 0.0), 1.0)
+
+
+@kernel
 def upshift_speed(tr, gear, pedal, sport=False):
     """Vehicle speed [m/s] of the gear -> gear+1 upshift at this accelerator pedal (``sport``: on the
     sport map)."""
     m = 1 if sport else 0
-    x = (pedal - tr.light_pedal) / (1.0 - tr.light_pedal)
-    if x < 0.0:
-        x = 0.0
-    elif x > 1.0:
-        x = 1.0
+    x = load_share(tr, pedal)
     lo = tr.up_light_mps[m, gear - 1]
     return lo + (tr.up_full_mps[m, gear - 1] - lo) * x
 
@@ -217,11 +221,9 @@ def over_speed(tr, gear, v, slip=1.0, sport=False):
 
 @kernel
 def keeps_upshift(tr, gear, new_gear, v, pedal_new, w_per_ratio, slip=1.0, sport=False):
-    """Shift-back guard (``anti_hunting``): a schedule upshift ``gear -> new_gear`` is taken only if the
-    schedule would still take it at the pedal the driver needs in ``new_gear`` for the same wheel force,
-    ``pedal_new``: the speed is above the upshift line at that pedal (so at least the schedule's
-    hysteresis away from the downshift line) and the pedal calls no kick-down. Over-speed upshifts are
-    always taken."""
+    """Shift-back guard (``anti_hunting``): a schedule upshift ``gear -> new_gear`` is taken only if, at
+    the pedal the driver needs in ``new_gear`` for the same wheel force, ``pedal_new``, the schedule
+    would neither shift straight back down nor kick down. Over-speed upshifts are always taken."""
     if not tr.anti_hunting or new_gear <= gear or gear <= 0 or over_speed(tr, gear, v, slip, sport):
         return True
     return downshift_gear(tr, new_gear, v, pedal_new, w_per_ratio, slip, sport) == new_gear
@@ -231,11 +233,7 @@ def keeps_upshift(tr, gear, new_gear, v, pedal_new, w_per_ratio, slip=1.0, sport
 def shift_cut(tr, pedal):
     """The engine torque cut of a shift started at this pedal: ``shift_torque_cut_light`` at or below
     ``light_pedal``, rising linearly to ``shift_torque_cut`` at full pedal."""
-    x = (pedal - tr.light_pedal) / (1.0 - tr.light_pedal)
-    if x < 0.0:
-        x = 0.0
-    elif x > 1.0:
-        x = 1.0
+    x = load_share(tr, pedal)
     return tr.shift_torque_cut_light * (1.0 - x) + tr.shift_torque_cut * x
 
 
