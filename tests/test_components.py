@@ -183,7 +183,7 @@ def test_shift_maps_on_the_stock_car():
         mpg[m] = r.summary["fuel_mpg"]
         assert r.summary["trace_miss_pct"] < 0.05
         assert abs(r.audit.residual_kwh) < 1e-6 * r.audit.road["required_pos_kwh"]
-    assert mpg == pytest.approx({"normal": 26.43, "eco": 27.74, "sport": 24.59}, abs=0.01)
+    assert mpg == pytest.approx({"normal": 26.34, "eco": 27.61, "sport": 24.52}, abs=0.01)
     eco, _ = run_performance("thesis", "hybrid", {"transmission.shift_map": "eco"})
     base, _ = run_performance("thesis", "hybrid")
     assert eco["accel_0_60_mph_s"] == pytest.approx(base["accel_0_60_mph_s"], abs=1e-9)
@@ -1123,7 +1123,7 @@ def test_brake_split_from_load_moves_the_stop_s_braking_to_the_front():
         a = r.audit.road
         return a["brake_front_kwh"] / (a["brake_front_kwh"] + a["brake_rear_kwh"])
     assert front(r0) == pytest.approx(0.60, abs=1e-6)
-    assert front(r1) == pytest.approx(0.724, abs=0.001)    # docs/model.md: the 0.9 g stop loads the front
+    assert front(r1) == pytest.approx(0.735, abs=0.001)    # docs/model.md: the 0.9 g stop loads the front
     _, r2 = run_performance("thesis", "hybrid", {"brakes.split_from_load": True,
                                                   "traction.pitch_gradient_deg_per_g": 2.0})
     assert front(r2) - front(r1) == pytest.approx(0.006, abs=0.001)    # docs/model.md: +0.6 points at 2 deg/g
@@ -1227,3 +1227,97 @@ def test_the_traction_limit_cuts_the_drive_not_the_rotor():
     assert ts.gear.iloc[-1] == 1 and ts.speed_mps.iloc[-1] == 0.0
     idle_rotor_j = 0.5 * en.inertia_kgm2 * (en.idle_speed_rpm * RPM_TO_RADPS) ** 2
     assert r.audit.as_dict()["stored_change_kwh"]["engine_rotor"] * J_PER_KWH == pytest.approx(idle_rotor_j, rel=1e-9)
+
+
+# ----------------------------------------------------------------------------- downshift synchronisation
+@PROPS
+@given(w0=st.floats(50.0, 400.0, **finite), dw=st.floats(0.0, 300.0, **finite), t_drive=st.floats(-40.0, 250.0, **finite),
+       t_max=st.floats(0.0, 250.0, **finite), dt=st.floats(0.001, 0.1, **finite), power_on=st.booleans())
+def test_sync_torques_pay_the_rotor_exactly(w0, dw, t_drive, t_max, dt, power_on):
+    """transmission.sync_torques: (engine - clutch) torque times the step's mean speed is the rotor's
+    energy change, powered or coasting; coasting the engine gives its own torque and no more (the clutch,
+    the car, spins the rotor up); powered the clutch never passes more than the drive, nor less than 0."""
+    j = 0.25
+    w = w0 + dw
+    t_own, t_clutch = transmission.sync_torques(j, w0, w, t_drive, t_max, dt, power_on)
+    assert (t_own - t_clutch) * 0.5 * (w0 + w) * dt == pytest.approx(0.5 * j * (w * w - w0 * w0), rel=1e-9, abs=1e-9)
+    if power_on:
+        assume(t_drive >= 0.0)
+        t_own, t_clutch = transmission.sync_torques(j, w0, w, t_drive, t_max, dt, power_on)
+        assert -1e-12 <= t_clutch <= t_drive + 1e-9
+    else:
+        assert t_own == t_drive and t_clutch <= t_drive
+
+
+@PROPS
+@given(t_in=st.floats(0.0, 0.6, **finite), w0=st.floats(50.0, 400.0, **finite), dw=st.floats(0.0, 300.0, **finite),
+       floor=st.floats(0.0, 800.0, **finite), dt=st.floats(0.001, 0.05, **finite))
+def test_sync_speed_closes_the_gap_by_the_shift_end(t_in, w0, dw, floor, dt):
+    """transmission.sync_speed: between the start speed (or the floor) and the new gear's speed, never
+    beyond it; the gap closes evenly over the shift time left, so the last step of the shift arrives."""
+    tr = transmission.pack(TransmissionConfig(), 2.64, 0.3281)
+    w_c = w0 + dw
+    w = transmission.sync_speed(tr, t_in, w0, w_c, floor, dt)
+    assert min(max(w0, floor), w_c) - 1e-9 <= w <= w_c + 1e-9
+    if tr.shift_time_s - t_in <= dt:
+        assert w == pytest.approx(w_c)
+    elif floor <= w0:
+        assert w == pytest.approx(w0 + dw * dt / (tr.shift_time_s - t_in))
+
+
+def _kickdown(over):
+    """The stock car at a steady 50 mph, then a step to 70 mph it will not reach in 2 s: only downshifts
+    (6 -> 5 settling into the cruise, then the kick-down)."""
+    from phevsim.cycles import Cycle
+    t = np.arange(0.0, 12.01, 0.1)
+    cyc = Cycle("kickdown", t, np.where(t < 10.0, 50.0, 70.0) * MPH_TO_MPS)
+    cfg = phevsim.load_vehicle("stock", {"transmission.inertia_in_kgm2": 0.0, **over})
+    return cfg, phevsim.simulate(cfg, cyc, v0_mps=50 * MPH_TO_MPS, output_dt_s=0.01)
+
+
+def test_a_downshift_pays_for_the_engine_spin_up():
+    """docs/model.md, "Downshift synchronisation": with ``downshift_sync`` the engine's speed rises to
+    the new gear's over the 0.5 s shift instead of jumping, its spin-up paid by the engine's own torque
+    (under power) through a slipping clutch: with the transmission's input inertia set to zero the
+    inertia exchange of a run of downshifts is a few joules, where without the sync it books each
+    spin-up as energy from nowhere."""
+    cfg, r = _kickdown({})
+    _, r_off = _kickdown({"transmission.downshift_sync": False})
+    ts = r.timeseries
+    g = ts.gear.to_numpy()
+    shifts = np.nonzero(np.diff(g))[0]
+    assert len(shifts) >= 2 and all(g[i + 1] < g[i] for i in shifts)
+    assert min(g) <= 3   # a kick-down
+    a, a_off = r.audit.as_dict(), r_off.audit.as_dict()
+    ex = a["road"]["shift_inertia_exchange_kwh"] * J_PER_KWH
+    ex_off = a_off["road"]["shift_inertia_exchange_kwh"] * J_PER_KWH
+    assert abs(ex) < 100.0
+    assert ex_off < -10e3
+    assert a["losses_kwh"]["clutch"] > 0.0 and a_off["losses_kwh"]["clutch"] == 0.0
+    assert abs(a["audit_residual_pct"]) < 1e-8 and abs(a["stored_change_kwh"]["engine_rotor"]) * J_PER_KWH < 1e-6
+    # the kick-down: the engine climbs over the shift, no step larger than a tenth of the climb
+    i = shifts[-1]
+    w = ts.engine_speed_rpm.to_numpy()[i:i + 52]
+    assert w[-1] - w[0] > 1500.0
+    assert np.all(np.diff(w) >= -1e-6) and np.max(np.diff(w)) < 0.1 * (w[-1] - w[0])
+
+
+def test_a_coasting_downshift_is_paid_by_the_car():
+    """Coasting (thesis in CS, decelerating from 50 mph, no accelerator) the on-coming clutch drags the
+    engine up: the front axle brakes the car while the engine's own torque stays zero."""
+    from phevsim.cycles import Cycle
+    t = np.arange(0.0, 25.01, 0.1)
+    cyc = Cycle("coast", t, np.interp(t, [0, 2, 22, 25], [50, 50, 12, 12]) * MPH_TO_MPS)
+    r = phevsim.simulate(phevsim.load_vehicle("thesis", {"controller.mode": "cs"}), cyc, v0_mps=50 * MPH_TO_MPS,
+                         output_dt_s=0.01)
+    ts = r.timeseries
+    g = ts.gear.to_numpy()
+    shifts = [i for i in np.nonzero(np.diff(g))[0] if g[i + 1] < g[i] and ts.accel_pedal.iloc[i + 1] == 0.0]
+    assert len(shifts) >= 3
+    for i in shifts:
+        win = ts.iloc[i + 2:i + 40]
+        assert (win.engine_torque_nm.abs() < 1e-9).all()
+        assert (win.front_force_n < -50.0).all()
+        assert win.engine_speed_rpm.iloc[-1] > win.engine_speed_rpm.iloc[0] + 50.0
+    a = r.audit.as_dict()
+    assert a["losses_kwh"]["clutch"] > 0.0 and abs(a["audit_residual_pct"]) < 1e-8

@@ -66,7 +66,9 @@ def test_traction_limit_never_faster_and_completes(mode):
     assert lim["braking_end_s"] is not None
     assert r.timeseries.time_s.iloc[-1] == pytest.approx(r.cycle.duration_s, abs=0.02)
     # on a dry road (mu 0.9) ABS, EBD and blending keep the stop close to the unlimited one, never shorter
-    assert free["braking_60_0_mph_m"] - 1e-6 <= lim["braking_60_0_mph_m"] <= 1.03 * free["braking_60_0_mph_m"]
+    # (the unlimited stop peaks above the grip, 1.05 g, where a braking downshift's synchronisation drags
+    # the front axle on top of the full brakes: docs/model.md, "Downshift synchronisation")
+    assert free["braking_60_0_mph_m"] - 1e-6 <= lim["braking_60_0_mph_m"] <= 1.05 * free["braking_60_0_mph_m"]
 
 
 def test_regeneration_cut_to_the_rear_grip_is_taken_over_by_friction():

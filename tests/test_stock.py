@@ -53,10 +53,13 @@ def test_alternator_carries_the_accessories_from_the_engine():
     # the loads are served all the time the engine runs (the engine runs all the time the key is on)
     on_h = r.account("engine_on_s") / 3600.0
     assert r.audit.road["accessories_kwh"] == pytest.approx(0.600 * on_h, rel=0.01)
-    # the engine's output covers the clutch, the alternator and, while the launch clutch slips, what
-    # spins its rotor up (J -> kWh)
+    # the engine's output covers the clutch, the alternator and, while the launch clutch slips or a
+    # downshift synchronises, what spins its rotor up (J -> kWh); net flows, since a coasting downshift's
+    # clutch drives the rotor (a negative flow into the clutch's input)
     rotor_kwh = r.account("engine_rotor_steps") / J_PER_KWH
-    assert rows["engine"]["out_pos_kwh"] == pytest.approx(rows["clutch"]["in_pos_kwh"] + alt["in_pos_kwh"] + rotor_kwh)
+    eng, clutch = rows["engine"], rows["clutch"]
+    assert eng["out_pos_kwh"] + eng["out_neg_kwh"] == pytest.approx(
+        clutch["in_pos_kwh"] + clutch["in_neg_kwh"] + alt["in_pos_kwh"] + rotor_kwh, rel=1e-9)
 
 
 def test_more_accessory_load_burns_more_fuel():
@@ -231,8 +234,9 @@ def _shifts(ts, t0, t1):
 
 
 # the shift logic before the schedule's pedal hysteresis, the shift-back guard and the load-dependent cut
+# the shift logic before 2026-12-16 (and before the downshift synchronisation)
 OLD_SHIFTING = {"transmission.downshift_pedal_offset": 0.0, "transmission.anti_hunting": False,
-                "transmission.shift_torque_cut_light": 0.9}
+                "transmission.shift_torque_cut_light": 0.9, "transmission.downshift_sync": False}
 
 
 @functools.lru_cache(maxsize=None)

@@ -161,7 +161,9 @@ def test_driving_with_a_converter_keeps_the_books(vehicle, cycle):
     assert ts.engine_speed_rpm.max() <= cfg.engine.max_speed_rpm + 1e-6
     locked = ts.converter_locked.to_numpy() == 1
     assert (ts.gear[locked] >= 3).all() and locked.mean() > 0.1
-    assert np.allclose(w_engine[locked], w_turbine[locked], rtol=5e-3)   # (engine at the step's mean speed)
+    coupled = locked & (ts.engine_coupled.to_numpy() == 1)   # (not while a downshift synchronises)
+    assert np.allclose(w_engine[coupled], w_turbine[coupled], rtol=5e-3)   # (engine at the step's mean speed)
+    assert (ts.engine_coupled.to_numpy()[~locked & on.to_numpy()] == 0).all()
     assert (_run(vehicle, cycle, False).timeseries.converter_locked == 0).all()
     # no chatter: once open, the lock-up clutch stays open at least lockup_min_open_s
     t = ts.time_s.to_numpy()

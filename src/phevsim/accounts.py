@@ -45,7 +45,7 @@ CHANNELS = [
     "friction_brake_force_n", "regen_enabled", "front_force_n", "rear_force_n", "effective_mass_kg",
     "accessory_power_kw", "motor_temp_c", "inverter_temp_c", "coolant_temp_c", "feed_pump_duty",
     "scavenge_pump_duty", "inverter_pump_duty", "fan_state", "motor_derate", "motor_available",
-    "sport_mode", "converter_locked", "motor_overload", "battery_overload",
+    "sport_mode", "converter_locked", "motor_overload", "battery_overload", "engine_coupled",
 ]
 C = {name: i for i, name in enumerate(CHANNELS)}
 N_CHANNELS = len(CHANNELS)
@@ -172,6 +172,7 @@ C_SPORT_MODE = 40
 C_CONVERTER_LOCKED = 41
 C_MOTOR_OVERLOAD = 42
 C_BATTERY_OVERLOAD = 43
+C_ENGINE_COUPLED = 44
 
 
 def _check():

@@ -52,7 +52,9 @@ KS_SHIFT_UP = 21    # the last gear change was an upshift
 KS_MOTOR_RATING = 22     # motor's peak/continuous rating state (rating.py)
 KS_BATTERY_RATING = 23   # battery's discharge rating state
 KS_SHIFT_CUT = 24   # the engine torque cut of the shift in progress (transmission.shift_cut)
-N_KS = 25
+KS_SHIFT_FROM = 25  # the gear before the last gear change
+KS_SYNC = 26        # the last step was a step of a downshift's synchronisation
+N_KS = 27
 
 MPH2 = 2.0 * MPH_TO_MPS            # trace-miss tolerance
 STOP_REST_MPS = 0.1 * MPH_TO_MPS   # "at rest"
@@ -112,6 +114,8 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
     shifting = ks[KS_SHIFTING] > 0.0
     shift_up = ks[KS_SHIFT_UP] > 0.0
     shift_cut = ks[KS_SHIFT_CUT]
+    shift_from = int(ks[KS_SHIFT_FROM])
+    sync = ks[KS_SYNC] > 0.0
     m_eff_prev = ks[KS_M_EFF_PREV]
     in_stop = ks[KS_IN_STOP] > 0.0
     stop_len = ks[KS_STOP_LEN]
@@ -184,17 +188,23 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
             p_new = controller.pedal_in_gear(ct, tr, fd, en, r_f, ct_s, accel, gear, new_gear, w_tr_out)
             if not transmission.keeps_upshift(tr, gear, new_gear, v, p_new, w_tr_out, slip, sport):
                 new_gear = gear
+        sync_ok = sync   # a synchronisation starts at the gear change and goes on without a break
         if new_gear != gear:
+            sync_ok = True
             shifting = gear > 0 and new_gear > 0
             shift_up = new_gear > gear
             shift_cut = transmission.shift_cut(tr, 1.0 if sport else accel)
+            shift_from = gear
             t_in_gear = 0.0
         else:
             t_in_gear += dt
         gear = new_gear
         locked = False
         converting = False   # the torque converter transmits, unlocked
-        slipping = False     # the launch clutch slips (no converter)
+        slipping = False     # the launch clutch slips (no converter), or a downshift synchronises
+        sync = False         # a locked downshift synchronises: the engine's speed rises to the new gear's
+        w_sync0 = 0.0        # the engine's speed at a synchronising step's start
+        w_coupled = 0.0      # the new gear's coupled engine speed (synchronising)
         w_e = 0.0
         w_tri = w_tr_out * transmission.ratio(tr, gear)
         if engine_on:
@@ -213,13 +223,19 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
                 else:
                     w_e, locked = transmission.launch_clutch(tr, gear, w_tr_out, en.idle_radps, en.launch_radps,
                                                              accel)
+            # the engine's speed at the step's start: the old gear's, if the rotor was coupled until now
+            w_sync0 = w_pump if conv_prev else w_tr_out * transmission.ratio(tr, shift_from)
+            if locked and sync_ok and transmission.syncing(tr, shifting, shift_up, t_in_gear, w_sync0, w_e):
+                sync, locked = True, False
+                w_coupled = w_e
+                w_e = transmission.sync_speed(tr, t_in_gear, w_sync0, w_coupled, 0.0, dt)
         if not engine_on or gear <= 0:
             cv_locked = False
 
         # ---- torque requests and limits
         t_e_req, t_m_req, f_fric = controller.split(ct, br, mo, inv, ba, dc, en, tr, fd, red, rd, r_f, r_r, ct_s,
                                                     mode, accel, brake, v, soc, key, shifter, gear, w_e, w_m,
-                                                    motor_ok, derate, w_m_mean, locked, h_b)
+                                                    motor_ok, derate, w_m_mean, locked or sync, h_b)
         # the alternator's load (a conventional vehicle's 12 V supply) on the running engine
         p_acc = dcdc.accessory_power(dc, key_on)
         t_alt = 0.0
@@ -229,6 +245,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
         t_e_own = 0.0  # the engine's own brake torque (sets the fuel); differs from t_e while the pump spins up
         t_tri = 0.0    # transmission input torque: the engine's through the clutch, or the converter's turbine
         w_e0 = w_e
+        path_gear = gear   # the gear whose clutch passes the engine's torque (the old one in a powered sync)
         if converting:
             # an upshift cuts the engine's torque; a downshift lets it flare, the on-coming clutch taking
             # no drag from the turbine while under power (no overrun torque)
@@ -241,11 +258,20 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
                                                               not (downshift and accel > 0.0))
         elif engine_on and gear > 0:
             t_lo = 0.0
-            if locked:
-                t_min = engine.min_torque(en, w_e)
+            if locked or sync:   # (synchronising: at the step's mean speed, where it is booked)
+                t_min = engine.min_torque(en, 0.5 * (w_sync0 + w_e) if sync else w_e)
                 if t_min < 0.0:   # engine braking, fuel cut: the driveline turns the engine and the alternator
                     t_lo = t_min - t_alt
-            if not locked:   # the launch clutch slips: the engine's rotor follows the slip speed
+            power_on = t_e_req > 0.0
+            if sync:   # the rotor rises to the new gear's speed; under power, never below the old gear's
+                slipping = True
+                w_e0 = w_sync0
+                if power_on:
+                    path_gear = transmission.sync_gear(gear, shift_from, power_on)
+                    w_old_end = (v + max(a_prev, 0.0) * dt) / r_f * fd.ratio * transmission.ratio(tr, path_gear)
+                    w_e = transmission.sync_speed(tr, t_in_gear, w_e0, w_coupled, w_old_end, dt)
+                    w_e = transmission.slip_speed_reached(en, w_e0, w_e, t_alt, dt)
+            elif not locked:   # the launch clutch slips: the engine's rotor follows the slip speed
                 slipping = True
                 w_e0 = max(w_pump, en.idle_radps)
                 w_e = transmission.slip_speed_reached(en, w_e0, w_e, t_alt, dt)
@@ -255,7 +281,9 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
             if t_e > 0.0:   # the shift's torque cut reduces the engine's drive, not its braking
                 t_e *= transmission.shift_torque_factor(tr, t_in_gear, shifting, shift_cut)
             t_e_own = t_e
-            if slipping:
+            if sync:
+                t_e_own, t_e = transmission.sync_torques(en.inertia_kgm2, w_e0, w_e, t_e, t_max_e, dt, power_on)
+            elif slipping:
                 t_e_own, t_e = transmission.launch_clutch_torques(en.inertia_kgm2, w_e0, w_e, t_e, t_max_e, dt)
             t_tri = t_e
         w_pump_prev = w_pump
@@ -264,7 +292,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
         if motor_ok:
             t_lim = motor.max_torque(mo, w_m) * derate
             t_m = min(max(t_m_req, -t_lim), t_lim)
-        t_tr_out = transmission.output_torque(tr, gear, t_tri)
+        t_tr_out = transmission.output_torque(tr, path_gear, t_tri)
         t_fd_out = gearing.stage_out(fd, t_tr_out)
         t_red_out = gearing.stage_out(red, t_m)
         t_rd_out = gearing.stage_out(rd, t_red_out)
@@ -281,13 +309,17 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
             k_f = traction.scale(f_front, lim_f)
             k_r = traction.scale(f_rear, lim_r)
             if k_f < 1.0:
-                if slipping and t_e_own >= t_e:   # the drive is cut, not what spins the rotor up
+                coast_sync = sync and t_e < 0.0
+                if coast_sync:   # the clutch's drag is cut; the rotor takes what the engine's own torque leaves
+                    w_e = transmission.rotor_speed_after(en.inertia_kgm2, w_e0, t_e_own, t_e * k_f, dt)
+                    w_pump = w_e
+                elif slipping and t_e_own >= t_e:   # the drive is cut, not what spins the rotor up
                     t_e_own -= (1.0 - k_f) * t_e
                 else:
                     t_e_own *= k_f
                 t_e *= k_f
                 t_tri *= k_f
-                t_tr_out = transmission.output_torque(tr, gear, t_tri)
+                t_tr_out = transmission.output_torque(tr, path_gear, t_tri)
                 t_fd_out = gearing.stage_out(fd, t_tr_out)
                 f_front = t_fd_out / r_f
             if k_r < 1.0:
@@ -323,7 +355,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
         wf_a = v_avg / r_f
         wr_a = v_avg / r_r
         w_tro_a = wf_a * fd.ratio
-        w_tri_a = w_tro_a * transmission.ratio(tr, gear)
+        w_tri_a = w_tro_a * transmission.ratio(tr, path_gear)
         rotor_free = converting or slipping   # the engine's rotor turns apart from the wheels
         w_e_a = w_tri_a if locked else (0.5 * (w_e0 + w_e) if rotor_free else w_e)
         w_m_a = wr_a * rear_ratio
@@ -519,9 +551,10 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
             o[ac.C_MOTOR_DERATE] = derate
             o[ac.C_MOTOR_AVAILABLE] = 1.0 if motor_ok else 0.0
             o[ac.C_SPORT_MODE] = ct_s[controller.S_SPORT]
-            o[ac.C_CONVERTER_LOCKED] = 1.0 if (cv.enabled and locked) else 0.0
+            o[ac.C_CONVERTER_LOCKED] = 1.0 if (cv.enabled and cv_locked) else 0.0
             o[ac.C_MOTOR_OVERLOAD] = h_m
             o[ac.C_BATTERY_OVERLOAD] = h_b
+            o[ac.C_ENGINE_COUPLED] = 1.0 if locked else 0.0
             n_out += 1
 
     ks[KS_V] = v
@@ -532,6 +565,8 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
     ks[KS_SHIFTING] = 1.0 if shifting else 0.0
     ks[KS_SHIFT_UP] = 1.0 if shift_up else 0.0
     ks[KS_SHIFT_CUT] = shift_cut
+    ks[KS_SHIFT_FROM] = shift_from
+    ks[KS_SYNC] = 1.0 if sync else 0.0
     ks[KS_M_EFF_PREV] = m_eff_prev
     ks[KS_IN_STOP] = 1.0 if in_stop else 0.0
     ks[KS_STOP_LEN] = stop_len

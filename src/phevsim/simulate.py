@@ -229,7 +229,7 @@ def simulate(vehicle="thesis", cycle="udds", dt_s: float = 0.01, output_dt_s: fl
                               "in the battery")
     df = pd.DataFrame(np.vstack([first, out[:n_out]]), columns=ac.CHANNELS)
     for col in ("mode", "gear", "key", "engine_on", "regen_enabled", "fan_state", "motor_available", "sport_mode",
-                "converter_locked"):
+                "converter_locked", "engine_coupled"):
         df[col] = df[col].round().astype(np.int64)
     df["speed_mph"] = df["speed_mps"] / MPH_TO_MPS
     df["target_speed_mph"] = df["target_speed_mps"] / MPH_TO_MPS

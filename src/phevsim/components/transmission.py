@@ -20,6 +20,15 @@ Shift schedule (an assumption; the production maps are not public, SPEC §3):
   engine torque is cut (SPEC §11: about 0.5 s, 30-90 %): by ``shift_torque_cut`` at full pedal,
   by ``shift_torque_cut_light`` at or below ``light_pedal``, linearly between, at the pedal of the
   shift's start (transmission controllers cut most at high load);
+* downshift synchronisation (``downshift_sync``): a downshift with the clutch locked does not jump the
+  engine to the new gear's speed; over ``shift_time_s`` its speed rises along a ramp to it
+  (:func:`sync_speed`), its rotor free of the wheels. Under power (a positive torque request) the
+  off-going clutch of the old gear slips, the engine turning faster than the old gear's coupled speed:
+  the engine's torque spins its rotor up and the rest passes through the old gear (:func:`sync_gear`).
+  Coasting, the on-coming clutch of the new gear slips, the engine turning slower than the new gear's
+  coupled speed: it drags the rotor up with the car's energy. Either way the torque passes from the
+  faster side to the slower, so the slip loss is never negative, and the rotor's energy is paid
+  (:func:`sync_torques`). Upshifts still jump (the rotor's energy released is booked as a loss);
 * shift-back guard (``anti_hunting``): a schedule upshift is not taken when the pedal the driver
   would need in the new gear, for the same wheel force, makes the schedule shift straight back down
   (the controller gives that pedal, controller.pedal_in_gear). Without it a cruise between two
@@ -76,6 +85,9 @@ class TransmissionConfig(Section):
     sport_full_pedal_upshift_rpm: float = Field(6500.0, gt=1000)
     anti_hunting: bool = Field(True, description="shift-back guard: no schedule upshift into a gear the "
                                                  "schedule would leave again at the pedal it needs")
+    downshift_sync: bool = Field(True, description="a locked downshift spins the engine up to the new gear's "
+                                                   "speed over shift_time_s, paid by the engine's torque under "
+                                                   "power and by the car's when coasting (off: it jumps there)")
 
     @model_validator(mode="after")
     def _check(self):
@@ -107,6 +119,7 @@ class Transmission(NamedTuple):
     shift_torque_cut: float
     shift_torque_cut_light: float
     anti_hunting: bool
+    downshift_sync: bool
 
 
 def shift_map(cfg: TransmissionConfig, name: str, final_ratio: float, wheel_radius_m: float):
@@ -131,7 +144,8 @@ def pack(cfg: TransmissionConfig, final_ratio: float, wheel_radius_m: float) -> 
                         cfg.light_pedal, cfg.downshift_offset_mph * MPH_TO_MPS, cfg.downshift_pedal_offset,
                         cfg.kickdown_pedal,
                         cfg.kickdown_max_rpm * RPM_TO_RADPS, cfg.min_gear_time_s, cfg.shift_time_s,
-                        cfg.shift_torque_cut, cfg.shift_torque_cut_light, cfg.anti_hunting)
+                        cfg.shift_torque_cut, cfg.shift_torque_cut_light, cfg.anti_hunting,
+                        cfg.downshift_sync)
 
 
 @kernel
@@ -311,3 +325,49 @@ def launch_clutch_torques(j_engine, w_e0, w_e, t_drive, t_max, dt):
         return t_drive, t_drive - spin
     t_own = min(t_drive + spin, max(t_max, spin))
     return t_own, t_own - spin
+
+
+@kernel
+def syncing(tr, shifting, shift_up, time_in_gear, w_e0, w_coupled):
+    """A locked downshift's synchronisation is under way (``downshift_sync``): a downshift within its
+    ``shift_time_s``, the engine (at ``w_e0``) still slower than the new gear's coupled speed."""
+    return (tr.downshift_sync and shifting and not shift_up and time_in_gear < tr.shift_time_s
+            and w_e0 < w_coupled)
+
+
+@kernel
+def sync_speed(tr, time_in_gear, w_e0, w_coupled, w_floor, dt):
+    """The engine's speed at the end of this step of a downshift's synchronisation: the rest of the way
+    from ``w_e0`` to the new gear's coupled speed ``w_coupled`` closed evenly over the shift time left,
+    so it arrives as the shift ends; never below ``w_floor`` (under power: the old gear's coupled speed,
+    which the engine must not fall under while the old gear's clutch passes its torque) nor above
+    ``w_coupled``."""
+    share = min(dt / max(tr.shift_time_s - time_in_gear, dt), 1.0)
+    return min(max(w_e0 + (w_coupled - w_e0) * share, w_floor), w_coupled)
+
+
+@kernel
+def sync_gear(gear, from_gear, power_on):
+    """The gear whose clutch passes the torque during a downshift's synchronisation: under power the
+    old gear's (off-going, the engine faster than it), coasting the new gear's (on-coming, slower)."""
+    return from_gear if power_on else gear
+
+
+@kernel
+def sync_torques(j_engine, w_e0, w_e, t_drive, t_max, dt, power_on):
+    """Torques while a downshift synchronises: (the engine's own torque, the clutch's input torque). The
+    rotor (inertia ``j_engine``) goes from ``w_e0`` to ``w_e``. Under power the engine spins it up on
+    top of its drive, within its full load, as a slipping launch clutch does (launch_clutch_torques);
+    coasting the engine gives ``t_drive`` (nothing, or its fuel-cut drag) and the clutch drags the rotor
+    up, its torque ``t_drive`` less the spin-up torque."""
+    if power_on:
+        return launch_clutch_torques(j_engine, w_e0, w_e, t_drive, t_max, dt)
+    return t_drive, t_drive - j_engine * (w_e - w_e0) / dt
+
+
+@kernel
+def rotor_speed_after(j_engine, w_e0, t_own, t_clutch, dt):
+    """The engine's speed at the step's end when its rotor (inertia ``j_engine``) takes the difference
+    between the engine's own torque and the clutch's: ``J dw/dt = T_own - T_clutch``. Booked at the
+    step's mean speed, that difference is the rotor's energy change exactly."""
+    return w_e0 + (t_own - t_clutch) * dt / j_engine
