@@ -188,3 +188,36 @@ def test_torque_multiplication_quickens_the_launch():
 def test_converter_costs_fuel_in_town():
     """Slip and the load of the converter at idle in Drive: more fuel on UDDS than the launch clutch."""
     assert _run("stock", "udds", True).summary["fuel_l"] > _run("stock", "udds", False).summary["fuel_l"]
+
+
+@PROPS
+@given(w_t=st.floats(0.0, 600.0, **finite), w0=st.floats(0.0, 700.0, **finite), t_req=st.floats(0.0, 300.0, **finite),
+       share=st.floats(0.0, 1.0, **finite), dt=st.sampled_from([0.005, 0.01, 0.05]))
+def test_solve_within_cuts_the_request_to_fit_the_turbine_torque(w_t, w0, t_req, share, dt):
+    """torque_converter.solve_within: the turbine torque within the bound whenever no request at all
+    meets it; never a request above the driver's; the solution is a solve() one (the pump on its law)."""
+    full = tcm.solve(CV, EN, w_t, w0, t_req, 0.0, dt)
+    idle = tcm.solve(CV, EN, w_t, w0, 0.0, 0.0, dt)
+    bound = idle[3] + share * (full[3] - idle[3]) if full[3] > idle[3] else full[3]
+    w1, t_own, t_p, t_t = tcm.solve_within(CV, EN, w_t, w0, t_req, 0.0, dt, True, bound)
+    assert t_t <= max(bound, idle[3]) + 1e-6 * (1.0 + abs(bound))
+    assert t_own <= full[1] + 1e-9 and t_t <= full[3] + 1e-9
+    j_dt = EN.inertia_kgm2 / dt
+    if EN.idle_radps + 1e-9 < w1 < EN.max_radps:   # the rotor: J dw/dt = T_engine - T_pump
+        assert j_dt * (w1 - max(w0, EN.idle_radps)) == pytest.approx(t_own - t_p, rel=1e-6, abs=1e-3)
+
+
+def test_the_grip_limit_keeps_the_converter_rotor_books():
+    """docs/model.md, Traction limit: the stock car's engine-only performance event with its converter
+    and the grip at mu 0.5 ends at rest in 1st with the pump idling; the rotor's stored energy is exactly
+    the idling rotor's (23.7 kJ when the converter's torques were scaled after the solve)."""
+    over = {"torque_converter.enabled": True, "traction.enabled": True, "traction.friction_coefficient": 0.5}
+    f, r = run_performance("stock", "engine", over)
+    ts = r.timeseries
+    assert ts.speed_mps.iloc[-1] == 0.0 and ts.gear.iloc[-1] == 1 and ts.converter_locked.iloc[-1] == 0
+    idle_rotor_j = 0.5 * EN.inertia_kgm2 * EN.idle_radps ** 2
+    a = r.audit.as_dict()
+    assert a["stored_change_kwh"]["engine_rotor"] * 3.6e6 == pytest.approx(idle_rotor_j, abs=1e-3)   # J
+    assert abs(a["audit_residual_pct"]) < 1e-8
+    free, _ = run_performance("stock", "engine", {"torque_converter.enabled": True})
+    assert f["accel_0_60_mph_s"] >= free["accel_0_60_mph_s"] - 1e-6   # the grip never makes it faster

@@ -246,6 +246,8 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
         t_tri = 0.0    # transmission input torque: the engine's through the clutch, or the converter's turbine
         w_e0 = w_e
         path_gear = gear   # the gear whose clutch passes the engine's torque (the old one in a powered sync)
+        t_cmd = 0.0        # the converter's engine request, and whether it passes overrun torque
+        overrun = True
         if converting:
             # an upshift cuts the engine's torque; a downshift lets it flare, the on-coming clutch taking
             # no drag from the turbine while under power (no overrun torque)
@@ -254,8 +256,8 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
             if not downshift:
                 t_cmd *= transmission.shift_torque_factor(tr, t_in_gear, shifting, shift_cut)
             w_e0 = max(w_pump, en.idle_radps)
-            w_e, t_e_own, t_e, t_tri = torque_converter.solve(cv, en, w_tri, w_pump, t_cmd, t_alt, dt,
-                                                              not (downshift and accel > 0.0))
+            overrun = not (downshift and accel > 0.0)
+            w_e, t_e_own, t_e, t_tri = torque_converter.solve(cv, en, w_tri, w_pump, t_cmd, t_alt, dt, overrun)
         elif engine_on and gear > 0:
             t_lo = 0.0
             if locked or sync:   # (synchronising: at the step's mean speed, where it is booked)
@@ -308,9 +310,20 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
             lim_f, lim_r = traction.axle_limits(tc, ch.vehicle_mass_kg, ch.gravity_mps2, grade, a_prev)
             k_f = traction.scale(f_front, lim_f)
             k_r = traction.scale(f_rear, lim_r)
+            if k_f < 1.0 and converting and t_tri > 0.0:
+                # the engine's request is cut before the converter (re-solved), so its pump follows its law
+                t_tri_fit = k_f * t_tri
+                w_e, t_e_own, t_e, t_tri = torque_converter.solve_within(cv, en, w_tri, w_pump_prev, t_cmd, t_alt,
+                                                                         dt, overrun, t_tri_fit)
+                w_pump = w_e
+                k_f = min(t_tri_fit / t_tri, 1.0) if t_tri > 0.0 else 1.0   # < 1 only for the idling pump's drag
+                t_tr_out = transmission.output_torque(tr, path_gear, t_tri)
+                t_fd_out = gearing.stage_out(fd, t_tr_out)
+                f_front = t_fd_out / r_f
             if k_f < 1.0:
-                coast_sync = sync and t_e < 0.0
-                if coast_sync:   # the clutch's drag is cut; the rotor takes what the engine's own torque leaves
+                if converting or (sync and t_e < 0.0):
+                    # the converter's or a coasting sync's drag is cut; the free rotor takes what the engine's
+                    # own torque leaves (the converter's law is then not met within this step; its books are)
                     w_e = transmission.rotor_speed_after(en.inertia_kgm2, w_e0, t_e_own, t_e * k_f, dt)
                     w_pump = w_e
                 elif slipping and t_e_own >= t_e:   # the drive is cut, not what spins the rotor up

@@ -163,3 +163,26 @@ def _balance(cv, en, w, w0, w_turbine, t_request, t_alt, j_dt, overrun):
     t_e = min(t_request, max(engine.max_torque(en, 0.5 * (w0 + w)) - t_alt, 0.0))
     t_p, tr = pump_torque(cv, w, w_turbine, overrun)
     return j_dt * (w - w0) + t_p - t_e, t_e, t_p, tr
+
+
+@kernel
+def solve_within(cv, en, w_turbine, w_pump0, t_request, t_alt, dt, overrun, t_turbine_max):
+    """:func:`solve` with the engine's request cut (traction control) so that the turbine torque stays
+    within ``t_turbine_max``: the largest request in [0, t_request] that keeps it there, by bisection (the
+    turbine torque rises with the request, through the pump's speed). If even no request does (the idling
+    pump's own drag), the solution at no request. The pump's speed and the rotor's books stay those of
+    the converter's law, which scaling the torques after the solve would break."""
+    res = solve(cv, en, w_turbine, w_pump0, t_request, t_alt, dt, overrun)
+    if res[3] <= t_turbine_max:
+        return res
+    res = solve(cv, en, w_turbine, w_pump0, 0.0, t_alt, dt, overrun)
+    if res[3] >= t_turbine_max:
+        return res
+    lo, hi = 0.0, t_request
+    for _ in range(BISECTION_STEPS):
+        mid = 0.5 * (lo + hi)
+        if solve(cv, en, w_turbine, w_pump0, mid, t_alt, dt, overrun)[3] <= t_turbine_max:
+            lo = mid
+        else:
+            hi = mid
+    return solve(cv, en, w_turbine, w_pump0, lo, t_alt, dt, overrun)
