@@ -1321,3 +1321,17 @@ def test_a_coasting_downshift_is_paid_by_the_car():
         assert win.engine_speed_rpm.iloc[-1] > win.engine_speed_rpm.iloc[0] + 50.0
     a = r.audit.as_dict()
     assert a["losses_kwh"]["clutch"] > 0.0 and abs(a["audit_residual_pct"]) < 1e-8
+
+
+@PROPS
+@given(w0=st.floats(50.0, 700.0, **finite), t_own=st.floats(-60.0, 250.0, **finite), t_clutch=st.floats(-400.0, 250.0, **finite),
+       dt=st.floats(0.001, 0.05, **finite))
+def test_a_free_rotor_takes_the_torque_difference_exactly(w0, t_own, t_clutch, dt):
+    """engine.rotor_speed_after: booked at the step's mean speed, (own - clutch) torque is the rotor's
+    energy change (what keeps the audit's engine_rotor term equal to 1/2 J w^2 when the grip cuts a
+    clutch's or a pump's torque)."""
+    en = build(phevsim.load_vehicle("thesis")).engine
+    w = engine.rotor_speed_after(en, w0, t_own, t_clutch, dt)
+    assert (t_own - t_clutch) * 0.5 * (w0 + w) * dt == pytest.approx(0.5 * en.inertia_kgm2 * (w * w - w0 * w0),
+                                                                      rel=1e-9, abs=1e-9)
+    assert (w > w0) == (t_own > t_clutch) or w == w0

@@ -324,7 +324,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
                 if converting or (sync and t_e < 0.0):
                     # the converter's or a coasting sync's drag is cut; the free rotor takes what the engine's
                     # own torque leaves (the converter's law is then not met within this step; its books are)
-                    w_e = transmission.rotor_speed_after(en.inertia_kgm2, w_e0, t_e_own, t_e * k_f, dt)
+                    w_e = engine.rotor_speed_after(en, w_e0, t_e_own, t_e * k_f, dt)
                     w_pump = w_e
                 elif slipping and t_e_own >= t_e:   # the drive is cut, not what spins the rotor up
                     t_e_own -= (1.0 - k_f) * t_e

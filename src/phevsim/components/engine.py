@@ -164,6 +164,15 @@ def rotor_energy(en, w):
 
 
 @kernel
+def rotor_speed_after(en, w0, t_own, t_clutch, dt):
+    """The speed [rad/s] at the step's end of a rotor turning apart from the wheels, from ``w0``, when it
+    takes the difference between the engine's own torque and the clutch's (or pump's):
+    ``J dw/dt = T_own - T_clutch``. Booked at the step's mean speed, that difference is the rotor's
+    energy change exactly."""
+    return w0 + (t_own - t_clutch) * dt / en.inertia_kgm2
+
+
+@kernel
 def min_torque(en, w):
     """Closed-throttle brake torque with the clutch locked: minus the motoring torque while the fuel is
     cut (engine braking, above the resume speed), else zero."""

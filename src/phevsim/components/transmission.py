@@ -363,11 +363,3 @@ def sync_torques(j_engine, w_e0, w_e, t_drive, t_max, dt, power_on):
     if power_on:
         return launch_clutch_torques(j_engine, w_e0, w_e, t_drive, t_max, dt)
     return t_drive, t_drive - j_engine * (w_e - w_e0) / dt
-
-
-@kernel
-def rotor_speed_after(j_engine, w_e0, t_own, t_clutch, dt):
-    """The engine's speed at the step's end when its rotor (inertia ``j_engine``) takes the difference
-    between the engine's own torque and the clutch's: ``J dw/dt = T_own - T_clutch``. Booked at the
-    step's mean speed, that difference is the rotor's energy change exactly."""
-    return w_e0 + (t_own - t_clutch) * dt / j_engine
