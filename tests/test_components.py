@@ -1335,3 +1335,43 @@ def test_a_free_rotor_takes_the_torque_difference_exactly(w0, t_own, t_clutch, d
     assert (t_own - t_clutch) * 0.5 * (w0 + w) * dt == pytest.approx(0.5 * en.inertia_kgm2 * (w * w - w0 * w0),
                                                                       rel=1e-9, abs=1e-9)
     assert (w > w0) == (t_own > t_clutch) or w == w0
+
+
+@PROPS
+@given(t_in=st.floats(0.0, 0.6, **finite), w_c=st.floats(50.0, 400.0, **finite), dw=st.floats(0.0, 300.0, **finite),
+       floor=st.floats(0.0, 800.0, **finite), dt=st.floats(0.001, 0.05, **finite))
+def test_an_upshift_inertia_phase_slows_the_engine_to_the_new_gear(t_in, w_c, dw, floor, dt):
+    """transmission.sync_speed going down (an upshift, w_coupled below the start): never below the new
+    gear's speed nor the floor, at most the start unless the floor is above it; the gap closes evenly
+    over the shift time left."""
+    tr = transmission.pack(TransmissionConfig(), 2.64, 0.3281)
+    w0 = w_c + dw + 1e-6
+    w = transmission.sync_speed(tr, t_in, w0, w_c, floor, dt)
+    assert w >= max(w_c, floor) - 1e-9
+    assert w <= max(w0, floor) + 1e-9
+    if floor <= w_c and tr.shift_time_s - t_in <= dt:
+        assert w == pytest.approx(w_c)
+
+
+def test_an_upshift_inertia_phase_passes_the_rotor_energy_to_the_wheels():
+    """docs/model.md, "Upshift inertia phase" (``upshift_sync``, off in every preset): the stock car's
+    engine-only performance event, whose upshifts booked about 100 kJ of rotor energy as a loss, books a
+    few kJ (the launches' idling rotor and the input shaft's jumps); the engine slows over each shift
+    instead of jumping; the clutch's slip loss grows; the launch is quicker; the audit closes."""
+    from phevsim.performance import run_performance
+    off, r_off = run_performance("stock", "engine", {})
+    on, r_on = run_performance("stock", "engine", {"transmission.upshift_sync": True})
+    a_off, a_on = r_off.audit.as_dict(), r_on.audit.as_dict()
+    ex_off = a_off["road"]["shift_inertia_exchange_kwh"] * J_PER_KWH
+    ex_on = a_on["road"]["shift_inertia_exchange_kwh"] * J_PER_KWH
+    assert ex_off > 90e3 and abs(ex_on) < 5e3
+    assert a_on["losses_kwh"]["clutch"] > a_off["losses_kwh"]["clutch"]
+    assert on["accel_0_60_mph_s"] < off["accel_0_60_mph_s"] and abs(a_on["audit_residual_pct"]) < 1e-8
+    ts = r_on.timeseries
+    g = ts.gear.to_numpy()
+    w = ts.engine_speed_rpm.to_numpy()
+    ups = [i for i in np.nonzero(np.diff(g))[0] if g[i] > 0 and g[i + 1] == g[i] + 1]
+    assert len(ups) >= 3
+    for i in ups:
+        drop = w[i] - w[i + 50]
+        assert drop > 500.0 and np.max(-np.diff(w[i:i + 52])) < 0.1 * drop

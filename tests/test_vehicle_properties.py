@@ -140,6 +140,8 @@ OPTIONS = {"accessories.load_w": st.floats(0.0, 3000.0, **finite),
            "transmission.shift_map": st.sampled_from(["normal", "eco", "sport"]),
            "traction.pitch_gradient_deg_per_g": st.floats(0.0, 4.0, **finite),
            "torque_converter.enabled": st.booleans(),
+           "transmission.downshift_sync": st.booleans(),
+           "transmission.upshift_sync": st.booleans(),
            "advancements.all": st.booleans()}
 ELECTRIC = {"motor.peak_torque_nm": st.floats(120.0, 500.0, **finite),
             "motor.max_power_kw": st.floats(40.0, 200.0, **finite),

@@ -235,7 +235,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
         # ---- torque requests and limits
         t_e_req, t_m_req, f_fric = controller.split(ct, br, mo, inv, ba, dc, en, tr, fd, red, rd, r_f, r_r, ct_s,
                                                     mode, accel, brake, v, soc, key, shifter, gear, w_e, w_m,
-                                                    motor_ok, derate, w_m_mean, locked or sync, h_b)
+                                                    motor_ok, derate, w_m_mean, locked or (sync and not shift_up), h_b)
         # the alternator's load (a conventional vehicle's 12 V supply) on the running engine
         p_acc = dcdc.accessory_power(dc, key_on)
         t_alt = 0.0
@@ -260,15 +260,19 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
             w_e, t_e_own, t_e, t_tri = torque_converter.solve(cv, en, w_tri, w_pump, t_cmd, t_alt, dt, overrun)
         elif engine_on and gear > 0:
             t_lo = 0.0
-            if locked or sync:   # (synchronising: at the step's mean speed, where it is booked)
+            if locked or (sync and not shift_up):   # (synchronising: at the step's mean speed, where it is booked)
                 t_min = engine.min_torque(en, 0.5 * (w_sync0 + w_e) if sync else w_e)
                 if t_min < 0.0:   # engine braking, fuel cut: the driveline turns the engine and the alternator
                     t_lo = t_min - t_alt
             power_on = t_e_req > 0.0
-            if sync:   # the rotor rises to the new gear's speed; under power, never below the old gear's
+            if sync:   # the rotor goes to the new gear's speed; never below the speed its torque passes to
                 slipping = True
                 w_e0 = w_sync0
-                if power_on:
+                if shift_up:   # an upshift's inertia phase: never slower than the new gear as the car gains speed
+                    w_new_end = (v + max(a_prev, 0.0) * dt) / r_f * fd.ratio * transmission.ratio(tr, gear)
+                    w_e = transmission.sync_speed(tr, t_in_gear, w_e0, w_coupled, w_new_end, dt)
+                    w_e = transmission.slip_speed_reached(en, w_e0, w_e, t_alt, dt)
+                elif power_on:
                     path_gear = transmission.sync_gear(gear, shift_from, power_on)
                     w_old_end = (v + max(a_prev, 0.0) * dt) / r_f * fd.ratio * transmission.ratio(tr, path_gear)
                     w_e = transmission.sync_speed(tr, t_in_gear, w_e0, w_coupled, w_old_end, dt)
@@ -284,7 +288,8 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
                 t_e *= transmission.shift_torque_factor(tr, t_in_gear, shifting, shift_cut)
             t_e_own = t_e
             if sync:
-                t_e_own, t_e = transmission.sync_torques(en.inertia_kgm2, w_e0, w_e, t_e, t_max_e, dt, power_on)
+                t_e_own, t_e = transmission.sync_torques(en.inertia_kgm2, w_e0, w_e, t_e, t_max_e, dt,
+                                                         power_on or shift_up)
             elif slipping:
                 t_e_own, t_e = transmission.launch_clutch_torques(en.inertia_kgm2, w_e0, w_e, t_e, t_max_e, dt)
             t_tri = t_e
@@ -321,9 +326,10 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
                 t_fd_out = gearing.stage_out(fd, t_tr_out)
                 f_front = t_fd_out / r_f
             if k_f < 1.0:
-                if converting or (sync and t_e < 0.0):
-                    # the converter's or a coasting sync's drag is cut; the free rotor takes what the engine's
-                    # own torque leaves (the converter's law is then not met within this step; its books are)
+                if converting or (sync and (shift_up or t_e < 0.0)):
+                    # the converter's, a coasting sync's or an upshift's clutch torque is cut; the free rotor
+                    # takes what the engine's own torque leaves (the converter's law is then not met within
+                    # this step; its books are)
                     w_e = engine.rotor_speed_after(en, w_e0, t_e_own, t_e * k_f, dt)
                     w_pump = w_e
                 elif slipping and t_e_own >= t_e:   # the drive is cut, not what spins the rotor up

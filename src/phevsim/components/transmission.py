@@ -28,7 +28,9 @@ Shift schedule (an assumption; the production maps are not public, SPEC §3):
   Coasting, the on-coming clutch of the new gear slips, the engine turning slower than the new gear's
   coupled speed: it drags the rotor up with the car's energy. Either way the torque passes from the
   faster side to the slower, so the slip loss is never negative, and the rotor's energy is paid
-  (:func:`sync_torques`). Upshifts still jump (the rotor's energy released is booked as a loss);
+  (:func:`sync_torques`). Upshifts jump (the rotor's energy released is booked as a loss), unless
+  ``upshift_sync`` (off in every preset) gives them the same inertia phase: the engine slows to the new
+  gear's speed through the new gear's slipping clutch, its rotor's energy passed to the wheels;
 * shift-back guard (``anti_hunting``): a schedule upshift is not taken when the pedal the driver
   would need in the new gear, for the same wheel force, makes the schedule shift straight back down
   (the controller gives that pedal, controller.pedal_in_gear). Without it a cruise between two
@@ -88,6 +90,10 @@ class TransmissionConfig(Section):
     downshift_sync: bool = Field(True, description="a locked downshift spins the engine up to the new gear's "
                                                    "speed over shift_time_s, paid by the engine's torque under "
                                                    "power and by the car's when coasting (off: it jumps there)")
+    upshift_sync: bool = Field(False, description="an upshift's inertia phase: the engine slows to the new "
+                                                  "gear's speed over shift_time_s through the new gear's slipping "
+                                                  "clutch, its rotor's energy passed to the wheels (off: it "
+                                                  "jumps there, the energy booked as a loss)")
 
     @model_validator(mode="after")
     def _check(self):
@@ -120,6 +126,7 @@ class Transmission(NamedTuple):
     shift_torque_cut_light: float
     anti_hunting: bool
     downshift_sync: bool
+    upshift_sync: bool
 
 
 def shift_map(cfg: TransmissionConfig, name: str, final_ratio: float, wheel_radius_m: float):
@@ -145,7 +152,7 @@ def pack(cfg: TransmissionConfig, final_ratio: float, wheel_radius_m: float) -> 
                         cfg.kickdown_pedal,
                         cfg.kickdown_max_rpm * RPM_TO_RADPS, cfg.min_gear_time_s, cfg.shift_time_s,
                         cfg.shift_torque_cut, cfg.shift_torque_cut_light, cfg.anti_hunting,
-                        cfg.downshift_sync)
+                        cfg.downshift_sync, cfg.upshift_sync)
 
 
 @kernel
@@ -329,37 +336,44 @@ def launch_clutch_torques(j_engine, w_e0, w_e, t_drive, t_max, dt):
 
 @kernel
 def syncing(tr, shifting, shift_up, time_in_gear, w_e0, w_coupled):
-    """A locked downshift's synchronisation is under way (``downshift_sync``): a downshift within its
-    ``shift_time_s``, the engine (at ``w_e0``) still slower than the new gear's coupled speed."""
-    return (tr.downshift_sync and shifting and not shift_up and time_in_gear < tr.shift_time_s
-            and w_e0 < w_coupled)
+    """A locked gear change's synchronisation is under way, within its ``shift_time_s``: a downshift
+    (``downshift_sync``) with the engine (at ``w_e0``) still slower than the new gear's coupled speed, or
+    an upshift's inertia phase (``upshift_sync``) with the engine still faster."""
+    if not shifting or time_in_gear >= tr.shift_time_s:
+        return False
+    if shift_up:
+        return tr.upshift_sync and w_e0 > w_coupled
+    return tr.downshift_sync and w_e0 < w_coupled
 
 
 @kernel
 def sync_speed(tr, time_in_gear, w_e0, w_coupled, w_floor, dt):
-    """The engine's speed at the end of this step of a downshift's synchronisation: the rest of the way
+    """The engine's speed at the end of this step of a gear change's synchronisation: the rest of the way
     from ``w_e0`` to the new gear's coupled speed ``w_coupled`` closed evenly over the shift time left,
-    so it arrives as the shift ends; never below ``w_floor`` (under power: the old gear's coupled speed,
-    which the engine must not fall under while the old gear's clutch passes its torque) nor above
-    ``w_coupled``."""
+    so it arrives as the shift ends; never below ``w_floor``, the speed of the side the clutch passes
+    the engine's torque to (a powered downshift: the old gear's; an upshift: the new gear's, as the car
+    gains speed). A downshift's speed never rises above ``w_coupled``."""
     share = min(dt / max(tr.shift_time_s - time_in_gear, dt), 1.0)
-    return min(max(w_e0 + (w_coupled - w_e0) * share, w_floor), w_coupled)
+    w = max(w_e0 + (w_coupled - w_e0) * share, w_floor)
+    return min(w, w_coupled) if w_coupled >= w_e0 else w
 
 
 @kernel
-def sync_gear(gear, from_gear, power_on):
-    """The gear whose clutch passes the torque during a downshift's synchronisation: under power the
-    old gear's (off-going, the engine faster than it), coasting the new gear's (on-coming, slower)."""
-    return from_gear if power_on else gear
+def sync_gear(gear, from_gear, power_on, shift_up=False):
+    """The gear whose clutch passes the torque during a synchronisation: in a downshift under power the
+    old gear's (off-going, the engine faster than it), coasting the new gear's (on-coming, slower); in
+    an upshift the new gear's (on-coming, the engine faster than it)."""
+    return from_gear if (power_on and not shift_up) else gear
 
 
 @kernel
 def sync_torques(j_engine, w_e0, w_e, t_drive, t_max, dt, power_on):
-    """Torques while a downshift synchronises: (the engine's own torque, the clutch's input torque). The
-    rotor (inertia ``j_engine``) goes from ``w_e0`` to ``w_e``. Under power the engine spins it up on
-    top of its drive, within its full load, as a slipping launch clutch does (launch_clutch_torques);
-    coasting the engine gives ``t_drive`` (nothing, or its fuel-cut drag) and the clutch drags the rotor
-    up, its torque ``t_drive`` less the spin-up torque."""
+    """Torques while a gear change synchronises: (the engine's own torque, the clutch's input torque).
+    The rotor (inertia ``j_engine``) goes from ``w_e0`` to ``w_e``. ``power_on`` (a powered downshift, or
+    any upshift): as a slipping launch clutch does (launch_clutch_torques), the engine spins the rotor up
+    on top of its drive, within its full load, or a slowing rotor's energy passes through the clutch
+    with the drive; coasting (a downshift) the engine gives ``t_drive`` (nothing, or its fuel-cut drag)
+    and the clutch drags the rotor up, its torque ``t_drive`` less the spin-up torque."""
     if power_on:
         return launch_clutch_torques(j_engine, w_e0, w_e, t_drive, t_max, dt)
     return t_drive, t_drive - j_engine * (w_e - w_e0) / dt
