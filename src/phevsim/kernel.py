@@ -268,14 +268,10 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
             if sync:   # the rotor goes to the new gear's speed; never below the speed its torque passes to
                 slipping = True
                 w_e0 = w_sync0
-                if shift_up:   # an upshift's inertia phase: never slower than the new gear as the car gains speed
-                    w_new_end = (v + max(a_prev, 0.0) * dt) / r_f * fd.ratio * transmission.ratio(tr, gear)
-                    w_e = transmission.sync_speed(tr, t_in_gear, w_e0, w_coupled, w_new_end, dt)
-                    w_e = transmission.slip_speed_reached(en, w_e0, w_e, t_alt, dt)
-                elif power_on:
-                    path_gear = transmission.sync_gear(gear, shift_from, power_on)
-                    w_old_end = (v + max(a_prev, 0.0) * dt) / r_f * fd.ratio * transmission.ratio(tr, path_gear)
-                    w_e = transmission.sync_speed(tr, t_in_gear, w_e0, w_coupled, w_old_end, dt)
+                path_gear = transmission.sync_gear(gear, shift_from, power_on, shift_up)
+                if shift_up or power_on:   # (coasting down, the engine is the slower side)
+                    w_floor = (v + max(a_prev, 0.0) * dt) / r_f * fd.ratio * transmission.ratio(tr, path_gear)
+                    w_e = transmission.sync_speed(tr, t_in_gear, w_e0, w_coupled, w_floor, dt)
                     w_e = transmission.slip_speed_reached(en, w_e0, w_e, t_alt, dt)
             elif not locked:   # the launch clutch slips: the engine's rotor follows the slip speed
                 slipping = True
