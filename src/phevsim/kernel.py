@@ -53,7 +53,7 @@ KS_MOTOR_RATING = 22     # motor's peak/continuous rating state (rating.py)
 KS_BATTERY_RATING = 23   # battery's discharge rating state
 KS_SHIFT_CUT = 24   # the engine torque cut of the shift in progress (transmission.shift_cut)
 KS_SHIFT_FROM = 25  # the gear before the last gear change
-KS_SYNC = 26        # the last step was a step of a downshift's synchronisation
+KS_SYNC = 26        # the last step was a step of a gear change's synchronisation
 N_KS = 27
 
 MPH2 = 2.0 * MPH_TO_MPS            # trace-miss tolerance
@@ -201,8 +201,8 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
         gear = new_gear
         locked = False
         converting = False   # the torque converter transmits, unlocked
-        slipping = False     # the launch clutch slips (no converter), or a downshift synchronises
-        sync = False         # a locked downshift synchronises: the engine's speed rises to the new gear's
+        slipping = False     # the launch clutch slips (no converter), or a gear change synchronises
+        sync = False         # a locked gear change synchronises: the engine's speed goes to the new gear's
         w_sync0 = 0.0        # the engine's speed at a synchronising step's start
         w_coupled = 0.0      # the new gear's coupled engine speed (synchronising)
         w_e = 0.0
@@ -245,7 +245,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
         t_e_own = 0.0  # the engine's own brake torque (sets the fuel); differs from t_e while the pump spins up
         t_tri = 0.0    # transmission input torque: the engine's through the clutch, or the converter's turbine
         w_e0 = w_e
-        path_gear = gear   # the gear whose clutch passes the engine's torque (the old one in a powered sync)
+        path_gear = gear   # the gear whose clutch passes the engine's torque (the old one in a powered downshift)
         t_cmd = 0.0        # the converter's engine request, and whether it passes overrun torque
         overrun = True
         if converting:
