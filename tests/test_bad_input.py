@@ -324,7 +324,7 @@ def test_the_vehicle_help_lists_every_preset():
     text = " ".join(r.stdout.split())
     for name in preset_names():
         assert name in text, name
-    assert "thesis_dyno" in preset_names()
+    assert "pttr" in preset_names()
 
 
 def test_a_rating_budget_too_short_for_the_event_names_the_field():

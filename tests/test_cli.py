@@ -35,7 +35,7 @@ TIMESERIES_COLUMNS = (
     "scavenge_pump_duty inverter_pump_duty fan_state motor_derate motor_available sport_mode speed_mph "
     "target_speed_mph").split()
 AUDIT_COMPONENTS = ["engine", "clutch", "transmission", "front_differential", "battery", "hv_wiring", "inverter", "motor",
-                    "reducer", "rear_differential", "dcdc", "alternator"]
+                    "reducer", "rear_differential", "dcdc", "alternator", "tyres"]
 README_CYCLES = ["udds", "hwfet", "us06", "us06_city", "us06_highway", "505", "wltc3b", "eec_to_track",
                  "eec_city_highway", "eec_from_track", "eec"]
 
@@ -83,14 +83,14 @@ def test_run_json_prints_the_summary_object(files):
             assert k in NULLABLE, k
         else:
             assert isinstance(s[k], (int, float)) and not isinstance(s[k], bool), k
-    assert s["vehicle"] == "thesis"
+    assert s["vehicle"] == phevsim.DEFAULT_VEHICLE == "pttr"
     assert s["soc_start"] == 0.8
     assert s["cycle_distance_km"] > 0.2
     assert s["pedal_overlap_steps"] == 0
     assert abs(s["audit_residual_pct"]) < 0.1
     assert s["battery_net_kwh"] == pytest.approx(s["battery_energy_out_kwh"] - s["battery_energy_in_kwh"])
     # the same numbers as the Python API
-    ref = phevsim.simulate("thesis", phevsim.load_cycle(files / "short.csv"), soc0=0.8).summary
+    ref = phevsim.simulate(phevsim.DEFAULT_VEHICLE, phevsim.load_cycle(files / "short.csv"), soc0=0.8).summary
     for k in SUMMARY_KEYS:
         if ref[k] is None:
             assert s[k] is None, k
@@ -235,7 +235,7 @@ def test_out_csv_matches_api_timeseries(files, tmp_path):
     r = invoke("run", "--cycle", files / "short.csv", "--out", out)
     assert r.exit_code == 0, r.output
     df = pd.read_csv(out)
-    ref = phevsim.simulate("thesis", phevsim.load_cycle(files / "short.csv")).timeseries
+    ref = phevsim.simulate(phevsim.DEFAULT_VEHICLE, phevsim.load_cycle(files / "short.csv")).timeseries
     assert len(df) == len(ref)
     for c in ("speed_mps", "soc", "battery_power_kw", "gear"):
         assert df[c].to_numpy() == pytest.approx(ref[c].to_numpy(), rel=1e-9, abs=1e-12)

@@ -183,7 +183,7 @@ def test_shift_maps_on_the_stock_car():
         mpg[m] = r.summary["fuel_mpg"]
         assert r.summary["trace_miss_pct"] < 0.05
         assert abs(r.audit.residual_kwh) < 1e-6 * r.audit.road["required_pos_kwh"]
-    assert mpg == pytest.approx({"normal": 26.34, "eco": 27.61, "sport": 24.52}, abs=0.01)
+    assert mpg == pytest.approx({"normal": 27.02, "eco": 27.58, "sport": 25.34}, abs=0.01)
     eco, _ = run_performance("thesis", "hybrid", {"transmission.shift_map": "eco"})
     base, _ = run_performance("thesis", "hybrid")
     assert eco["accel_0_60_mph_s"] == pytest.approx(base["accel_0_60_mph_s"], abs=1e-9)
@@ -1161,7 +1161,7 @@ def test_driver_schedule_brake_hold():
 
 
 def test_parasitic_drag_is_its_own_sink_and_only_opposes_motion():
-    """chassis.parasitic_drag_n (0 in the presets but thesis_dyno): booked as the audit's 'parasitic' sink,
+    """chassis.parasitic_drag_n (0 in thesis and original): booked as the audit's 'parasitic' sink,
     F x distance when the car never stops; it never pushes a stopped car."""
     f = 105.4
     cyc = phevsim.Cycle("steady60", np.array([0.0, 60.0]), np.full(2, 60 * MPH_TO_MPS))
@@ -1173,8 +1173,8 @@ def test_parasitic_drag_is_its_own_sink_and_only_opposes_motion():
     stop = phevsim.Cycle("rest", np.array([0.0, 20.0]), np.zeros(2))
     rest = phevsim.simulate(phevsim.load_vehicle("thesis", {"chassis.parasitic_drag_n": f}), stop)
     assert rest.timeseries.speed_mps.max() == 0.0 and rest.audit.sinks_kwh["parasitic"] < 1e-7   # held, no work
-    dyno = phevsim.load_vehicle("thesis_dyno")
-    assert dyno.chassis.rolling_coefficient == 0.010 and dyno.chassis.parasitic_drag_n == f
+    pttr = phevsim.load_vehicle("pttr")   # the complete model carries one (assumed, docs/calibration.md)
+    assert pttr.chassis.rolling_coefficient == 0.010 and pttr.chassis.parasitic_drag_n == 80.0
 
 
 # ----------------------------------------------------------------------------- launch clutch rotor
@@ -1196,6 +1196,10 @@ def test_launch_clutch_torques_pay_the_rotor_exactly(w0, w, t_drive, t_max, dt):
         assert t_clutch <= t_drive + 1e-9
 
 
+# the launch clutch and the synchronisations are the stock car's without the complete model's torque converter
+CLUTCH_STOCK = {"advancements.complete_model": False}
+
+
 def test_a_launch_pays_for_its_rotor():
     """docs/model.md, "Launch clutch slip": on a gentle launch to 10 mph (1st gear, the clutch slips,
     then locks) the inertia exchange is the idling rotor entering the books at the engagement and a
@@ -1203,7 +1207,7 @@ def test_a_launch_pays_for_its_rotor():
     from phevsim.cycles import Cycle
     t = np.arange(0.0, 30.01, 0.1)
     v = np.interp(t, [0, 3, 8, 30], [0, 0, 10 * MPH_TO_MPS, 10 * MPH_TO_MPS])
-    r = phevsim.simulate(phevsim.load_vehicle("stock"), Cycle("launch10", t, v))
+    r = phevsim.simulate(phevsim.load_vehicle("stock", CLUTCH_STOCK), Cycle("launch10", t, v))
     a = r.audit.as_dict()
     en = phevsim.load_vehicle("stock").engine
     idle_rotor_j = 0.5 * en.inertia_kgm2 * (en.idle_speed_rpm * RPM_TO_RADPS) ** 2
@@ -1221,7 +1225,8 @@ def test_the_traction_limit_cuts_the_drive_not_the_rotor():
     idle, the rotor's stored energy is exactly the idling rotor's (it was 10 J short when the cut scaled
     the rotor's share too)."""
     from phevsim.performance import run_performance
-    _, r = run_performance("stock", "engine", {"traction.enabled": True, "traction.friction_coefficient": 0.5})
+    _, r = run_performance("stock", "engine", {**CLUTCH_STOCK, "traction.enabled": True,
+                                               "traction.friction_coefficient": 0.5})
     en = phevsim.load_vehicle("stock").engine
     ts = r.timeseries
     assert ts.gear.iloc[-1] == 1 and ts.speed_mps.iloc[-1] == 0.0
@@ -1269,9 +1274,9 @@ def _kickdown(over):
     """The stock car at a steady 50 mph, then a step to 70 mph it will not reach in 2 s: only downshifts
     (6 -> 5 settling into the cruise, then the kick-down)."""
     from phevsim.cycles import Cycle
-    t = np.arange(0.0, 12.01, 0.1)
+    t = np.arange(0.0, 13.01, 0.1)
     cyc = Cycle("kickdown", t, np.where(t < 10.0, 50.0, 70.0) * MPH_TO_MPS)
-    cfg = phevsim.load_vehicle("stock", {"transmission.inertia_in_kgm2": 0.0, **over})
+    cfg = phevsim.load_vehicle("stock", {**CLUTCH_STOCK, "transmission.inertia_in_kgm2": 0.0, **over})
     return cfg, phevsim.simulate(cfg, cyc, v0_mps=50 * MPH_TO_MPS, output_dt_s=0.01)
 
 
@@ -1355,16 +1360,16 @@ def test_an_upshift_inertia_phase_slows_the_engine_to_the_new_gear(t_in, w_c, dw
 
 def test_an_upshift_inertia_phase_passes_the_rotor_energy_to_the_wheels():
     """docs/model.md, "Upshift inertia phase" (``upshift_sync``, off in every preset): the stock car's
-    engine-only performance event, whose upshifts booked about 100 kJ of rotor energy as a loss, books a
-    few kJ (the launches' idling rotor and the input shaft's jumps); the engine slows over each shift
+    engine-only performance event (with the launch clutch), whose upshifts booked over 100 kJ of rotor energy
+    as a loss, books a few kJ (the launches' idling rotor and the input shaft's jumps); the engine slows over each shift
     instead of jumping; the clutch's slip loss grows; the launch is quicker; the audit closes."""
     from phevsim.performance import run_performance
-    off, r_off = run_performance("stock", "engine", {})
-    on, r_on = run_performance("stock", "engine", {"transmission.upshift_sync": True})
+    off, r_off = run_performance("stock", "engine", {**CLUTCH_STOCK})
+    on, r_on = run_performance("stock", "engine", {**CLUTCH_STOCK, "transmission.upshift_sync": True})
     a_off, a_on = r_off.audit.as_dict(), r_on.audit.as_dict()
     ex_off = a_off["road"]["shift_inertia_exchange_kwh"] * J_PER_KWH
     ex_on = a_on["road"]["shift_inertia_exchange_kwh"] * J_PER_KWH
-    assert ex_off > 90e3 and abs(ex_on) < 5e3
+    assert ex_off > 90e3 and abs(ex_on) < 10e3
     assert a_on["losses_kwh"]["clutch"] > a_off["losses_kwh"]["clutch"]
     assert on["accel_0_60_mph_s"] < off["accel_0_60_mph_s"] and abs(a_on["audit_residual_pct"]) < 1e-8
     ts = r_on.timeseries

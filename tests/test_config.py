@@ -34,7 +34,10 @@ def governed(name, *, differing=True):
     return {p for p, (o, t) in ADVANCEMENTS[name].params.items() if not differing or o != t}
 
 
-ALL_GOVERNED = set().union(*(governed(n) for n in ADVANCEMENTS))
+REFERENCE = [n for n, a in ADVANCEMENTS.items() if a.tier == "reference"]
+COMPLETE = [n for n, a in ADVANCEMENTS.items() if a.tier == "complete"]
+ALL_GOVERNED = set().union(*(governed(n) for n in REFERENCE))
+COMPLETE_GOVERNED = set().union(*(governed(n) for n in COMPLETE))
 
 
 @pytest.fixture(scope="module")
@@ -47,6 +50,11 @@ def original():
     return phevsim.load_vehicle("original")
 
 
+@pytest.fixture(scope="module")
+def pttr():
+    return phevsim.load_vehicle("pttr")
+
+
 def write(tmp_path, name, text):
     p = tmp_path / name
     p.write_text(text)
@@ -56,7 +64,7 @@ def write(tmp_path, name, text):
 # ------------------------------------------------------------------------------------------------ presets
 def test_presets_listed_and_load():
     names = phevsim.preset_names()
-    assert {"thesis", "original"} <= set(names)
+    assert {"thesis", "original", "pttr", "stock"} <= set(names)
     for n in names:
         v = phevsim.load_vehicle(n)
         assert isinstance(v, phevsim.VehicleConfig)
@@ -64,17 +72,46 @@ def test_presets_listed_and_load():
         assert v.description
 
 
-def test_thesis_has_every_advancement_on(thesis, original):
-    for name in ADVANCEMENTS:
-        assert thesis.advancement_on(name), name
+def test_pttr_is_the_default_vehicle():
+    assert phevsim.DEFAULT_VEHICLE == "pttr"
+    assert phevsim.load_vehicle().name == "pttr"
+
+
+def test_each_preset_has_its_tiers_on(thesis, original, pttr):
+    for name in REFERENCE:
+        assert thesis.advancement_on(name) and pttr.advancement_on(name), name
         assert not original.advancement_on(name), name
+    for name in COMPLETE:
+        assert pttr.advancement_on(name), name
+        assert not thesis.advancement_on(name) and not original.advancement_on(name), name
 
 
 def test_original_differs_from_thesis_exactly_in_the_advancement_parameters(thesis, original):
     assert changed_paths(thesis, original) == ALL_GOVERNED
 
 
-@pytest.mark.parametrize("name", list(ADVANCEMENTS))
+def _pttr_calibration_paths():
+    """The values pttr.yaml writes itself (its calibration and assumptions), as dotted paths."""
+    from importlib import resources
+    data = yaml.safe_load(resources.files("phevsim").joinpath("presets", "pttr.yaml").read_text())
+    out = set()
+
+    def walk(d, prefix):
+        for k, v in d.items():
+            if isinstance(v, dict):
+                walk(v, prefix + k + ".")
+            else:
+                out.add(prefix + k)
+    walk({k: v for k, v in data.items() if k not in META | {"base"}}, "")
+    return out
+
+
+def test_pttr_differs_from_thesis_in_the_complete_tier_and_its_own_calibration(thesis, pttr):
+    assert changed_paths(thesis, pttr) == COMPLETE_GOVERNED | _pttr_calibration_paths()
+    assert not (COMPLETE_GOVERNED & _pttr_calibration_paths())   # no value written twice
+
+
+@pytest.mark.parametrize("name", REFERENCE)
 def test_governed_values_in_both_presets(name, thesis, original):
     ft, fo = flat(thesis), flat(original)
     for path, (orig, th) in ADVANCEMENTS[name].params.items():
@@ -82,18 +119,39 @@ def test_governed_values_in_both_presets(name, thesis, original):
         assert fo[path] == orig, f"original {path}"
 
 
-@pytest.mark.parametrize("name", list(ADVANCEMENTS))
+@pytest.mark.parametrize("name", COMPLETE)
+def test_complete_tier_values_in_thesis_and_pttr(name, thesis, pttr):
+    ft, fp = flat(thesis), flat(pttr)
+    for path, (without, with_) in ADVANCEMENTS[name].params.items():
+        assert ft[path] == without, f"thesis {path}"
+        assert fp[path] == with_, f"pttr {path}"
+
+
+@pytest.mark.parametrize("name", REFERENCE)
 def test_each_advancement_switches_alone(name, thesis):
     v = phevsim.load_vehicle("thesis", {f"advancements.{name}": False})
     assert not v.advancement_on(name)
-    assert all(v.advancement_on(n) for n in ADVANCEMENTS if n != name)
+    assert all(v.advancement_on(n) for n in REFERENCE if n != name)
     assert changed_paths(thesis, v) == governed(name)
     fv = flat(v)
     for path, (orig, _) in ADVANCEMENTS[name].params.items():
         assert fv[path] == orig, path
 
 
-@pytest.mark.parametrize("name", list(ADVANCEMENTS))
+@pytest.mark.parametrize("name", COMPLETE)
+def test_each_complete_advancement_comes_off_pttr_alone_and_goes_on_thesis_alone(name, thesis, pttr):
+    off = phevsim.load_vehicle("pttr", {f"advancements.{name}": False})
+    assert not off.advancement_on(name)
+    assert all(off.advancement_on(n) for n in COMPLETE if n != name)
+    assert changed_paths(pttr, off) == governed(name)
+    on = phevsim.load_vehicle("thesis", {f"advancements.{name}": True})
+    assert changed_paths(thesis, on) == governed(name)
+    fon, foff = flat(on), flat(off)
+    for path, (without, with_) in ADVANCEMENTS[name].params.items():
+        assert fon[path] == with_ and foff[path] == without, path
+
+
+@pytest.mark.parametrize("name", REFERENCE)
 def test_each_advancement_applies_alone_to_the_original(name, original):
     v = phevsim.load_vehicle("original", [f"advancements.{name}=true"])
     assert changed_paths(original, v) == governed(name)

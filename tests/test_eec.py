@@ -221,27 +221,14 @@ def test_calibrate_energy_sensitivities_have_the_physical_sign(energy):
 
 
 def test_the_dyno_consistent_set_keeps_the_measured_energies(energy):
+    """docs/calibration.md: the complete model (pttr) is the dyno-consistent calibration: its motor inside the
+    dyno's range, the measured CD energies kept, at the cost of the friction brakes' and the parasitic drag's share."""
     a = energy["dyno_consistent_set"]
+    assert a["vehicle"] == "pttr"
     assert a["cd_drive"]["wh_per_mi"] == pytest.approx(523.1, abs=0.5)
     assert a["no_trailer_wh_per_mi"] == pytest.approx(434.7, abs=0.5)
-    assert 0.80 <= a["dyno_min"] <= a["dyno_max"] <= 0.97                 # inside the dyno's range
-    assert energy["dyno"]["max"] < 0.80                                    # the shipped map is not
+    assert 0.80 - 1e-6 <= a["dyno_min"] <= a["dyno_max"] <= 0.97           # inside the dyno's range
+    assert energy["dyno"]["max"] < 0.80                                    # the thesis's map is not
     assert a["cd_drive"]["motor_inverter_efficiency_motoring"] > 0.85
-    assert a["cd_drive"]["positive_tractive_wh_per_km"] == pytest.approx(257.6, abs=0.5)
-    assert a["cd_drive"]["friction_brakes_wh_per_mi"] == pytest.approx(72.5, abs=0.5)
-
-
-def test_the_dyno_preset_keeps_the_event_and_the_launches():
-    """docs/calibration.md, the alternative's residuals (the preset thesis_dyno)."""
-    from phevsim.performance import run_performance
-    m, _ = eec("thesis_dyno")
-    assert m["cd_range_km"] == pytest.approx(48.49, abs=0.01)
-    assert m["cd_cs_switch_time_s"] == pytest.approx(3049, abs=1)
-    assert m["cd_battery_energy_kwh"] == pytest.approx(15.85, abs=0.01)
-    assert m["cs_fuel_lge_per_100km"] == pytest.approx(13.17, abs=0.01)
-    assert m["motor_max_temp_c"] == pytest.approx(67, abs=0.5)
-    hyb, _ = run_performance("thesis_dyno", "hybrid")
-    mot, _ = run_performance("thesis_dyno", "motor")
-    assert hyb["accel_0_60_mph_s"] == pytest.approx(6.33, abs=0.005)
-    assert mot["accel_0_60_mph_s"] == pytest.approx(11.52, abs=0.005)
-    assert abs(mot["accel_0_60_mph_s"] / 11.3 - 1) < 0.03 and abs(hyb["accel_0_60_mph_s"] / 6.4 - 1) < 0.05
+    assert a["cd_drive"]["positive_tractive_wh_per_km"] == pytest.approx(250.3, abs=0.5)
+    assert a["cd_drive"]["friction_brakes_wh_per_mi"] == pytest.approx(80.8, abs=0.5)

@@ -162,12 +162,13 @@ def test_soc_stays_within_0_1_at_the_edges(soc0, cycle):
 
 @pytest.mark.parametrize("vehicle", ["thesis", "original"])
 def test_modes_engine_and_fuel(vehicle, hill):
-    cd = _sim(vehicle, hill).summary
-    cs = _sim(vehicle, hill, overrides=CS).summary
+    target = phevsim.load_vehicle(vehicle).controller.cs_target_soc
+    cd = _sim(vehicle, hill, soc0=target + 0.05).summary
+    cs = _sim(vehicle, hill, soc0=target, overrides=CS).summary
     assert cd["fuel_kg"] == 0.0 and cd["engine_on_s"] == 0.0
     assert cs["fuel_kg"] > 0.0
     assert cs["engine_on_s"] == pytest.approx(cs["duration_s"], rel=0.01)
-    # charge sustaining takes less from the pack than charge depleting on the same trace
+    # charge sustaining (from its target) takes less from the pack than charge depleting on the same trace
     assert cs["battery_net_kwh"] < cd["battery_net_kwh"]
 
 

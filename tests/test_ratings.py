@@ -24,12 +24,14 @@ MO = build(phevsim.load_vehicle("thesis", RATED)).motor
 BA = build(phevsim.load_vehicle("thesis", RATED)).battery
 
 
-def test_off_in_every_preset():
+def test_on_in_the_complete_model_off_in_the_reference_models():
     from phevsim.config import preset_names
-    assert {"thesis", "original", "stock", "thesis_dyno"} <= set(preset_names())
-    for p in preset_names():
+    assert {"thesis", "original", "stock", "pttr"} <= set(preset_names())
+    for p in ("thesis", "original"):
         v = phevsim.load_vehicle(p)
         assert v.motor.rating_limit is False and v.battery.rating_limit is False
+    v = phevsim.load_vehicle("pttr")
+    assert v.motor.rating_limit is True and v.battery.rating_limit is True
 
 
 @PROPS

@@ -181,7 +181,7 @@ def log_files(tmp_path_factory):
 
 def test_validate_data_recovers_each_segment_delay(log_files):
     csv, cmap = log_files
-    r = runner.invoke(app, ["validate", "--data", str(csv), "--map", str(cmap), "--segments", "eec",
+    r = runner.invoke(app, ["validate", "--vehicle", "thesis", "--data", str(csv), "--map", str(cmap), "--segments", "eec",
                             "--filter", "moving_average:3", "--json"])
     assert r.exit_code == 0, r.output
     d = json.loads(r.stdout)

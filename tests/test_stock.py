@@ -225,7 +225,7 @@ def test_fuel_cutoff_resume_speed_must_exceed_idle():
     with pytest.raises(InputError, match="--set: engine: .*fuel_cutoff_resume_rpm .* must be above idle_speed_rpm"):
         phevsim.load_vehicle("stock", {"engine.fuel_cutoff_resume_rpm": 500, "engine.engine_braking": True})
     # without engine braking the resume speed plays no part: a higher idle alone is accepted
-    assert phevsim.load_vehicle("stock", {"engine.idle_speed_rpm": 1200}).engine.idle_speed_rpm == 1200
+    assert phevsim.load_vehicle("thesis", {"engine.idle_speed_rpm": 1200}).engine.idle_speed_rpm == 1200
 
 
 def _shifts(ts, t0, t1):
@@ -233,8 +233,13 @@ def _shifts(ts, t0, t1):
     return int(np.count_nonzero(np.diff(g)))
 
 
+# the stock car these shift-logic figures were measured on: before the complete model (launch clutch, no
+# engine braking) with the converted car's pedal map and its linear shift schedule
+CLUTCH_STOCK = {"advancements.complete_model": False, "controller.pedal_exponent": 1.46,
+                "transmission.upshift_pedal_exponent": 1.0, "chassis.parasitic_drag_n": 0.0,
+                "traction.front_weight_fraction": 0.56, "engine.torque_response_s": 0.0}
 # the shift logic before the schedule's pedal hysteresis, the shift-back guard and the load-dependent cut
-# the shift logic before 2026-12-16 (and before the downshift synchronisation)
+# (and before the downshift synchronisation)
 OLD_SHIFTING = {"transmission.downshift_pedal_offset": 0.0, "transmission.anti_hunting": False,
                 "transmission.shift_torque_cut_light": 0.9, "transmission.downshift_sync": False}
 
@@ -242,7 +247,7 @@ OLD_SHIFTING = {"transmission.downshift_pedal_offset": 0.0, "transmission.anti_h
 @functools.lru_cache(maxsize=None)
 def _cruise_with_converter(new_logic):
     old = {} if new_logic else OLD_SHIFTING
-    _, r = run_performance("stock", "engine", {"torque_converter.enabled": True, **old})
+    _, r = run_performance("stock", "engine", {**CLUTCH_STOCK, "torque_converter.enabled": True, **old})
     return r.timeseries
 
 
@@ -259,7 +264,8 @@ def test_steady_cruise_does_not_hunt_between_gears():
 
 
 def _hwfet_shifts(over):
-    return _shifts(phevsim.simulate(phevsim.load_vehicle("stock", over), "hwfet").timeseries, 0.0, 1e9)
+    return _shifts(phevsim.simulate(phevsim.load_vehicle("stock", {**CLUTCH_STOCK, **over}), "hwfet").timeseries,
+                   0.0, 1e9)
 
 
 def test_each_remedy_calms_the_highway_cycle():
@@ -267,8 +273,10 @@ def test_each_remedy_calms_the_highway_cycle():
     old = _hwfet_shifts(OLD_SHIFTING)
     guard_only = _hwfet_shifts({**OLD_SHIFTING, "transmission.anti_hunting": True})
     cut_only = _hwfet_shifts({**OLD_SHIFTING, "transmission.shift_torque_cut_light": 0.3})
-    shipped = _shifts(run("hwfet").timeseries, 0.0, 1e9)
+    shipped = _hwfet_shifts({})
     assert (old, guard_only, cut_only, shipped) == (376, 163, 337, 98)
+    # the production car (its own pedal map and fuel-economy schedule, the converter): fewer still
+    assert _shifts(run("hwfet").timeseries, 0.0, 1e9) <= 80   # (70 measured)
 
 
 def _shift_backs(ts, within_s=2.5):
@@ -280,10 +288,10 @@ def _shift_backs(ts, within_s=2.5):
 
 
 def test_the_thesis_in_cs_no_longer_shifts_back_on_the_highway():
-    """docs/model.md, "Shift busyness": the thesis in CS on HWFET, 44 shifts (13 undone within 2.5 s)
+    """docs/model.md, "Shift busyness": the thesis in CS on HWFET, 42 shifts (11 undone within 2.5 s)
     with the earlier shift logic, 18 (none undone) now."""
     def hwfet(over):
         return phevsim.simulate(phevsim.load_vehicle("thesis", {"controller.mode": "cs", **over}), "hwfet").timeseries
     new, old = hwfet({}), hwfet(OLD_SHIFTING)
     assert (_shifts(new, 0.0, 1e9), _shift_backs(new)) == (18, 0)
-    assert (_shifts(old, 0.0, 1e9), _shift_backs(old)) == (44, 13)
+    assert (_shifts(old, 0.0, 1e9), _shift_backs(old)) == (42, 11)

@@ -41,27 +41,29 @@ def test_metric_sets():
 
 @pytest.mark.parametrize("name", list(ADVANCEMENTS))
 def test_each_variant_is_the_advancement_alone(name):
-    """apply: original + NAME has exactly NAME's parameters at their thesis values; remove: thesis - NAME
-    has exactly them at their original values; nothing else moves."""
-    orig = phevsim.load_vehicle("original").model_dump()
-    thes = phevsim.load_vehicle("thesis").model_dump()
-    plus = phevsim.load_vehicle("original", {f"advancements.{name}": True}).model_dump()
-    minus = phevsim.load_vehicle("thesis", {f"advancements.{name}": False}).model_dump()
+    """apply: the tier's preset without it (original, or thesis for the complete model) + NAME has exactly
+    NAME's parameters at their values with it; remove: the preset with the tier (thesis, or pttr) - NAME has
+    exactly them at their values without it; nothing else moves."""
+    lo_name, hi_name = st.direction_base(name, "apply"), st.direction_base(name, "remove")
+    lo = phevsim.load_vehicle(lo_name).model_dump()
+    hi = phevsim.load_vehicle(hi_name).model_dump()
+    plus = phevsim.load_vehicle(lo_name, {f"advancements.{name}": True}).model_dump()
+    minus = phevsim.load_vehicle(hi_name, {f"advancements.{name}": False}).model_dump()
 
     def get(d, path):
         for p in path.split("."):
             d = d[p]
         return d
     for path, (o, t) in ADVANCEMENTS[name].params.items():
-        assert get(plus, path) == t and get(orig, path) == o, path
-        assert get(minus, path) == o and get(thes, path) == t, path
-    for d in (orig, thes, plus, minus):
+        assert get(plus, path) == t and get(lo, path) == o, path
+        assert get(minus, path) == o and get(hi, path) == t, path
+    for d in (lo, hi, plus, minus):
         d.pop("advancements"), d.pop("name"), d.pop("description")
     for path in ADVANCEMENTS[name].params:
-        for d in (orig, thes, plus, minus):
+        for d in (lo, hi, plus, minus):
             sec, field = path.split(".", 1)
             d[sec].pop(field)
-    assert plus == orig and minus == thes
+    assert plus == lo and minus == hi
 
 
 def test_tasks_and_bad_names():

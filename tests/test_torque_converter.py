@@ -18,16 +18,19 @@ from phevsim.units import RPM_TO_RADPS
 from phevsim.vehicle import build
 
 finite = dict(allow_nan=False, allow_infinity=False)
-VEH = build(phevsim.load_vehicle("stock", {"torque_converter.enabled": True}))
+# the stock car with its converter alone (no engine braking: the converter's own laws; the fuel cut has its test)
+VEH = build(phevsim.load_vehicle("stock", {"advancements.complete_model": False, "torque_converter.enabled": True}))
 CV, EN = VEH.torque_converter, VEH.engine
 PROPS = settings(max_examples=200, deadline=None)
 
 
-def test_off_in_every_preset():
+def test_on_in_the_complete_model_and_the_stock_car_off_in_the_reference_models():
     from phevsim.config import preset_names
-    assert {"thesis", "original", "stock", "thesis_dyno"} <= set(preset_names())
-    for p in preset_names():
+    assert {"thesis", "original", "stock", "pttr"} <= set(preset_names())
+    for p in ("thesis", "original"):
         assert phevsim.load_vehicle(p).torque_converter.enabled is False
+    for p in ("pttr", "stock"):
+        assert phevsim.load_vehicle(p).torque_converter.enabled is True
 
 
 def test_stall_torque_follows_the_capacity_factor():
@@ -51,11 +54,11 @@ def test_solve_balances_the_engine_and_never_makes_energy(w_t, w0, t_req, t_alt,
     assert t_t * w_t <= t_p * w1 + 1e-9 * (abs(t_p * w1) + 1.0)
     g = np.linspace(0, 1, tcm.N_GRID)
     if w_t <= w1:
-        assert t_p >= 0.0 and t_t >= t_p - 1e-9                 # torque ratio >= 1
-        assert t_p == pytest.approx(np.interp(w_t / w1, g, CV.cap) * w1 ** 2, rel=1e-6, abs=1e-9)
+        assert t_p >= -1e-6 and t_t >= t_p - 1e-6               # torque ratio >= 1 (at SR 1: zero, to round-off)
+        assert t_p == pytest.approx(np.interp(w_t / w1, g, CV.cap) * w1 ** 2, rel=1e-6, abs=1e-6)
     else:
-        assert t_p <= 0.0 and t_t == t_p                        # a coupling the other way
-        assert -t_p == pytest.approx(np.interp(w1 / w_t, g, CV.cap) * w_t ** 2, rel=1e-6, abs=1e-9)
+        assert t_p <= 1e-6 and t_t == t_p                       # a coupling the other way, at the coast capacity
+        assert -t_p == pytest.approx(CV.coast_factor * np.interp(w1 / w_t, g, CV.cap) * w_t ** 2, rel=1e-6, abs=1e-6)
     j_dt = EN.inertia_kgm2 / dt
     if w1 > EN.idle_radps + 1e-9 and w1 < EN.max_radps:
         # the pump's inertia: J (w1 - w0) / dt = T_engine - T_pump, at the bisection's tolerance (the law
@@ -178,7 +181,7 @@ def test_driving_with_a_converter_keeps_the_books(vehicle, cycle):
 
 def test_torque_multiplication_quickens_the_launch():
     for vehicle, mode in (("thesis", "hybrid"), ("stock", "engine")):
-        off, _ = run_performance(vehicle, mode)
+        off, _ = run_performance(vehicle, mode, {"torque_converter.enabled": False})
         on, r = run_performance(vehicle, mode, {"torque_converter.enabled": True})
         assert on["accel_0_60_mph_s"] < off["accel_0_60_mph_s"]
         assert on["braking_end_s"] is not None and on["pedal_overlap_steps"] == 0

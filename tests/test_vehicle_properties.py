@@ -122,7 +122,7 @@ random_segments = st.lists(
     min_size=2, max_size=6).map(tuple)
 
 # ------------------------------------------------------------------------------------------- vehicles
-PRESETS = ["thesis", "original", "stock", "thesis_dyno"]
+PRESETS = ["thesis", "original", "stock", "pttr"]
 soc0s = st.one_of(st.floats(0.0, 1.0, **finite), st.floats(0.17, 0.23, **finite), st.floats(0.97, 1.0, **finite),
                   st.sampled_from([0.0, 0.2, 0.2 + 1e-9, 0.9, 1.0]))
 dts = st.sampled_from([0.005, 0.01, 0.02, 0.05])
@@ -142,7 +142,10 @@ OPTIONS = {"accessories.load_w": st.floats(0.0, 3000.0, **finite),
            "torque_converter.enabled": st.booleans(),
            "transmission.downshift_sync": st.booleans(),
            "transmission.upshift_sync": st.booleans(),
-           "advancements.all": st.booleans()}
+           "transmission.sport_follows_pedal": st.booleans(),
+           "engine.torque_response_s": st.floats(0.0, 0.6, **finite),
+           "advancements.all": st.booleans(),
+           "advancements.complete_model": st.booleans()}
 ELECTRIC = {"motor.peak_torque_nm": st.floats(120.0, 500.0, **finite),
             "motor.max_power_kw": st.floats(40.0, 200.0, **finite),
             "battery.cells_parallel": st.integers(1, 6),
@@ -151,7 +154,10 @@ ELECTRIC = {"motor.peak_torque_nm": st.floats(120.0, 500.0, **finite),
             "motor.rating_limit": st.booleans(),
             "motor.peak_duration_s": st.floats(0.5, 60.0, **finite),
             "battery.rating_limit": st.booleans(),
-            "battery.peak_duration_s": st.floats(0.5, 30.0, **finite)}
+            "battery.peak_duration_s": st.floats(0.5, 30.0, **finite),
+            "motor.use_loss_map": st.booleans(),
+            "controller.cs_shift_torque_fill": st.booleans(),
+            "battery.bus_resistance_ohm": st.floats(0.0, 0.05, **finite)}
 
 
 @st.composite
@@ -170,7 +176,8 @@ def _pack_should_be_valid(preset, ov):
     """The config's rule: the SOC taper lasts >= 1 s at the peak currents (thesis limits 600 / 300 A)."""
     if "battery.cells_parallel" not in ov and "battery.cell_capacity_ah" not in ov:
         return True
-    q_ah = ov.get("battery.cells_parallel", 3) * ov.get("battery.cell_capacity_ah", 20.55)
+    base = phevsim.load_vehicle(preset).battery
+    q_ah = ov.get("battery.cells_parallel", base.cells_parallel) * ov.get("battery.cell_capacity_ah", base.cell_capacity_ah)
     all_on = ov.get("advancements.all", preset != "original")
     eta = 0.99 if all_on else 1.0
     return (q_ah * C_PER_AH * eta * 0.03 / 600.0 >= 1.0) and (q_ah * C_PER_AH / eta * 0.03 / 300.0 >= 1.0)
@@ -178,9 +185,10 @@ def _pack_should_be_valid(preset, ov):
 
 def _ratings_should_be_valid(preset, ov):
     """The config's rule: with the motor's rating limit on, its continuous rating is below the peak."""
-    if not ov.get("motor.rating_limit"):
+    base = phevsim.load_vehicle(preset, {k: v for k, v in ov.items() if k.startswith("advancements.")}).motor
+    if not ov.get("motor.rating_limit", base.rating_limit):
         return True
-    peak = ov.get("motor.peak_torque_nm", 335.0)   # 335 N m original curve, 343.4 N m thesis
+    peak = ov.get("motor.peak_torque_nm", base.peak_torque_nm)
     return peak > 288.0 and ov.get("motor.max_power_kw", 115.0) >= 95.0
 
 

@@ -33,6 +33,8 @@ ACCOUNTS = [
     "wiring_loss_discharging", "wiring_loss_charging",
     # chassis: the constant drag of the parts turning with the wheels (chassis.parasitic_drag_n)
     "parasitic",
+    # tyres: the slip power of the driven tyres (traction.slip_ratio; with the traction limit on)
+    "tyre_slip",
 ]
 A = {name: i for i, name in enumerate(ACCOUNTS)}
 N_ACCOUNTS = len(ACCOUNTS)
@@ -128,6 +130,7 @@ A_BATTERY_RATING_LIMITED_S = 72
 A_WIRING_LOSS_DISCHARGING = 73
 A_WIRING_LOSS_CHARGING = 74
 A_PARASITIC = 75
+A_TYRE_SLIP = 76
 C_TIME_S = 0
 C_TARGET_SPEED_MPS = 1
 C_SPEED_MPS = 2

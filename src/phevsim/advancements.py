@@ -1,18 +1,35 @@
-"""The thesis's model advancements as named switches (SPEC §1-§8).
+"""The model advancements as named switches, in two tiers.
 
-Each advancement names the parameters it governs and their value without it (``original``) and
-with it (``thesis``). A vehicle file says which advancements are on (``advancements:`` map, with
-``all`` as a default for the rest); the loader writes the governed parameters from this table unless
-the file (or an override) sets them explicitly. ``original`` is ``thesis`` with all of them off:
-presets differ only by data.
+* ``reference``: the reference work's advancements, from its first model (``original``) to its own
+  (``thesis``);
+* ``complete``: the physics the reference named as missing, from ``thesis`` to the complete model of
+  the real car (``pttr``).
+
+Each advancement names the parameters it governs and their value without it and with it. A vehicle
+file says which advancements are on (``advancements:`` map): ``all`` is the default of the reference
+tier (true if not given), ``complete_model`` the default of the complete tier (false if not given), and
+an advancement's own name overrides its tier's default. The loader writes the governed parameters from
+this table unless the file (or an override) sets them explicitly. ``original`` is ``thesis`` with the
+reference tier off and ``pttr`` is ``thesis`` with the complete tier on: presets differ only by data.
 """
 from dataclasses import dataclass
+
+# tier -> (the preset without its advancements, the preset with them, the flag of the tier's default)
+TIERS = {"reference": ("original", "thesis", "all"), "complete": ("thesis", "pttr", "complete_model")}
+TIER_DEFAULTS = {"all": True, "complete_model": False}
+GROUP_FLAGS = tuple(TIER_DEFAULTS)
 
 
 @dataclass(frozen=True)
 class Advancement:
     title: str
-    params: dict  # dotted path -> (original value, thesis value)
+    params: dict  # dotted path -> (value without, value with)
+    tier: str = "reference"
+
+    @property
+    def flag(self) -> str:
+        """The group flag whose value is this advancement's default."""
+        return TIERS[self.tier][2]
 
 
 ADVANCEMENTS: dict[str, Advancement] = {
@@ -90,11 +107,58 @@ ADVANCEMENTS: dict[str, Advancement] = {
                                   {"accessories.load_w": (900.0, 1150.0)}),
     "charger_efficiency": Advancement("AC charging efficiency 87 % -> 73 % (measured)",
                                       {"charger.efficiency": (0.87, 0.73)}),
+    # ---- the complete model (thesis -> pttr): the physics the reference named as missing
+    "torque_converter": Advancement(
+        "Torque converter with lock-up in place of the launch clutch: torque multiplication and slip losses, a "
+        "coast coupling at half the drive capacity, the lock-up released in a hard stop, the creep and the idle "
+        "load in Drive (idle fuel in Drive above Park); the controller counts its torque ratio",
+        {"torque_converter.enabled": (False, True)}, "complete"),
+    "shift_torque_fill": Advancement(
+        "Shift execution seen by the controller: in charge sustaining the motor fills the engine torque a shift "
+        "cuts", {"controller.cs_shift_torque_fill": (False, True)}, "complete"),
+    "upshift_sync": Advancement(
+        "Upshift inertia phase: the engine slows to the new gear's speed through the slipping clutch, its "
+        "rotor's energy passed to the wheels", {"transmission.upshift_sync": (False, True)}, "complete"),
+    "engine_braking": Advancement(
+        "Engine braking with deceleration fuel cut-off (closed throttle in gear above 1100 rpm, and while the "
+        "open converter drags the engine)", {"engine.engine_braking": (False, True)}, "complete"),
+    "traction_limit": Advancement(
+        "Tyre traction limit mu x dynamic axle load with traction control, ABS, EBD and regeneration blending",
+        {"traction.enabled": (False, True)}, "complete"),
+    "brake_split_from_load": Advancement(
+        "Front/rear brake split from the dynamic axle loads (mass, centre-of-gravity height and position, body "
+        "pitch) in place of the fixed 60/40",
+        {"brakes.split_from_load": (False, True), "traction.pitch_gradient_deg_per_g": (0.0, 2.0)}, "complete"),
+    "motor_loss_model": Advancement(
+        "Motor loss model in place of a scaled efficiency map (current at stall): no loss at standstill without "
+        "current, its iron losses fitted to the motor dyno's 80-97 % combined efficiency",
+        {"motor.use_loss_map": (False, True), "motor.constant_loss_w": (200.0, 0.0),
+         "motor.iron_loss_coefficient": (0.095, 0.0902)}, "complete"),
+    "motor_rating": Advancement("Motor peak-to-continuous derating after the peak duration",
+                                {"motor.rating_limit": (False, True)}, "complete"),
+    "battery_rating": Advancement("Pack peak-to-continuous discharge derating after the peak duration",
+                                  {"battery.rating_limit": (False, True)}, "complete"),
+    "sport_mode_map": Advancement(
+        "Sport mode as the car uses it: its shift map read at the accelerator (later shifts than the normal map at "
+        "every pedal, braking downshifts at the light-pedal lines), not the full-load schedule",
+        {"transmission.sport_follows_pedal": (False, True)}, "complete"),
+    "lfp_ocv": Advancement(
+        "The pack's open-circuit voltage with LFP/graphite's two plateaus: a 30 mV step near 65 % SOC, so the "
+        "voltage falls further as the pack empties",
+        {"battery.ocv_step_v": (0.0, 0.03)}, "complete"),
+    "hv_wiring": Advancement("HV wiring resistance between the pack and the inverter, 4 milliohm (I^2 R losses)",
+                             {"battery.bus_resistance_ohm": (0.0, 0.004)}, "complete"),
 }
 
 
-def names():
-    return list(ADVANCEMENTS)
+def names(tier: str | None = None):
+    return [n for n, a in ADVANCEMENTS.items() if tier is None or a.tier == tier]
+
+
+def is_on(name: str, flags: dict) -> bool:
+    """Whether advancement ``name`` is on under a file's ``advancements:`` flags."""
+    a = ADVANCEMENTS[name]
+    return flags.get(name, flags.get(a.flag, TIER_DEFAULTS[a.flag]))
 
 
 def governed_paths():
@@ -103,3 +167,15 @@ def governed_paths():
         for path in adv.params:
             out[path] = name
     return out
+
+
+def _check_table():
+    seen = {}
+    for name, a in ADVANCEMENTS.items():
+        assert a.tier in TIERS, name
+        for path in a.params:
+            assert path not in seen, f"{path} is governed by both {seen[path]} and {name}"
+            seen[path] = name
+
+
+_check_table()

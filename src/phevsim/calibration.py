@@ -151,8 +151,8 @@ ENERGY_CANDIDATES = (
     ("drag coefficient 0.32", {"chassis.drag_coefficient": 0.32}),
     ("mass +100 kg", {"chassis.mass_kg": 2350.0}),
 )
-# the dyno-consistent alternative calibration: the preset thesis_dyno (presets/thesis_dyno.yaml)
-DYNO_CONSISTENT_PRESET = "thesis_dyno"
+# the dyno-consistent calibration: the complete model (presets/pttr.yaml, docs/calibration.md)
+DYNO_CONSISTENT_PRESET = "pttr"
 
 
 def cd_energy_breakdown(vehicle="thesis", overrides=None, trailer=True) -> dict:
@@ -195,7 +195,7 @@ def cd_energy_breakdown(vehicle="thesis", overrides=None, trailer=True) -> dict:
 
 def energy_gap(vehicle="thesis") -> dict:
     """`phevsim calibrate energy`: the CD driving's energy breakdown, how much each candidate change
-    moves its Wh/mi, and the dyno-consistent alternative (the preset thesis_dyno) with its residuals."""
+    moves its Wh/mi, and the dyno-consistent calibration (the complete model, pttr) with its residuals."""
     if not load_vehicle(vehicle).controller.motor_enabled:
         raise InputError(f"calibrate energy: vehicle {str(vehicle)!r} has no motor (the CD driving is electric)")
     base = cd_energy_breakdown(vehicle)
@@ -320,3 +320,229 @@ def calibrate_pedal_map(lo=1.0, hi=2.0):
     return {"controller.pedal_exponent": k, "original_period_1_miss_pct": f(k) + REFERENCE_ORIGINAL_MISS_PCT[0],
             "original_event_period_1_miss_pct": per[0], "original_event_period_7_miss_pct": per[6],
             "reference_original_miss_pct": REFERENCE_ORIGINAL_MISS_PCT}
+
+
+# ---- the complete model (pttr): its tuned parameters, reproduced and tabulated ------------------
+# `phevsim calibrate pttr` re-runs every tuning below and prints the values found beside the preset's;
+# `phevsim calibrate table` prints the table docs/calibration.md carries (tests/test_calibration.py
+# checks the two agree).
+CALIBRATED = "pttr"
+CD_ENERGY_PARAMETER = "controller.regen_torque_fraction"
+
+
+def calibrate_launch(vehicle=CALIBRATED, overrides=None):
+    """The launches of the complete model: the motor's peak torque (its curve's shape as
+    motor_curve_overrides: base speed at 115 kW) to the motor-only 0-60 mph, with the engine off; then the
+    engine's torque response time (the lag of its torque's rise, which only the engine's side of the hybrid
+    launch has) to the hybrid 0-60 mph."""
+    base = dict(overrides or {})
+    veh = load_vehicle(vehicle, base)
+    if not veh.controller.motor_enabled:
+        raise InputError(f"calibrate: vehicle {veh.name!r} has no motor (controller.motor_enabled false)")
+
+    def f_motor(x):
+        return zero_to_sixty("motor", {**base, **motor_curve_overrides(x)}, vehicle) - MEASURED_0_60_MOTOR_S
+    tq = brentq(f_motor, 300.0, ENVELOPE_PEAK_TORQUE_NM, xtol=0.02)
+    curve = motor_curve_overrides(tq)
+
+    def f_hybrid(x):
+        return (zero_to_sixty("hybrid", {**base, **curve, "engine.torque_response_s": x}, vehicle)
+                - MEASURED_0_60_HYBRID_S)
+    tau = brentq(f_hybrid, 0.0, 1.5, xtol=1e-3)
+    ov = {**curve, "engine.torque_response_s": tau}
+    t_m = zero_to_sixty("motor", {**base, **ov}, vehicle)
+    t_h = zero_to_sixty("hybrid", {**base, **ov}, vehicle)
+    return {"tuned": ov, "accel_0_60_motor_s": t_m, "accel_0_60_hybrid_s": t_h,
+            "motor_residual_pct": 100 * (t_m / MEASURED_0_60_MOTOR_S - 1),
+            "hybrid_residual_pct": 100 * (t_h / MEASURED_0_60_HYBRID_S - 1)}
+
+
+def calibrate_motor_losses(vehicle=CALIBRATED, overrides=None):
+    """The motor loss model's iron-loss coefficient that puts the lowest of the dyno's points at the
+    measured lower bound of the combined motor + inverter efficiency (80 %), the other loss terms at
+    their values; every point must then lie within the measured 80-97 %."""
+    lo_eff = MEASURED_DYNO_COMBINED_EFFICIENCY[0]
+
+    def f(k):
+        return dyno_point_efficiencies(vehicle, {**(overrides or {}), "motor.iron_loss_coefficient": k})["min"] - lo_eff
+    k = brentq(f, 0.0, 0.5, xtol=1e-6)
+    d = dyno_point_efficiencies(vehicle, {**(overrides or {}), "motor.iron_loss_coefficient": k})
+    return {"motor.iron_loss_coefficient": k, "dyno_min": d["min"], "dyno_max": d["max"]}
+
+
+def calibrate_cd_energy(vehicle=CALIBRATED, overrides=None, param=CD_ENERGY_PARAMETER, lo=0.0, hi=1.0):
+    """``param`` (by default the regeneration's share of the motor's generating torque) that gives the
+    measured 523.1 Wh/mi over the CD driving with the trailer."""
+    def f(x):
+        return cd_wh_per_mi(vehicle, {**(overrides or {}), param: x}) - MEASURED_CD_WH_PER_MI_TRAILER
+    f_lo, f_hi = f(lo), f(hi)
+    if f_lo * f_hi > 0:   # the figure lies beyond the parameter's range: its nearer bound, the residual shows
+        x = lo if abs(f_lo) < abs(f_hi) else hi
+    else:
+        x = brentq(f, lo, hi, xtol=2e-4)
+    return {param: x, "cd_wh_per_mi": f(x) + MEASURED_CD_WH_PER_MI_TRAILER}
+
+
+def calibrate_energy_event(vehicle=CALIBRATED, iterations=2, overrides=None):
+    """The CD energy of the event: jointly the trailer's drag area (with/without-trailer ratio), the CD
+    energy parameter (523.1 Wh/mi) and the cell capacity (15.85 kWh over the event's CD phase), by
+    fixed-point iteration, with the event's driver (its speed bias, tuned on thesis:
+    `phevsim calibrate eec --vehicle thesis`)."""
+    base = dict(overrides or {})
+    ov = {}
+    for _ in range(iterations):
+        ov["trailer.delta_cda_m2"] = calibrate_trailer_drag(vehicle, {**base, **ov})["trailer.delta_cda_m2"]
+        ov[CD_ENERGY_PARAMETER] = calibrate_cd_energy(vehicle, {**base, **ov})[CD_ENERGY_PARAMETER]
+        ov["battery.cell_capacity_ah"] = calibrate_cell_capacity(vehicle, {**base, **ov})["battery.cell_capacity_ah"]
+    both = {**base, **ov}
+    tr = calibrate_trailer_drag(vehicle, both)
+    return {"tuned": ov, "trailer_ratio": tr["ratio"], "target_ratio": tr["target_ratio"],
+            "cd_wh_per_mi": cd_wh_per_mi(vehicle, both), "no_trailer_wh_per_mi": cd_wh_per_mi(vehicle, both, trailer=False)}
+
+
+def calibrate_complete(vehicle=CALIBRATED) -> dict:
+    """`phevsim calibrate pttr`: every tuning of the complete model, in order (the motor's losses from the
+    dyno; the launch; the CD energy of the event), with the values found beside the vehicle's own."""
+    veh = load_vehicle(vehicle)
+    losses = calibrate_motor_losses(vehicle)
+    found = {"motor.iron_loss_coefficient": losses["motor.iron_loss_coefficient"]}
+    launch = calibrate_launch(vehicle, found)
+    found.update(launch["tuned"])
+    energy = calibrate_energy_event(vehicle, overrides=found)
+    found.update(energy["tuned"])
+    losses = calibrate_motor_losses(vehicle, {k: v for k, v in found.items() if k != "motor.iron_loss_coefficient"})
+    found["motor.iron_loss_coefficient"] = losses["motor.iron_loss_coefficient"]   # (its grid follows the curve)
+    from .config import _get_path
+    shipped = {k: _get_path(veh, k) for k in found}
+    return {"vehicle": veh.name, "found": found, "shipped": shipped,
+            "difference": {k: found[k] - shipped[k] for k in found},
+            "motor_losses": losses, "launch": launch, "energy": energy}
+
+
+# The tuned-parameter table of the complete model: every parameter tuned against a measured figure (or
+# the dyno's range), its value in the preset, its plausible range, the figure, and the result now.
+# Ranges are quoted only with their source; otherwise "assumed" with the reasoning.
+TUNED_TABLE = (
+    # (parameter, unit, plausible range, tuned to)
+    ("motor.iron_loss_coefficient", "W/(rad/s)^1.5",
+     "assumed 0.05-0.15: the loss model's iron term, with the copper, windage and (zero) standstill terms at "
+     "their values",
+     "the motor dyno: combined motor + inverter efficiency 80-97 % at 1000 and 2000 rpm, 10-70 N m; the lowest "
+     "point on 80 %"),
+    ("motor.peak_torque_nm", "N m",
+     "at most 428 N m: the motor family's 335 N m (90 mm stack) in proportion to the 115 mm stack; base speed "
+     "follows at the inverter's 115 kW",
+     "0-60 mph, motor only: 11.3 s"),
+    ("engine.torque_response_s", "s",
+     "assumed 0.05-0.5 s: intake filling over a few engine cycles, the throttle's travel and a production "
+     "calibration's tip-in torque ramp",
+     "0-60 mph, hybrid (sport mode): 6.4 s"),
+    ("controller.regen_torque_fraction", "-",
+     "0-1 (0: no regenerative braking; 1: the motor's whole generating curve first)",
+     "battery energy over the CD driving with the trailer: 523.1 Wh/mi"),
+    ("trailer.delta_cda_m2", "m²",
+     "assumed 0.1-0.6 m²: a small enclosed trailer behind a sedan",
+     "CD energy with / without the trailer on the same driving: 523.1 / 434.7 = 1.2034"),
+    ("battery.cell_capacity_ah", "Ah",
+     "assumed 20.0-21.0 Ah: the cells' nominal 20 Ah, fresh cells up to 5 % above it",
+     "battery energy over the event's CD phase (100 % SOC to the switch): 15.85 kWh"),
+)
+# what the complete model assumes instead of tuning (value from the preset, the reasoning)
+ASSUMED_TABLE = (
+    ("chassis.parasitic_drag_n", "N",
+     "brake pads' residual drag (4 x 2-4 N m), wheel bearings (4 x 0.3-0.5 N m), the idle front transmission's "
+     "spin (1-3 N m at its output) and the rear reducer's and differential's churning (1-2 N m): 35-85 N at the "
+     "tyres, its upper end (the data fix only its sum with the regeneration; docs: the energy gap)"),
+    ("traction.slip_stiffness", "-", "brush-model tyres at their peak force at 10-20 % slip: 3 mu / s_peak = 13-27"),
+    ("torque_converter.coast_capacity_factor", "-", "a coast coupling passes less than the drive direction at the "
+     "same slip (stator freewheeling, flow reversed)"),
+    ("battery.ocv_step_v", "V", "the step between LFP/graphite's plateaus, 20-50 mV"),
+    ("battery.bus_resistance_ohm", "ohm", "2 x 2.5 m of 50 mm² copper (1.7 milliohm), two contactors, the fuse "
+     "and the connectors (about 2 milliohm)"),
+    ("traction.pitch_gradient_deg_per_g", "deg/g", "a mid-size sedan's body pitch, 1.5-3 deg/g"),
+    ("motor.constant_loss_w", "W", "a permanent-magnet machine at standstill without current loses nothing"),
+)
+# tuned on thesis (the reference model) and kept by the complete model
+INHERITED_TABLE = (
+    ("transmission.shift_torque_cut", "-", "thesis's hybrid 0-60 mph (at the top of the 30-90 % range)"),
+    ("controller.pedal_exponent", "-", "the reference's original model's 7.6 % trace miss (a model figure, not the car's)"),
+    ("brakes.pedal_free_travel", "-", "the reference's original model's 0.7 mph creep (a model figure)"),
+    ("thermal.scavenge_pump_duty", "-", "the pump's minimum PWM, 10 %"),
+)
+
+
+def _fmt(x, nd=4):
+    if x is None:
+        return "-"
+    if isinstance(x, bool) or not isinstance(x, (int, float)):
+        return str(x)
+    return f"{x:.{nd}g}"
+
+
+def tuned_parameter_rows(vehicle=CALIBRATED) -> list[dict]:
+    """The tuned parameters of ``vehicle`` (the complete model): name, value, unit, plausible range, the
+    figure tuned to, its measured target, the simulated result now and the residual."""
+    from .config import _get_path
+    from .eec import EEC_DRIVER_SPEED_BIAS_PCT, MEASURED_DISTANCE_MI, run_eec
+    veh = load_vehicle(vehicle)
+    dyno = dyno_point_efficiencies(vehicle)
+    t_m = zero_to_sixty("motor", {}, vehicle)
+    t_h = zero_to_sixty("hybrid", {}, vehicle)
+    w_t = cd_wh_per_mi(vehicle)
+    w_nt = cd_wh_per_mi(vehicle, trailer=False)
+    m, _ = run_eec(vehicle)
+    results = {
+        "motor.iron_loss_coefficient": (0.80, dyno["min"], f"{100 * dyno['min']:.1f} % lowest, {100 * dyno['max']:.1f} % "
+                                        f"highest", 100 * (dyno["min"] - 0.80), "points"),
+        "motor.peak_torque_nm": (MEASURED_0_60_MOTOR_S, t_m, f"{t_m:.2f} s", 100 * (t_m / MEASURED_0_60_MOTOR_S - 1), "%"),
+        "engine.torque_response_s": (MEASURED_0_60_HYBRID_S, t_h, f"{t_h:.2f} s", 100 * (t_h / MEASURED_0_60_HYBRID_S - 1), "%"),
+        "controller.regen_torque_fraction": (MEASURED_CD_WH_PER_MI_TRAILER, w_t, f"{w_t:.1f} Wh/mi",
+                                             100 * (w_t / MEASURED_CD_WH_PER_MI_TRAILER - 1), "%"),
+        "trailer.delta_cda_m2": (MEASURED_CD_WH_PER_MI_TRAILER / PROJECTED_CD_WH_PER_MI_NO_TRAILER, w_t / w_nt,
+                                 f"{w_t / w_nt:.4f} ({w_nt:.1f} Wh/mi without)",
+                                 100 * (w_t / w_nt / (MEASURED_CD_WH_PER_MI_TRAILER / PROJECTED_CD_WH_PER_MI_NO_TRAILER) - 1), "%"),
+        "battery.cell_capacity_ah": (MEASURED_CD_BATTERY_KWH, m["cd_battery_energy_kwh"],
+                                     f"{m['cd_battery_energy_kwh']:.2f} kWh",
+                                     100 * (m["cd_battery_energy_kwh"] / MEASURED_CD_BATTERY_KWH - 1), "%"),
+    }
+    rows = []
+    for path, unit, plausible, figure in TUNED_TABLE:
+        target, sim, shown, res, res_unit = results[path]
+        rows.append({"parameter": path, "value": _get_path(veh, path), "unit": unit, "kind": "tuned",
+                     "plausible_range": plausible, "tuned_to": figure, "target": target, "simulated": sim,
+                     "result": shown, "residual": res, "residual_unit": res_unit})
+    rows.append({"parameter": "driver.speed_bias_pct (the event's driver, eec.EEC_DRIVER_SPEED_BIAS_PCT)",
+                 "value": EEC_DRIVER_SPEED_BIAS_PCT, "unit": "%", "kind": "tuned on thesis",
+                 "plausible_range": "within the 2 mph trace band (at most -2.8 % at 70 mph)",
+                 "tuned_to": "distance driven on the event: 102.7 of its 103.7 scheduled miles (on thesis)",
+                 "target": MEASURED_DISTANCE_MI, "simulated": m["distance_mi"], "result": f"{m['distance_mi']:.2f} mi",
+                 "residual": 100 * (m["distance_mi"] / MEASURED_DISTANCE_MI - 1), "residual_unit": "%"})
+    for path, unit, why in ASSUMED_TABLE:
+        rows.append({"parameter": path, "value": _get_path(veh, path), "unit": unit, "kind": "assumed",
+                     "plausible_range": why, "tuned_to": None, "target": None, "simulated": None, "result": None,
+                     "residual": None, "residual_unit": None})
+    for path, unit, why in INHERITED_TABLE:
+        rows.append({"parameter": path, "value": _get_path(veh, path), "unit": unit, "kind": "inherited",
+                     "plausible_range": None, "tuned_to": why, "target": None, "simulated": None, "result": None,
+                     "residual": None, "residual_unit": None})
+    return rows
+
+
+def tuned_parameter_table(vehicle=CALIBRATED) -> str:
+    """The Markdown table of :func:`tuned_parameter_rows` (docs/calibration.md carries it as printed)."""
+    rows = tuned_parameter_rows(vehicle)
+    out = ["| parameter | value | plausible range | tuned to | result | residual |", "|---|---|---|---|---|---|"]
+    for r in rows:
+        if r["kind"] in ("tuned", "tuned on thesis"):
+            res = f"{0.0 if abs(r['residual']) < 0.005 else r['residual']:+.2f} {r['residual_unit']}"
+            out.append(f"| `{r['parameter']}` ({r['kind']}) | {_fmt(r['value'])} {r['unit']} | {r['plausible_range']} | "
+                       f"{r['tuned_to']} | {r['result']} | {res} |")
+    out += ["", "| assumed, not tuned | value | why |", "|---|---|---|"]
+    for r in rows:
+        if r["kind"] == "assumed":
+            out.append(f"| `{r['parameter']}` | {_fmt(r['value'])} {r['unit']} | {r['plausible_range']} |")
+    out += ["", "| inherited from thesis | value | tuned there to |", "|---|---|---|"]
+    for r in rows:
+        if r["kind"] == "inherited":
+            out.append(f"| `{r['parameter']}` | {_fmt(r['value'])} {r['unit']} | {r['tuned_to']} |")
+    return "\n".join(out) + "\n"

@@ -202,11 +202,11 @@ def print_study(study):
         t.add_column(SHORT.get(m, m), justify="center")
     t.add_column("yes/no", justify="right", no_wrap=True)
     for r in study.rows():
-        t.add_row(r["advancement"], "on original" if r["direction"] == "apply" else "off thesis",
+        t.add_row(r["advancement"], ("on " if r["direction"] == "apply" else "off ") + r["on"],
                   *[_cell(r["metrics"][m]) for m in study.metrics], f"{r['yes']}/{r['no']}")
     tot = study.totals()
     t.add_section()
-    for p in ("original", "thesis"):
+    for p in tot:
         e = tot[p]["error_pct"]
         mean = tot[p]["mean_abs_error_pct"]
         t.add_row(f"[bold]{p}[/bold]", "% error", *[f"{e[m]:+.1f}" if e[m] is not None else "n/r"
@@ -217,8 +217,9 @@ def print_study(study):
     con = _console(need)
     con.print(t)
     con.print("metrics: " + ", ".join(f"{SHORT.get(m, m)} = {m}" for m in study.metrics))
-    con.print(f"yes/no: |% error| with the advancement below/above the one without (on original: original + it "
-              f"vs original; off thesis: thesis vs thesis - it); na: the figure moved by <= {study.tol_pct} % of "
+    con.print(f"yes/no: |% error| with the advancement below/above the one without (on P: P + it vs P, P the "
+              f"preset without its tier, original or thesis; off P: P vs P - it, P the preset with it, thesis or "
+              f"pttr); na: the figure moved by <= {study.tol_pct} % of "
               f"the measured value; n/r: not reached. The change of |% error| per cell is in --out / --json. "
               f"{len(study.values)} runs on {study.workers} worker(s) in {study.elapsed_s:.1f} s.")
 

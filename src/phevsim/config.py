@@ -67,12 +67,12 @@ class VehicleConfig(Section):
     advancements: dict[str, bool] = Field(default_factory=dict)
 
     def advancement_on(self, name: str) -> bool:
-        return self.advancements.get(name, self.advancements.get("all", True))
+        return adv.is_on(name, self.advancements)
 
 
 PRESET_DIR = "presets"
 # the vehicle every command and the Python API run when none is named
-DEFAULT_VEHICLE = "thesis"
+DEFAULT_VEHICLE = "pttr"
 
 
 class _UniqueKeyLoader(yaml.SafeLoader):
@@ -124,7 +124,10 @@ def _deep_merge(base: dict, top: dict) -> dict:
         if isinstance(v, dict) and isinstance(out.get(k), dict) and k != "advancements":
             out[k] = _deep_merge(out[k], v)
         elif k == "advancements" and isinstance(v, dict) and isinstance(out.get(k), dict):
-            merged = dict(out[k]) if "all" not in v else {}
+            # a tier's group flag in the top file resets the base's flags of that tier
+            reset = {f for f in adv.GROUP_FLAGS if f in v}
+            merged = {n: x for n, x in out[k].items()
+                      if not (n in reset or (n in adv.ADVANCEMENTS and adv.ADVANCEMENTS[n].flag in reset))}
             merged.update(v)
             out[k] = merged
         else:
@@ -219,7 +222,7 @@ def _check_override_path(path: str):
             raise InputError(f"--set {path}: no field {'.'.join(parts[:i + 1])!r} in a vehicle definition")
         ann = fields[part].annotation
         if part == "advancements":
-            if i + 1 < len(parts) and parts[i + 1] not in adv.ADVANCEMENTS and parts[i + 1] != "all":
+            if i + 1 < len(parts) and parts[i + 1] not in adv.ADVANCEMENTS and parts[i + 1] not in adv.GROUP_FLAGS:
                 raise InputError(f"--set {path}: no advancement {parts[i + 1]!r} "
                                  f"(see `phevsim vehicle advancements`)")
             return
@@ -317,17 +320,16 @@ def resolve(data: dict, overrides: dict | None = None, label: str = "vehicle",
                          "of name: true|false")
     for name, val in flags.items():
         src = _source(f"advancements.{name}", overrides, label, origins)
-        if name != "all" and name not in adv.ADVANCEMENTS:
+        if name not in adv.GROUP_FLAGS and name not in adv.ADVANCEMENTS:
             raise InputError(f"{src}: advancements.{name}: no such advancement")
         if not isinstance(val, bool):
             raise InputError(f"{src}: advancements.{name}: must be true or false, not {val!r}")
-    default = flags.get("all", True)
     explicit = {p for p in adv.governed_paths() if _has_path(data, p)}
     for name, a in adv.ADVANCEMENTS.items():
-        on = flags.get(name, default)
-        for path, (orig, thesis) in a.params.items():
+        on = adv.is_on(name, flags)
+        for path, (without, with_) in a.params.items():
             if path not in explicit:
-                _set_path(data, path, thesis if on else orig, label, origins)
+                _set_path(data, path, with_ if on else without, label, origins)
     for path, value in overrides.items():
         if not path.startswith("advancements."):
             _set_path(data, path, value, "--set")
@@ -380,3 +382,11 @@ def load_vehicle_config(name_or_path: str = DEFAULT_VEHICLE, overrides=None) -> 
 
 def dump_yaml(cfg: VehicleConfig) -> str:
     return yaml.safe_dump(cfg.model_dump(mode="json"), sort_keys=False)
+
+
+def _get_path(cfg, path: str):
+    """The value of a dotted ``section.field`` path of a resolved vehicle."""
+    node = cfg
+    for part in path.split("."):
+        node = getattr(node, part)
+    return node

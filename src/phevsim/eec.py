@@ -34,7 +34,7 @@ EEC_SOC0 = 1.0
 # The on-road driver's speed bias [%]: tuned (docs/calibration.md, `phevsim calibrate eec`) so that the
 # thesis drives the same share of its schedule as the measured vehicle drove of the event's:
 # 102.7 mi driven of 103.7 mi scheduled (SPEC §9, §12).
-EEC_DRIVER_SPEED_BIAS_PCT = -0.98
+EEC_DRIVER_SPEED_BIAS_PCT = -0.95
 MEASURED_DISTANCE_MI = 102.7
 EVENT_SCHEDULE_MI = 103.7
 

@@ -18,6 +18,21 @@ def lookup1(x0, dx, table, x):
 
 
 @kernel_inline
+def lookup1_slope(x0, dx, table, x):
+    """(value, slope) of :func:`lookup1`'s linear interpolant at x: the slope of the segment x lies on
+    (0 where the table is clamped)."""
+    n = table.shape[0]
+    f = (x - x0) / dx
+    if f <= 0.0:
+        return table[0], 0.0
+    if f >= n - 1:
+        return table[n - 1], 0.0
+    i = int(f)
+    w = f - i
+    return table[i] * (1.0 - w) + table[i + 1] * w, (table[i + 1] - table[i]) / dx
+
+
+@kernel_inline
 def lookup2(x0, dx, y0, dy, table, x, y):
     """Bilinear interpolation in ``table[ix, iy]`` on a uniform grid, clamped to the edges."""
     nx = table.shape[0]

@@ -54,7 +54,8 @@ KS_BATTERY_RATING = 23   # battery's discharge rating state
 KS_SHIFT_CUT = 24   # the engine torque cut of the shift in progress (transmission.shift_cut)
 KS_SHIFT_FROM = 25  # the gear before the last gear change
 KS_SYNC = 26        # the last step was a step of a gear change's synchronisation
-N_KS = 27
+KS_ENGINE_TORQUE = 27   # the engine's air-path torque of the last step (its torque response)
+N_KS = 28
 
 MPH2 = 2.0 * MPH_TO_MPS            # trace-miss tolerance
 STOP_REST_MPS = 0.1 * MPH_TO_MPS   # "at rest"
@@ -133,6 +134,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
     conv_prev = ks[KS_CV_CONVERTING] > 0.0
     h_m = ks[KS_MOTOR_RATING]
     h_b = ks[KS_BATTERY_RATING]
+    t_e_last = ks[KS_ENGINE_TORQUE]
     err_code = ERR_NONE
     err_t = 0.0
 
@@ -182,8 +184,9 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
         slip = 1.0   # engine / transmission-input speed through the unlocked converter (last step's pump speed)
         if cv.enabled and not cv_locked and gear > 0 and w_pump > 0.0 and w_tr_out > 0.0:
             slip = max(w_pump / (w_tr_out * transmission.ratio(tr, gear)), 1.0)
+        shift_pedal = transmission.schedule_pedal(tr, accel, sport)   # sport mode: full pedal, or the pedal
         new_gear = transmission.select_gear(tr, gear, t_in_gear, engine_on and shifter == controller.SHIFT_DRIVE,
-                                            v, 1.0 if sport else accel, w_tr_out, slip, sport)
+                                            v, shift_pedal, w_tr_out, slip, sport)
         if new_gear > gear > 0 and not sport:   # the shift-back guard: would the new gear hold?
             p_new = controller.pedal_in_gear(ct, tr, fd, en, r_f, ct_s, accel, gear, new_gear, w_tr_out)
             if not transmission.keeps_upshift(tr, gear, new_gear, v, p_new, w_tr_out, slip, sport):
@@ -193,7 +196,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
             sync_ok = True
             shifting = gear > 0 and new_gear > 0
             shift_up = new_gear > gear
-            shift_cut = transmission.shift_cut(tr, 1.0 if sport else accel)
+            shift_cut = transmission.shift_cut(tr, shift_pedal)
             shift_from = gear
             t_in_gear = 0.0
         else:
@@ -213,7 +216,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
                 if cv.enabled:
                     was_locked = cv_locked
                     cv_locked = torque_converter.update_lockup(cv, cv_locked, gear, w_tri, w_pump, accel,
-                                                               en.idle_radps, cv_open_s)
+                                                               en.idle_radps, cv_open_s, brake)
                     cv_open_s = 0.0 if was_locked and not cv_locked else cv_open_s + dt
                     if cv_locked:
                         w_e, locked = w_tri, True
@@ -233,9 +236,18 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
             cv_locked = False
 
         # ---- torque requests and limits
-        t_e_req, t_m_req, f_fric = controller.split(ct, br, mo, inv, ba, dc, en, tr, fd, red, rd, r_f, r_r, ct_s,
-                                                    mode, accel, brake, v, soc, key, shifter, gear, w_e, w_m,
-                                                    motor_ok, derate, w_m_mean, locked or (sync and not shift_up), h_b)
+        # what the controller knows of the engine's path: the open converter's torque ratio at its last speed
+        # ratio, the share a shift in progress passes, whether the converter creeps the car
+        cv_tr = torque_converter.torque_ratio(cv, w_pump, w_tri) if converting else 1.0
+        k_shift = transmission.shift_torque_factor(tr, t_in_gear, shifting, shift_cut)
+        if converting and shifting and not shift_up:
+            k_shift = 1.0   # (a downshift through the open converter flares the engine uncut)
+        e_locked = locked or (sync and not shift_up)
+        t_e_req, t_m_req, f_fric = controller.split(veh, ct_s, mode, accel, brake, v, soc, key, shifter, gear, w_e,
+                                                    w_m, motor_ok, derate, w_m_mean, e_locked, h_b, cv_tr, k_shift,
+                                                    converting)
+        t_e_req = engine.torque_response(en, t_e_req, t_e_last if engine_on else 0.0, dt)
+        t_e_last = max(t_e_req, 0.0) if engine_on else 0.0   # the air path's torque (spark cuts act on top)
         # the alternator's load (a conventional vehicle's 12 V supply) on the running engine
         p_acc = dcdc.accessory_power(dc, key_on)
         t_alt = 0.0
@@ -301,6 +313,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
         t_rd_out = gearing.stage_out(rd, t_red_out)
         f_front = t_fd_out / r_f
         f_rear = t_rd_out / r_r
+        f_slip = 0.0   # the driven tyres' slip loss [N at the car's speed]
         share_f = br.front_share
         if br.split_from_load:
             fz_f, fz_r = traction.axle_loads(tc, ch.vehicle_mass_kg, ch.gravity_mps2, grade, a_prev)
@@ -348,6 +361,10 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
                     f_bf, f_br = brakes.wheel_forces(br, f_fric, r_f, r_r, share_f)
             f_bf, f_br = traction.brake_limits(f_bf, f_br, max(lim_f - max(-f_front, 0.0), 0.0),
                                                max(lim_r - max(-f_rear, 0.0), 0.0))
+            # the driven tyres' slip: the car receives F / (1 + s), the tyres dissipate the rest
+            s_f = traction.slip_ratio(tc, f_front, lim_f)
+            s_r = traction.slip_ratio(tc, f_rear, lim_r)
+            f_slip = f_front * s_f / (1.0 + s_f) + f_rear * s_r / (1.0 + s_r)
 
         # ---- chassis
         j_front = wh.axle_inertia_kgm2 + gearing.stage_inertia(
@@ -360,7 +377,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
             acc[ac.A_KE_START] = 0.5 * m_eff * v * v
         m_eff_prev = m_eff
         f_roll, f_aero, f_grade = chassis.road_load(ch, v, grade)
-        f_drive = f_front + f_rear - f_aero - f_grade
+        f_drive = f_front + f_rear - f_slip - f_aero - f_grade
         f_par = ch.parasitic_n
         v_new, share = chassis.step(m_eff, v, f_drive, f_roll + f_par + f_bf + f_br, dt)
         v_avg = 0.5 * (v + v_new)
@@ -395,7 +412,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
         p_rd = t_rd_out * wr_a
         mdot = engine.fuel_rate(en, w_e_a, t_e_own + t_alt) if engine_on else 0.0
         p_fuel = mdot * en.lhv_j_per_kg
-        p_elec = motor.electrical_power(mo, w_m_a, t_m)
+        p_elec = motor.electrical_power(mo, w_m_a, t_m) if motor_ok else 0.0   # (off: the inverter draws nothing)
         p_dc = inverter.dc_power(inv, p_elec)
         if al.enabled:
             p_acc = alternator.output_power(al, p_alt_in)   # what the alternator delivers
@@ -447,6 +464,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
         acc[ac.A_AERO] += f_aero * v_avg * dt
         acc[ac.A_ROLLING] += share * f_roll * v_avg * dt
         acc[ac.A_PARASITIC] += share * f_par * v_avg * dt
+        acc[ac.A_TYRE_SLIP] += f_slip * v_avg * dt
         acc[ac.A_BRAKE_FRONT] += share * f_bf * v_avg * dt
         acc[ac.A_BRAKE_REAR] += share * f_br * v_avg * dt
         _book(acc, ac.A_GRADE_POS, ac.A_GRADE_NEG, f_grade * v_avg, dt)
@@ -599,6 +617,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
     ks[KS_CV_CONVERTING] = 1.0 if conv_prev else 0.0
     ks[KS_MOTOR_RATING] = h_m
     ks[KS_BATTERY_RATING] = h_b
+    ks[KS_ENGINE_TORQUE] = t_e_last
     return err_code, err_t
 
 

@@ -1,12 +1,14 @@
 """The advancement study (SPEC §1, issue #5): what each model advancement did to the error against
 the measured figures.
 
-For every named advancement (``phevsim.advancements.ADVANCEMENTS``) two pairs of runs are compared:
+For every named advancement (``phevsim.advancements.ADVANCEMENTS``) two pairs of runs are compared,
+on the two presets of its tier (reference: ``original`` and ``thesis``; complete model: ``thesis``
+and ``pttr``):
 
-* ``apply``  -- on ``original`` (every advancement off): ``original + NAME`` ({"advancements.NAME":
-  True} on the preset) against ``original``;
-* ``remove`` -- on ``thesis`` (every advancement on): ``thesis`` against ``thesis - NAME``
-  ({"advancements.NAME": False}).
+* ``apply``  -- on the preset without the tier (``original``, or ``thesis``): ``original + NAME``
+  ({"advancements.NAME": True} on the preset) against ``original``;
+* ``remove`` -- on the preset with the tier (``thesis``, or ``pttr``): ``thesis`` against
+  ``thesis - NAME`` ({"advancements.NAME": False}).
 
 In both, *with* is the run that has the advancement and *without* the one that does not. For each
 measured figure (``phevsim.scoreboard.FIGURES``, the selected groups) the % error
@@ -38,8 +40,19 @@ from . import advancements as adv
 from .errors import InputError
 from .scoreboard import FIGURE, figure_keys, groups_for, scoreboard_frame, simulate_figures
 
-DIRECTIONS = {"apply": ("original", True), "remove": ("thesis", False)}
-DIRECTION_LABEL = {"apply": "on original", "remove": "off thesis"}
+DIRECTIONS = {"apply": True, "remove": False}
+PRESETS = ("original", "thesis", "pttr")
+
+
+def direction_base(name: str, direction: str) -> str:
+    """The preset a variant of advancement ``name`` starts from: its tier's preset without the tier
+    (apply) or with it (remove)."""
+    without, with_, _ = adv.TIERS[adv.ADVANCEMENTS[name].tier]
+    return without if direction == "apply" else with_
+
+
+def direction_label(name: str, direction: str) -> str:
+    return f"on {direction_base(name, direction)}" if direction == "apply" else f"off {direction_base(name, direction)}"
 DEFAULT_TOL_PCT = 0.1
 
 
@@ -58,12 +71,14 @@ def parse_only(text) -> list[str]:
 
 
 def tasks(names, groups) -> list[tuple]:
-    """(task id, vehicle, overrides, groups) of every run: the two presets, then each advancement
-    applied to original and removed from thesis."""
-    out = [("original", "original", {}, groups), ("thesis", "thesis", {}, groups)]
+    """(task id, vehicle, overrides, groups) of every run: the presets, then each advancement applied to
+    its tier's preset without it and removed from the one with it."""
+    tiers = {adv.ADVANCEMENTS[n].tier for n in names}
+    presets = [p for p in PRESETS if any(p in adv.TIERS[t][:2] for t in tiers)] if names else list(PRESETS[:2])
+    out = [(p, p, {}, groups) for p in presets]
     for n in names:
-        for d, (base, on) in DIRECTIONS.items():
-            out.append((f"{d}:{n}", base, {f"advancements.{n}": on}, groups))
+        for d, on in DIRECTIONS.items():
+            out.append((f"{d}:{n}", direction_base(n, d), {f"advancements.{n}": on}, groups))
     return out
 
 
@@ -106,8 +121,8 @@ class Study:
     run_s: dict = field(default_factory=dict)
 
     def cell(self, name: str, direction: str, metric: str) -> dict:
-        with_id, without_id = ((f"apply:{name}", "original") if direction == "apply"
-                               else ("thesis", f"remove:{name}"))
+        base = direction_base(name, direction)
+        with_id, without_id = ((f"apply:{name}", base) if direction == "apply" else (base, f"remove:{name}"))
         ew, eo = self.errors[with_id][metric], self.errors[without_id][metric]
         red, delta = classify(ew, eo, self.tol_pct)
         return {"reduced": red, "delta_abs_error_pct": delta, "error_pct_with": ew, "error_pct_without": eo,
@@ -122,13 +137,15 @@ class Study:
                 cells = {m: self.cell(n, d, m) for m in self.metrics}
                 counts = {k: sum(1 for c in cells.values() if c["reduced"] == k) for k in ("yes", "no", "na")}
                 out.append({"advancement": n, "title": adv.ADVANCEMENTS[n].title, "direction": d,
+                            "tier": adv.ADVANCEMENTS[n].tier, "on": direction_base(n, d),
                             "metrics": cells, **counts})
         return out
 
     def totals(self) -> dict:
-        """{"original"|"thesis": {"error_pct": {metric: e}, "simulated": {...}, "mean_abs_error_pct"}}."""
+        """{preset: {"error_pct": {metric: e}, "simulated": {...}, "mean_abs_error_pct"}} of the presets run
+        (original, thesis and, with a complete-model advancement, pttr)."""
         out = {}
-        for p in ("original", "thesis"):
+        for p in (x for x in PRESETS if x in self.errors):
             e = self.errors[p]
             fin = [abs(x) for x in e.values() if x is not None and math.isfinite(x)]
             out[p] = {"error_pct": dict(e), "simulated": dict(self.values[p]),
@@ -144,7 +161,7 @@ class Study:
 
     def csv_rows(self) -> tuple[list[str], list[dict]]:
         """The matrix as CSV: one row per advancement and direction, then the totals rows
-        (advancement "original"/"thesis", direction "total"). Per metric: ``M:reduced``
+        (advancement the preset, direction "total"). Per metric: ``M:reduced``
         (yes/no/na), ``M:delta_abs_error_pct`` and ``M:error_pct`` (the variant's own % error;
         for a totals row the preset's)."""
         header = ["advancement", "direction"]

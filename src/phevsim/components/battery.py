@@ -4,7 +4,9 @@ Assumed configuration (the SPEC's, an assumption to be stated as such): 103 cell
 parallel of 20 Ah prismatic LFP cells: 60 Ah, 103 x 3.3 V = 340 V, about 20 kWh.
 
 * OCV(SOC) per cell, a phenomenological LFP curve: a gently sloped plateau with exponential knees
-  at both ends, ``ocv = v_plateau + slope (soc - 0.5) - a_lo exp(-soc / w_lo) + a_hi exp(-(1-soc)/w_hi)``;
+  at both ends, ``ocv = v_plateau + slope (soc - 0.5) - a_lo exp(-soc / w_lo) + a_hi exp(-(1-soc)/w_hi)``,
+  and optionally the step between LFP/graphite's two plateaus (the graphite's staging),
+  ``+ step (1 / (1 + exp(-(soc - soc_step) / w_step)) - 1/2)``;
 * cell resistance R(SOC, charging|discharging) = r (1 + k_lo exp(-soc / w_r)) (rises near empty);
 * terminal voltage ``V = OCV + I R`` with the SPEC's sign (I > 0 charging); inside the kernel the
   discharge current is positive;
@@ -38,6 +40,9 @@ class BatteryConfig(Section):
     ocv_low_knee_width: float = Field(0.035, gt=0, lt=0.5)
     ocv_high_knee_v: float = Field(0.18, ge=0, lt=2)
     ocv_high_knee_width: float = Field(0.025, gt=0, lt=0.5)
+    ocv_step_v: float = Field(0.0, ge=0, lt=0.2, description="the step between the two plateaus (0: one plateau)")
+    ocv_step_soc: float = Field(0.65, gt=0.05, lt=0.95, description="the SOC of the step between the plateaus")
+    ocv_step_width: float = Field(0.03, gt=0.005, lt=0.3, description="the width of that step (logistic)")
     cell_resistance_discharge_ohm: float = Field(0.0025, gt=0, lt=0.1)
     cell_resistance_charge_ohm: float = Field(0.0028, gt=0, lt=0.1)
     resistance_low_soc_factor: float = Field(1.5, ge=0)
@@ -104,7 +109,8 @@ class Battery(NamedTuple):
 
 def cell_ocv_v(cfg: BatteryConfig, soc):
     s = np.clip(np.asarray(soc, float), 0.0, 1.0)
-    return (cfg.ocv_plateau_v + cfg.ocv_slope_v * (s - 0.5)
+    step = cfg.ocv_step_v * (1.0 / (1.0 + np.exp(-(s - cfg.ocv_step_soc) / cfg.ocv_step_width)) - 0.5)
+    return (cfg.ocv_plateau_v + cfg.ocv_slope_v * (s - 0.5) + step
             - cfg.ocv_low_knee_v * np.exp(-s / cfg.ocv_low_knee_width)
             + cfg.ocv_high_knee_v * np.exp(-(1.0 - s) / cfg.ocv_high_knee_width))
 

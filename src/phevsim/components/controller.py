@@ -2,9 +2,15 @@
 
 * Charge depleting (CD): electric only, engine off, transmission in neutral.
 * Charge sustaining (CS), latched once SOC falls to ``cs_switch_soc``: the engine runs (idles at
-  stops), drives the front axle through the automatic and charges the pack toward ``cs_target_soc``
-  through the road (engine pushes more, the rear motor regenerates the difference); the motor assists
-  when the driver asks for more than the engine gives and regenerates when braking.
+  stops), drives the front axle through the automatic and holds the pack in a band around
+  ``cs_target_soc`` through the road: below the target the engine pushes more and the rear motor
+  regenerates the difference (charging), above it the engine pushes less and the motor drives the
+  difference (discharging), by a power proportional to the SOC error within ``cs_max_charge_power_kw``
+  and ``cs_max_discharge_power_kw``; the motor assists when the driver asks for more than the engine
+  gives and regenerates when braking. The motor's propulsion fades to nothing as the SOC falls from
+  ``cs_soc_floor`` + ``cs_floor_band`` to ``cs_soc_floor``, so the pack is never driven below the floor
+  (in sport mode too). The engine's available force counts what the torque converter multiplies at its
+  present speed ratio, and with ``cs_shift_torque_fill`` the motor fills the torque a shift cuts.
 * Accelerator: the pedal asks for a fraction of the wheel force available in the mode (CD: motor;
   CS: engine in the present gear + motor). Sport mode (performance events): each axle at the pedal
   fraction of its own full torque.
@@ -22,7 +28,7 @@
 from typing import NamedTuple
 
 import numpy as np
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from ..jit import kernel_inline
 from ..schema import Section
@@ -40,7 +46,8 @@ S_SPORT = 4
 S_PULSE_T0 = 5      # time the accelerator was pressed from standstill (-1: not pressed)
 S_PULSE_VMAX = 6    # highest speed during that press
 S_F_MOTOR_MAX = 7   # the motor's available wheel force at the last step [N] (for the shift-back guard)
-N_STATE = 8
+S_PULSE_PMAX = 8    # the highest accelerator of the candidate pulse
+N_STATE = 9
 
 # the cycle's key and shifter codes (SPEC §9; a cycle file is checked against these in phevsim.cycles)
 KEY_OFF = 0
@@ -58,9 +65,20 @@ class ControllerConfig(Section):
     mode: str = Field("auto", pattern="^(auto|cd|cs)$", description="auto: CD until cs_switch_soc, then CS")
     cs_switch_soc: float = Field(0.20, ge=0, le=1)
     cs_target_soc: float = Field(0.385, ge=0, le=1)
-    cs_charge_power_per_soc_w: float = Field(300000.0, ge=0, description="charge power per unit SOC deficit")
-    cs_max_charge_power_kw: float = Field(20.0, ge=0)
+    cs_charge_power_per_soc_w: float = Field(3.0e6, ge=0, description="charge (below the target) or discharge (above it) power per unit SOC error")
+    cs_max_charge_power_kw: float = Field(40.0, ge=0, description="charge power asked for in CS at most")
+    cs_max_discharge_power_kw: float = Field(40.0, ge=0, description="discharge power asked for in CS above the "
+                                                                     "target at most (0: charge only)")
     cs_min_charge_speed_mps: float = Field(3.0, ge=0)
+    cs_soc_floor: float = Field(0.15, ge=0.0, le=0.9, description="in CS the motor never drives the pack below "
+                                                                  "this SOC")
+    cs_floor_band: float = Field(0.03, gt=0.0, le=0.3, description="the motor's propulsion fades out over this "
+                                                                   "much SOC above the floor")
+    cs_regen_band: float = Field(0.005, ge=0.0, le=0.5, description="in CS regeneration fades out over this much "
+                                 "SOC above the target (0: regenerate at any SOC)")
+    cs_assist_band: float = Field(0.005, ge=0.0, le=0.5, description="in CS the motor's assist beyond the SOC's own "
+                                  "request fades out over this much SOC below the target (0: assist down to the floor)")
+    cs_shift_torque_fill: bool = Field(False, description="in CS the motor fills the engine torque a shift cuts")
     pedal_exponent: float = Field(1.46, ge=0.5, le=3.0, description="torque demand = accelerator^k x available (progressive pedal map; tuned)")
     regen_torque_fraction: float = Field(1.0, ge=0, le=1, description="share of the motor curve used to regenerate when braking")
     creep_force_n: float = Field(500.0, ge=0)
@@ -69,7 +87,16 @@ class ControllerConfig(Section):
     sport_pulse_enable: bool = Field(True, description="a short accelerator pulse from rest enables sport mode")
     sport_pulse_max_s: float = Field(1.5, gt=0, description="the pulse: pressed at most this long")
     sport_pulse_max_speed_mps: float = Field(1.5, gt=0, description="the pulse: vehicle stays below this speed")
+    sport_pulse_min_pedal: float = Field(0.3, ge=0.0, lt=1.0, description="the pulse: the accelerator goes past "
+                                         "this, a deliberate press (a converter's creep makes the driver touch it)")
     motor_enabled: bool = Field(True, description="false: engine-only variant (motor never used)")
+
+    @model_validator(mode="after")
+    def _soc_levels(self):
+        if self.cs_soc_floor + self.cs_floor_band > self.cs_target_soc:
+            raise ValueError(f"cs_soc_floor ({self.cs_soc_floor:g}) + cs_floor_band ({self.cs_floor_band:g}) must not "
+                             f"exceed cs_target_soc ({self.cs_target_soc:g}): the motor could never assist at the target")
+        return self
 
 
 class Controller(NamedTuple):
@@ -78,7 +105,13 @@ class Controller(NamedTuple):
     cs_target_soc: float
     k_charge: float
     p_charge_max: float
+    p_discharge_max: float
     v_charge_min: float
+    soc_floor: float
+    floor_band: float
+    regen_band: float
+    assist_band: float
+    shift_torque_fill: bool
     pedal_exponent: float
     regen_fraction: float
     creep_force_n: float
@@ -87,16 +120,18 @@ class Controller(NamedTuple):
     pulse_enable: bool
     pulse_max_s: float
     pulse_max_v: float
+    pulse_min_pedal: float
     motor_enabled: bool
 
 
 def pack(cfg: ControllerConfig) -> Controller:
     mode = {"auto": -1, "cd": MODE_CD, "cs": MODE_CS}[cfg.mode]
     return Controller(mode, cfg.cs_switch_soc, cfg.cs_target_soc, cfg.cs_charge_power_per_soc_w,
-                      cfg.cs_max_charge_power_kw * 1e3, cfg.cs_min_charge_speed_mps, cfg.pedal_exponent, cfg.regen_torque_fraction,
-                      cfg.creep_force_n,
+                      cfg.cs_max_charge_power_kw * 1e3, cfg.cs_max_discharge_power_kw * 1e3, cfg.cs_min_charge_speed_mps,
+                      cfg.cs_soc_floor, cfg.cs_floor_band, cfg.cs_regen_band, cfg.cs_assist_band, cfg.cs_shift_torque_fill,
+                      cfg.pedal_exponent, cfg.regen_torque_fraction, cfg.creep_force_n,
                       cfg.creep_speed_mps, cfg.sport_mode, cfg.sport_pulse_enable, cfg.sport_pulse_max_s,
-                      cfg.sport_pulse_max_speed_mps, cfg.motor_enabled)
+                      cfg.sport_pulse_max_speed_mps, cfg.sport_pulse_min_pedal, cfg.motor_enabled)
 
 
 def initial_state(ctrl: Controller, soc0: float):
@@ -116,7 +151,7 @@ def initial_state(ctrl: Controller, soc0: float):
 @kernel_inline
 def update_sport(ct, s, accel, v, t, key):
     """Sport mode: enabled by an accelerator pulse from standstill (pressed at most pulse_max_s while
-    the vehicle stays below pulse_max_v), latched until the key is switched off."""
+    the vehicle stays below pulse_max_v, past pulse_min_pedal), latched until the key is switched off."""
     if key == KEY_OFF:
         s[S_SPORT] = 1.0 if ct.sport_mode else 0.0
         s[S_PULSE_T0] = -1.0
@@ -126,13 +161,16 @@ def update_sport(ct, s, accel, v, t, key):
             if accel > 0.0 and v < 0.05:
                 s[S_PULSE_T0] = t
                 s[S_PULSE_VMAX] = v
+                s[S_PULSE_PMAX] = accel
         else:
             s[S_PULSE_VMAX] = max(s[S_PULSE_VMAX], v)
+            s[S_PULSE_PMAX] = max(s[S_PULSE_PMAX], accel)
             if s[S_PULSE_VMAX] > ct.pulse_max_v or t - s[S_PULSE_T0] > ct.pulse_max_s:
                 if accel <= 0.0 and v < 0.05:
                     s[S_PULSE_T0] = -1.0
             elif accel <= 0.0:
-                s[S_SPORT] = 1.0
+                if s[S_PULSE_PMAX] > ct.pulse_min_pedal:   # a deliberate press, not a touch
+                    s[S_SPORT] = 1.0
                 s[S_PULSE_T0] = -1.0
     return s[S_SPORT] > 0.0
 
@@ -258,15 +296,49 @@ def friction_after_regen_cut(f_friction, f_regen_asked, f_regen_got):
 
 
 @kernel_inline
-def split(ct, br, mo, inv, ba, dc, en, tr, fd, rd, rr, r_front, r_rear, s, mode, accel, brake, v, soc,
-          key, shifter, gear, w_engine, w_motor, motor_ok, derate, w_motor_mean=-1.0, engine_locked=False,
-          battery_h=0.0):
-    """Torque requests for this step: (engine torque, motor torque, friction brake force [N]).
+def cs_battery_power(ct, soc, p_drain=0.0):
+    """The pack power [W] the CS controller asks the engine to make through the road: > 0 charging (below
+    the target), < 0 discharging (above it), proportional to the SOC error, plus ``p_drain``, what the pack
+    gives anyway at the moment (the DC-DC's load, the spinning motor's no-load loss), within the two
+    limits."""
+    p = ct.k_charge * (ct.cs_target_soc - soc) + p_drain
+    return min(max(p, -ct.p_discharge_max), ct.p_charge_max)
+
+
+@kernel_inline
+def assist_share(ct, soc):
+    """Share (0-1) of the motor's propulsion allowed in CS: 1 down to ``cs_soc_floor + cs_floor_band``, fading
+    linearly to 0 at the floor."""
+    return min(max((soc - ct.soc_floor) / ct.floor_band, 0.0), 1.0)
+
+
+@kernel_inline
+def assist_fade(ct, soc):
+    """Share (0-1) of the motor's assist beyond the SOC's own request allowed in CS: 1 at and above the
+    target, fading linearly to 0 at ``cs_target_soc - cs_assist_band`` (1 everywhere with no band)."""
+    if ct.assist_band <= 0.0:
+        return 1.0
+    return min(max((soc - ct.cs_target_soc + ct.assist_band) / ct.assist_band, 0.0), 1.0)
+
+
+@kernel_inline
+def split(veh, s, mode, accel, brake, v, soc, key, shifter, gear, w_engine, w_motor, motor_ok, derate,
+          w_motor_mean=-1.0, engine_locked=False, battery_h=0.0, engine_tr=1.0, shift_factor=1.0,
+          engine_creeps=False):
+    """Torque requests for this step: (engine torque, motor torque, friction brake force [N]) of the vehicle
+    ``veh`` (its packed components: vehicle.Vehicle).
     ``w_motor_mean``: the motor speed expected over the step (for its battery-power limit; default: w_motor).
     ``engine_locked``: the running engine is coupled to the wheels (gear engaged, clutch locked); with
     engine braking (``engine.engine_braking``) a closed throttle then asks for :data:`CLOSED_THROTTLE`
     and the braking demand is reduced by the engine's braking force. ``battery_h``: the pack's rating
-    state (battery.rating_step)."""
+    state (battery.rating_step). ``engine_tr``: the torque converter's torque ratio at its present speed ratio
+    (1 locked or without one): the engine's torque at the turbine is that times its own, and the request
+    returned is the engine's own. ``shift_factor``: the share of the engine's torque a shift in progress
+    passes (its cut), which the motor fills in CS with ``cs_shift_torque_fill``. ``engine_creeps``: the running
+    engine creeps the car through a torque converter in gear, so the motor gives no creep of its own."""
+    ct, br, mo, inv, ba, dc, en = veh.controller, veh.brakes, veh.motor, veh.inverter, veh.battery, veh.dcdc, veh.engine
+    tr, fd, rd, rr = veh.transmission, veh.front_differential, veh.reducer, veh.rear_differential
+    r_front, r_rear = veh.wheels.front_radius_m, veh.wheels.rear_radius_m
     propel = (key == KEY_RUN) and (shifter == SHIFT_DRIVE)
     key_on = key != KEY_OFF
     p_aux = dcdc.input_power(dc, dcdc.accessory_power(dc, key_on))
@@ -279,9 +351,11 @@ def split(ct, br, mo, inv, ba, dc, en, tr, fd, rd, rr, r_front, r_rear, s, mode,
     f_mot_max = motor_wheel_force(rd, rr, r_rear, t_mot_max)
     s[S_F_MOTOR_MAX] = f_mot_max
     f_gen_max = -motor_wheel_force(rd, rr, r_rear, -t_gen_max) if regen_ok else 0.0
+    if mode == MODE_CS and ct.regen_band > 0.0:   # above the target the pack takes less, the brakes the rest
+        f_gen_max *= min(max((ct.cs_target_soc + ct.regen_band - soc) / ct.regen_band, 0.0), 1.0)
     f_eng_max = 0.0
     if gear > 0:
-        f_eng_max = engine_wheel_force(tr, fd, r_front, gear, engine.max_torque(en, w_engine))
+        f_eng_max = engine_wheel_force(tr, fd, r_front, gear, engine_tr * engine.max_torque(en, w_engine))
 
     # engine braking: the braking force of the closed-throttle, fuel-cut engine (0 without the feature)
     f_eng_brake = 0.0
@@ -304,22 +378,35 @@ def split(ct, br, mo, inv, ba, dc, en, tr, fd, rd, rr, r_front, r_rear, s, mode,
         if sport:
             f_motor = accel * f_mot_max
             f_engine = accel * f_eng_max
+            if mode == MODE_CS:   # the pack's floor holds in sport mode too
+                f_motor = min(f_motor, assist_share(ct, soc) * f_mot_max)
         elif mode == MODE_CD:
             f_motor = accel * f_mot_max
         else:
             f_dem = accel * (f_mot_max + f_eng_max)
             f_chg = 0.0
-            if v > ct.v_charge_min and soc < ct.cs_target_soc:
-                p_chg = min(ct.k_charge * (ct.cs_target_soc - soc), ct.p_charge_max)
-                f_chg = p_chg / v
-            f_engine = min(f_dem + f_chg, f_eng_max)
-            f_motor = f_dem - f_engine
+            if v > ct.v_charge_min:
+                p_drain = p_aux if dc.from_pack else 0.0
+                if motor_ok:
+                    p_drain += inverter.dc_power(inv, motor.electrical_power(mo, w_motor, 0.0))
+                f_chg = cs_battery_power(ct, soc, p_drain) / v
+            f_mot_allow = assist_share(ct, soc) * f_mot_max   # the floor guard
+            if f_chg < 0.0:   # above the target: the motor may drive what the SOC asks, and assist in full
+                f_mot_allow = min(f_mot_allow, max(-f_chg, 0.0) + assist_fade(ct, soc) * f_mot_max)
+            else:             # below: assist fades over the band
+                f_mot_allow = min(f_mot_allow, assist_fade(ct, soc) * f_mot_max)
+            # the engine takes the demand and the SOC's request, but never leaves the motor more than it may give
+            f_engine = min(max(f_dem + f_chg, f_dem - f_mot_allow, 0.0), f_eng_max)
+            k_eng = shift_factor if ct.shift_torque_fill else 1.0   # what of the engine's force reaches the road
+            f_motor = min(f_dem - k_eng * f_engine, f_mot_allow)
             if f_motor < -f_gen_max:
                 f_motor = -f_gen_max
-                f_engine = min(max(f_dem - f_motor, 0.0), f_eng_max)
-    if propel and accel <= 0.0 and not brakes.switch_on(br, brake) and v < ct.creep_speed_mps and motor_ok:
-        f_motor += min(ct.creep_force_n * (1.0 - v / ct.creep_speed_mps), f_mot_max)
-    t_engine = engine_torque_for_force(tr, fd, r_front, gear, f_engine) if gear > 0 else 0.0
+                f_engine = min(max((f_dem - f_motor) / k_eng if k_eng > 0.0 else 0.0, 0.0), f_eng_max)
+    if (propel and accel <= 0.0 and not brakes.switch_on(br, brake) and v < ct.creep_speed_mps and motor_ok
+            and not engine_creeps):
+        f_creep = min(ct.creep_force_n * (1.0 - v / ct.creep_speed_mps), f_mot_max)
+        f_motor += f_creep * assist_share(ct, soc) if mode == MODE_CS else f_creep
+    t_engine = engine_torque_for_force(tr, fd, r_front, gear, f_engine) / engine_tr if gear > 0 else 0.0
     if f_eng_brake > 0.0 and f_engine <= 0.0 and accel <= 0.0:   # closed throttle, engine not asked for work
         t_engine = CLOSED_THROTTLE
     t_motor = motor_torque_for_force(rd, rr, r_rear, f_motor)

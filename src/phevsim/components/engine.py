@@ -50,6 +50,8 @@ class EngineConfig(Section):
     wot_torque_nm: list[float] = [160, 165, 190, 205, 220, 230, 225, 205, 185]
     inertia_kgm2: float = Field(0.25, ge=0, lt=5)
     launch_speed_rpm: float = Field(1000.0, gt=0, description="clutch-slip launch speed at full pedal (tuned)")
+    torque_response_s: float = Field(0.0, ge=0.0, lt=2.0, description="time constant of the brake torque's rise "
+                                     "toward a higher request (intake filling, throttle; 0: at once)")
     engine_braking: bool = Field(
         False, description="engine braking with deceleration fuel cut-off: a closed throttle in gear, clutch "
                            "locked, above fuel_cutoff_resume_rpm, cuts the fuel and the driveline turns the engine")
@@ -83,6 +85,7 @@ N_TORQUE = 81
 
 
 class Engine(NamedTuple):
+    torque_response_s: float
     idle_radps: float
     max_radps: float
     launch_radps: float
@@ -142,7 +145,7 @@ def pack(cfg: EngineConfig) -> Engine:
     t_max = max(cfg.wot_torque_nm) * 1.02
     t = np.linspace(0.0, t_max, N_TORQUE)
     fuel = fuel_map_model(cfg, rpm[:, None], t[None, :])
-    return Engine(cfg.idle_speed_rpm * RPM_TO_RADPS, w_max, cfg.launch_speed_rpm * RPM_TO_RADPS,
+    return Engine(cfg.torque_response_s, cfg.idle_speed_rpm * RPM_TO_RADPS, w_max, cfg.launch_speed_rpm * RPM_TO_RADPS,
                   cfg.inertia_kgm2, cfg.fuel.lower_heating_value_j_per_kg, cfg.engine_braking,
                   cfg.fuel_cutoff_resume_rpm * RPM_TO_RADPS,
                   cfg.efficiency_bound, 0.0, w[1] - w[0], wot, motoring_torque_nm(cfg, rpm),
@@ -155,6 +158,17 @@ def max_torque(en, w):
     if w > en.max_radps:
         return 0.0
     return lookup1(en.w0, en.dw, en.wot_nm, w)
+
+
+@kernel
+def torque_response(en, t_request, t_last, dt):
+    """The torque the engine can give this step toward ``t_request`` from its last ``t_last`` [N m]: a
+    rise follows a first-order lag of ``torque_response_s`` (the intake manifold filling and the throttle's
+    travel), t_last + (t_request - t_last)(1 - exp(-dt / tau)); a fall, and any request without the
+    lag, at once."""
+    if en.torque_response_s <= 0.0 or t_request <= t_last:
+        return t_request
+    return t_last + (t_request - t_last) * (1.0 - math.exp(-dt / en.torque_response_s))
 
 
 @kernel

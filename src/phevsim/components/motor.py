@@ -25,7 +25,7 @@ from pydantic import Field, model_validator
 
 from . import rating
 from ..interp import lookup2
-from ..jit import kernel
+from ..jit import kernel, kernel_inline
 from ..schema import Section
 from ..units import RPM_TO_RADPS
 
@@ -140,7 +140,7 @@ def pack(cfg: MotorConfig) -> Motor:
                  cfg.rating_limit, cfg.continuous_torque_nm, cfg.continuous_power_kw * 1e3, tau)
 
 
-@kernel
+@kernel_inline
 def max_torque(mo, w):
     """Peak torque [N m] at speed w [rad/s] (w >= 0)."""
     if w > mo.max_radps:
@@ -169,7 +169,7 @@ def electrical_power(mo, w, t):
     return p_mech * eta
 
 
-@kernel
+@kernel_inline
 def continuous_torque(mo, w):
     """Continuous torque [N m] at speed w [rad/s]: min(T_cont, P_cont / w), never above the peak curve."""
     t = mo.cont_torque_nm
@@ -178,7 +178,7 @@ def continuous_torque(mo, w):
     return min(t, max_torque(mo, w))
 
 
-@kernel
+@kernel_inline
 def rating_factor(mo, w, h):
     """Available / peak torque (0-1] at speed w in rating state h; 1 without ``rating_limit``."""
     if not mo.rating_limit:
@@ -189,7 +189,7 @@ def rating_factor(mo, w, h):
     return rating.limit(h, continuous_torque(mo, w), t_pk) / t_pk
 
 
-@kernel
+@kernel_inline
 def rating_step(mo, h, w, t, dt):
     """The rating state after dt at torque t [N m] and speed w [rad/s] (stays 0 without ``rating_limit``)."""
     if not mo.rating_limit:

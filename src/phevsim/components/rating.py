@@ -26,7 +26,7 @@ factors multiply.
 """
 import math
 
-from ..jit import kernel
+from ..jit import kernel_inline
 
 KNEE = 0.9   # h at which the limit starts to fall from peak to continuous
 MIN_CONTINUOUS_SHARE = 0.05   # a continuous rating below 5 % of the peak is refused
@@ -45,14 +45,14 @@ def max_step_s(tau_s: float, peak_ratio: float) -> float:
     return -tau_s * math.log1p(-1.0 / (1.0 + slope))
 
 
-@kernel
+@kernel_inline
 def step(h, x_ratio, tau_s, dt):
     """The heating state after dt [s] at ``x / x_continuous = x_ratio`` (exact for a constant ratio)."""
     r = x_ratio * x_ratio
     return r + (h - r) * math.exp(-dt / tau_s)
 
 
-@kernel
+@kernel_inline
 def peak_share(h):
     """Share (0-1) of the peak-over-continuous margin the device may use in state h."""
     if h <= KNEE:
@@ -62,7 +62,7 @@ def peak_share(h):
     return (1.0 - h) / (1.0 - KNEE)
 
 
-@kernel
+@kernel_inline
 def limit(h, x_continuous, x_peak):
     """The allowed limit in state h: between the continuous and the peak rating."""
     if x_peak <= x_continuous:

@@ -9,18 +9,25 @@ Between the engine (pump) and the automatic's input (turbine), unlocked:
     loss = T_p w_p - T_t w_t = T_p w_p (1 - SR TR) >= 0   (SR TR, the efficiency, is at most 1)
 
 The pump speed is a state: the engine's inertia J follows ``J dw_p/dt = T_engine(w_p) - T_p(w_p, w_t)``,
-integrated implicitly each step (:func:`solve`). The pump never turns slower than idle: there the
+integrated implicitly each step (:func:`solve`: Newton's method on the end speed, warm-started at the
+start speed and kept inside a bracket that bisection narrows when a Newton step would leave it). The pump never turns slower than idle: there the
 idle governor gives whatever torque holds it (this is the creep in Drive and the extra idle fuel in
 Drive). When the turbine turns faster than the pump (overrun: after a downshift, or coasting), the
-converter passes torque the other way as a coupling, ``T = -(N_t / K(w_p / w_t))^2``, and drags the
-pump up. The engine's own torque (which also spins up its inertia) sets the fuel; the audit's
+converter passes torque the other way as a coupling, ``T = -c_coast (N_t / K(w_p / w_t))^2``, and drags
+the pump up; ``coast_capacity_factor`` c_coast (0.5, assumed) is the coast capacity's share of the
+drive capacity at the mirrored speed ratio: with the stator freewheeling and the flow through the torus
+reversed, blades shaped for the drive direction pass less torque at the same slip. The engine's own torque (which also spins up its inertia) sets the fuel; the audit's
 ``clutch`` row takes what enters the pump, and the rotor's energy is a stored term of its own.
 
 Lock-up: the clutch locks in ``lockup_min_gear`` or above once the speed ratio is between
 ``lockup_speed_ratio`` and 1 (the pump no slower than the turbine), with the accelerator at most
 ``lockup_max_pedal`` - ``lockup_pedal_band``, and not before it has been open ``lockup_min_open_s``.
-It opens again below that gear, above ``lockup_max_pedal``, or when the locked engine would fall
-below ``unlock_speed_factor`` x idle. Locked, the engine turns with the turbine (the rigid coupling
+It opens again below that gear, above ``lockup_max_pedal``, when the locked engine would fall
+below ``unlock_speed_factor`` x idle, or in a hard stop: with the brake pedal at or above
+``unlock_brake_pedal`` (so that the engine leaves the wheels and its inertia does not brake with the car,
+as a lock-up schedule releases the clutch on a hard brake application). With engine braking
+(``engine.engine_braking``) the fuel is cut also while the open converter's turbine drags the pump above
+the engine's resume speed with the throttle closed. Locked, the engine turns with the turbine (the rigid coupling
 of the launch-clutch model).
 """
 from typing import NamedTuple
@@ -28,14 +35,16 @@ from typing import NamedTuple
 import numpy as np
 from pydantic import Field, model_validator
 
-from ..interp import lookup1
-from ..jit import kernel
+from ..interp import lookup1, lookup1_slope
+from ..jit import kernel, kernel_inline
 from ..schema import Section
 from ..units import RPM_TO_RADPS
 from . import engine
 
 N_GRID = 101   # the curves are resampled on a uniform speed-ratio grid for the kernel
-BISECTION_STEPS = 40
+BISECTION_STEPS = 40   # (solve_within's search on the request)
+NEWTON_STEPS = 60      # at most; a warm start converges in 2-4
+NEWTON_TOL = 1e-10     # relative end-speed tolerance
 
 
 class TorqueConverterConfig(Section):
@@ -52,6 +61,11 @@ class TorqueConverterConfig(Section):
                                      description="once open, the clutch stays open at least this long")
     unlock_speed_factor: float = Field(1.1, ge=1.0, lt=3.0,
                                        description="the clutch opens when the locked engine would turn slower than this x idle")
+    unlock_brake_pedal: float = Field(0.6, gt=0.0, le=1.0,
+                                      description="the clutch opens with the brake pedal at or above this (a hard stop)")
+    coast_capacity_factor: float = Field(0.5, gt=0.0, le=1.0,
+                                         description="overrun (turbine faster than pump): the coast capacity's share "
+                                                     "of the drive capacity at the mirrored speed ratio (assumed)")
 
     @model_validator(mode="after")
     def _curves(self):
@@ -82,6 +96,8 @@ class TorqueConverter(NamedTuple):
     lockup_pedal_band: float
     lockup_min_open_s: float
     unlock_factor: float
+    unlock_brake_pedal: float
+    coast_factor: float
 
 
 def pack(cfg: TorqueConverterConfig) -> TorqueConverter:
@@ -93,30 +109,53 @@ def pack(cfg: TorqueConverterConfig) -> TorqueConverter:
     cap[-1] = 0.0   # no torque at SR = 1 (pump and turbine together), from either side: the law is continuous
     return TorqueConverter(cfg.enabled, g[1] - g[0], np.ascontiguousarray(tr), np.ascontiguousarray(cap),
                            cfg.lockup_min_gear, cfg.lockup_speed_ratio, cfg.lockup_max_pedal, cfg.lockup_pedal_band,
-                           cfg.lockup_min_open_s, cfg.unlock_speed_factor)
+                           cfg.lockup_min_open_s, cfg.unlock_speed_factor, cfg.unlock_brake_pedal,
+                           cfg.coast_capacity_factor)
 
 
-@kernel
+@kernel_inline
 def pump_torque(cv, w_pump, w_turbine, overrun=True):
     """(pump torque [N m], torque ratio) at pump and turbine speeds [rad/s]. Driving (pump faster than the
     turbine, SR <= 1): T_p = (N_p / K(SR))^2 > 0. Overrun (the turbine faster, after a downshift or when
-    coasting): the converter works as a coupling the other way, T_p = -(N_t / K(1 / SR))^2 < 0, torque
-    ratio 1, so the turbine drags the pump up (and the loss T (w_p - w_t) stays >= 0). The last capacity
-    point is taken as infinite (no torque at SR = 1), so the torque is continuous. ``overrun`` false
-    (a power-on downshift, whose on-coming clutch waits for the engine to flare): nothing passes while the
-    turbine is the faster."""
+    coasting): the converter works as a coupling the other way at ``coast_capacity_factor`` of the drive
+    capacity, T_p = -c_coast (N_t / K(1 / SR))^2 < 0, torque ratio 1, so the turbine drags the pump up (and
+    the loss T (w_p - w_t) stays >= 0). The last capacity point is taken as infinite (no torque at SR = 1),
+    so the torque is continuous. ``overrun`` false (a power-on downshift, whose on-coming clutch waits for
+    the engine to flare): nothing passes while the turbine is the faster."""
+    t_p, tr, _ = pump_torque_slope(cv, w_pump, w_turbine, overrun)
+    return t_p, tr
+
+
+@kernel_inline
+def pump_torque_slope(cv, w_pump, w_turbine, overrun=True):
+    """:func:`pump_torque` and its derivative with respect to the pump speed, d T_p / d w_p [N m s/rad]
+    (for Newton's method in :func:`solve`)."""
     if w_turbine <= w_pump:
-        sr = w_turbine / w_pump if w_pump > 0.0 else 0.0
-        return lookup1(0.0, cv.d_sr, cv.cap, sr) * w_pump * w_pump, lookup1(0.0, cv.d_sr, cv.tr, sr)
+        if w_pump <= 0.0:
+            return 0.0, lookup1(0.0, cv.d_sr, cv.tr, 0.0), 0.0
+        sr = w_turbine / w_pump
+        cap, dcap = lookup1_slope(0.0, cv.d_sr, cv.cap, sr)
+        return cap * w_pump * w_pump, lookup1(0.0, cv.d_sr, cv.tr, sr), 2.0 * cap * w_pump - dcap * w_turbine
     if not overrun:
-        return 0.0, 1.0
-    return -lookup1(0.0, cv.d_sr, cv.cap, w_pump / w_turbine) * w_turbine * w_turbine, 1.0
+        return 0.0, 1.0, 0.0
+    cap, dcap = lookup1_slope(0.0, cv.d_sr, cv.cap, w_pump / w_turbine)
+    return -cv.coast_factor * cap * w_turbine * w_turbine, 1.0, -cv.coast_factor * dcap * w_turbine
+
+
+@kernel_inline
+def torque_ratio(cv, w_pump, w_turbine):
+    """The torque ratio (>= 1) at these pump and turbine speeds; 1 in overrun or with the pump at rest."""
+    if w_pump <= 0.0 or w_turbine >= w_pump:
+        return 1.0
+    return lookup1(0.0, cv.d_sr, cv.tr, w_turbine / w_pump)
 
 
 @kernel
-def update_lockup(cv, locked, gear, w_turbine, w_pump_prev, accel, idle_radps, open_s=1e9):
-    """The lock-up clutch's state for this step; ``open_s``: how long it has been open."""
-    if gear < cv.lockup_min_gear or accel > cv.lockup_max_pedal or w_turbine < cv.unlock_factor * idle_radps:
+def update_lockup(cv, locked, gear, w_turbine, w_pump_prev, accel, idle_radps, open_s=1e9, brake=0.0):
+    """The lock-up clutch's state for this step; ``open_s``: how long it has been open; ``brake``: the brake
+    pedal (a hard stop, at or above ``unlock_brake_pedal``, opens it)."""
+    if (gear < cv.lockup_min_gear or accel > cv.lockup_max_pedal or w_turbine < cv.unlock_factor * idle_radps
+            or brake >= cv.unlock_brake_pedal):
         return False
     if locked:
         return True
@@ -133,36 +172,84 @@ def solve(cv, en, w_turbine, w_pump0, t_request, t_alt, dt, overrun=True):
 
     The engine and pump inertia J (``engine.inertia_kgm2``) follows J dw/dt = T_engine(w) - T_pump(w),
     integrated implicitly (backward Euler, stable at any step): the end speed w solves
-    g(w) = J (w - w0) / dt + T_pump(w) - T_engine(w) = 0, g increasing in w, by bisection. Below the floor
-    (idle) the idle governor gives the torque that holds it."""
+    g(w) = J (w - w0) / dt + T_pump(w) - T_engine(w) = 0, g increasing in w. Newton's method from the
+    start speed (the pump's speed changes little in a step, so 2-4 iterations), inside the bracket
+    [idle, red line] that every iterate narrows; a step that would leave the bracket bisects it. Below
+    the floor (idle) the idle governor gives the torque that holds it. With engine braking and the
+    throttle closed the fuel is cut above the resume speed (the engine's torque is minus its motoring
+    torque there, a jump up in g); a root in that jump leaves the engine's mean speed over the step at
+    the resume speed, with the torque that balances the pump there, between the motoring torque and 0."""
     w0 = max(w_pump0, en.idle_radps)
     j_dt = en.inertia_kgm2 / dt
     lo = en.idle_radps
-    g, t_e, t_p, tr = _balance(cv, en, lo, w0, w_turbine, t_request, t_alt, j_dt, overrun)
-    if g >= 0.0:   # idle: the governor holds it against the converter
-        t_max = max(engine.max_torque(en, 0.5 * (w0 + lo)) - t_alt, 0.0)
-        return lo, min(t_p + j_dt * (lo - w0), t_max), t_p, tr * t_p
     hi = max(en.max_radps, w0)   # the engine's red line bounds the pump, even dragged in overrun
-    g, t_e, t_p, tr = _balance(cv, en, hi, w0, w_turbine, t_request, t_alt, j_dt, overrun)
-    if g <= 0.0:   # (not reached in practice: past the red line)
-        return hi, t_e, t_p, tr * t_p
-    for _ in range(BISECTION_STEPS):
-        mid = 0.5 * (lo + hi)
-        if _balance(cv, en, mid, w0, w_turbine, t_request, t_alt, j_dt, overrun)[0] < 0.0:
-            lo = mid
+    x = w0
+    g, dg, t_e, t_p, tr = _balance(cv, en, x, w0, w_turbine, t_request, t_alt, j_dt, overrun)
+    if g >= 0.0:
+        hi = x
+        if x > lo:
+            g, dg, t_e, t_p, tr = _balance(cv, en, lo, w0, w_turbine, t_request, t_alt, j_dt, overrun)
+        if g >= 0.0:   # idle: the governor holds it against the converter
+            t_max = max(engine.max_torque(en, 0.5 * (w0 + lo)) - t_alt, 0.0)
+            return lo, min(t_p + j_dt * (lo - w0), t_max), t_p, tr * t_p
+        x = lo
+    for _ in range(NEWTON_STEPS):
+        if g < 0.0:
+            lo = x
         else:
-            hi = mid
-    g, t_e, t_p, tr = _balance(cv, en, hi, w0, w_turbine, t_request, t_alt, j_dt, overrun)
-    return hi, t_e, t_p, tr * t_p
+            hi = x
+        xn = x - g / dg if dg > 0.0 else 0.5 * (lo + hi)
+        if not (lo < xn < hi):
+            xn = 0.5 * (lo + hi)
+        if abs(xn - x) < NEWTON_TOL * (1.0 + x) or hi - lo < NEWTON_TOL * (1.0 + x):
+            break
+        x = xn
+        g, dg, t_e, t_p, tr = _balance(cv, en, x, w0, w_turbine, t_request, t_alt, j_dt, overrun)
+        if g == 0.0:
+            return x, t_e, t_p, tr * t_p
+    if x >= en.max_radps and g < 0.0:   # (not reached in practice: past the red line)
+        return x, t_e, t_p, tr * t_p
+    if abs(g) <= 1e-6 * j_dt * (1.0 + x):
+        # converged: the end speed takes Newton's last residual (1e-6 of a rad/s at most), so that
+        # J (w - w0) / dt = T_engine - T_pump holds exactly with the torques at the iterate, and the rotor's books close
+        return w0 + (t_e - t_p) / j_dt, t_e, t_p, tr * t_p
+    x_cut = 2.0 * en.resume_radps - w0   # the end speed that puts the step's mean speed at the resume speed
+    if (en.engine_braking and t_request <= 0.0 and lo <= x_cut <= hi
+            and abs(g) > 1e-6 * j_dt * (1.0 + x)):
+        # the root lies in the fuel cut-off's jump: hold the mean speed at the resume speed, the engine
+        # giving the torque that balances the pump there
+        t_p, tr = pump_torque(cv, x_cut, w_turbine, overrun)
+        return x_cut, j_dt * (x_cut - w0) + t_p, t_p, tr * t_p
+    return x, t_e, t_p, tr * t_p
 
 
-@kernel
+@kernel_inline
+def _engine_torque(en, w_mean, t_request, t_alt):
+    """(the engine's brake torque at the crank [N m], its derivative with respect to the step's end speed)
+    in the converter's balance at the step's mean speed ``w_mean``: the request within the full load (less
+    the alternator's torque); with engine braking and the throttle closed (no request) above the resume
+    speed, minus the motoring torque (the fuel is cut; the alternator's torque then comes off the pump)."""
+    if en.engine_braking and t_request <= 0.0 and en.resume_radps <= w_mean <= en.max_radps:
+        t_mot, d_mot = lookup1_slope(en.w0, en.dw, en.motoring_nm, w_mean)
+        return -t_mot - t_alt, -0.5 * d_mot
+    if w_mean > en.max_radps:
+        return min(t_request, 0.0), 0.0
+    wot, d_wot = lookup1_slope(en.w0, en.dw, en.wot_nm, w_mean)
+    if wot - t_alt <= 0.0:
+        return min(t_request, 0.0), 0.0
+    if t_request < wot - t_alt:
+        return t_request, 0.0
+    return wot - t_alt, 0.5 * d_wot
+
+
+@kernel_inline
 def _balance(cv, en, w, w0, w_turbine, t_request, t_alt, j_dt, overrun):
-    """(g, engine torque, pump torque, torque ratio) at an end speed w: g = J (w - w0)/dt + T_p - T_engine,
-    the engine's limit taken at the step's mean speed (where its power and fuel are booked)."""
-    t_e = min(t_request, max(engine.max_torque(en, 0.5 * (w0 + w)) - t_alt, 0.0))
-    t_p, tr = pump_torque(cv, w, w_turbine, overrun)
-    return j_dt * (w - w0) + t_p - t_e, t_e, t_p, tr
+    """(g, dg/dw, engine torque, pump torque, torque ratio) at an end speed w:
+    g = J (w - w0)/dt + T_p - T_engine, the engine's torque taken at the step's mean speed (where its
+    power and fuel are booked)."""
+    t_e, dt_e = _engine_torque(en, 0.5 * (w0 + w), t_request, t_alt)
+    t_p, tr, dt_p = pump_torque_slope(cv, w, w_turbine, overrun)
+    return j_dt * (w - w0) + t_p - t_e, j_dt + dt_p - dt_e, t_e, t_p, tr
 
 
 @kernel

@@ -18,6 +18,17 @@ returns (recovery). The limit is a positive force, so it never stalls the vehicl
 is limited the same way (ABS), with what the rear axle cannot take moved to the front up to its
 limit (EBD); regeneration cut to the rear grip is taken over by the friction brakes (blending). The reference's wheel-slip model, which could stall the vehicle on
 hills, is not reproduced.
+
+Tyre slip while driving (with the limit on): a driven tyre turns faster than the car by its slip
+ratio s, which the brush model gives from the axle's force as a share of its grip,
+x = F_x / (mu F_z) in [0, 1):
+
+    s = (3 mu / C) (1 - (1 - x)^(1/3))          C: ``slip_stiffness`` (dF_x/ds / F_z at zero slip)
+
+(s = x mu / C for small forces; at the limit s = 3 mu / C). The kernel keeps the wheels' speed tied
+to the car's, so the slip's power F_x v s is taken off the force instead: the car receives
+F_x / (1 + s) and the tyres dissipate the rest, booked as the audit's ``tyre_slip`` loss. Braking
+forces are not reduced (their slip moves dissipation between the brakes and the tyres, not energy).
 """
 import math
 from typing import NamedTuple
@@ -37,6 +48,8 @@ class TractionConfig(Section):
     front_weight_fraction: float = Field(0.56, gt=0.1, lt=0.9, description="static share on the front axle")
     pitch_gradient_deg_per_g: float = Field(0.0, ge=0.0, le=10.0, description="body pitch per g of "
                                             "deceleration (0: rigid); moves the centre of gravity")
+    slip_stiffness: float = Field(20.0, gt=2.0, lt=100.0, description="longitudinal slip stiffness per unit "
+                                  "load, dF_x/ds / F_z at zero slip (brush model; with the limit on)")
 
 
 class Traction(NamedTuple):
@@ -46,11 +59,12 @@ class Traction(NamedTuple):
     cg_height_m: float
     front_fraction: float
     pitch_rad_per_g: float
+    slip_stiffness: float
 
 
 def pack(cfg: TractionConfig) -> Traction:
     return Traction(cfg.enabled, cfg.friction_coefficient, cfg.wheelbase_m, cfg.cg_height_m,
-                    cfg.front_weight_fraction, cfg.pitch_gradient_deg_per_g * DEG_TO_RAD)
+                    cfg.front_weight_fraction, cfg.pitch_gradient_deg_per_g * DEG_TO_RAD, cfg.slip_stiffness)
 
 
 @kernel
@@ -80,6 +94,16 @@ def brake_limits(f_front_n, f_rear_n, cap_front_n, cap_rear_n):
     f_r = min(f_rear_n, cap_rear_n)
     f_f = min(f_front_n + (f_rear_n - f_r), cap_front_n)
     return f_f, f_r
+
+
+@kernel
+def slip_ratio(tc, force_n, limit_n):
+    """The driving slip ratio (>= 0) of an axle giving ``force_n`` (> 0) within its grip ``limit_n``
+    (mu F_z): the brush model's s = (3 mu / C)(1 - (1 - F/limit)^(1/3)); 0 when not driving."""
+    if force_n <= 0.0 or limit_n <= 0.0:
+        return 0.0
+    x = min(force_n / limit_n, 1.0)
+    return 3.0 * tc.mu / tc.slip_stiffness * (1.0 - (1.0 - x) ** (1.0 / 3.0))
 
 
 @kernel

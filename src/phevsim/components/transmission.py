@@ -6,8 +6,10 @@ of (accelerator pedal, vehicle speed) with hysteresis. Neutral (gear 0) whenever
 
 Shift schedule (an assumption; the production maps are not public, SPEC §3):
 
-* upshift n -> n+1 at ``upshift_light_mph[n]`` for pedal <= ``light_pedal``, rising linearly with
-  pedal to the speed at which the engine reaches ``full_pedal_upshift_rpm`` at full pedal;
+* upshift n -> n+1 at ``upshift_light_mph[n]`` for pedal <= ``light_pedal``, rising with pedal to the
+  speed at which the engine reaches ``full_pedal_upshift_rpm`` at full pedal: along x^p of the pedal's
+  share x between light and full pedal, p = ``upshift_pedal_exponent`` (1: linear; a fuel-economy
+  schedule keeps its part-load lines low with p > 1 and rises steeply only near full pedal);
 * downshift n -> n-1 when the speed falls ``downshift_offset_mph`` below the n-1 -> n upshift speed
   at the present pedal, skipping gears down to the one the schedule asks for at that pedal (a pedal
   step from cruise goes 6 -> 3 at once, as automatics do);
@@ -42,7 +44,10 @@ full-pedal upshift engine speed (its downshifts follow from it as above). ``shif
 driven in normal driving: ``normal`` (``upshift_light_mph``, ``full_pedal_upshift_rpm``), ``eco``
 (the light-pedal speeds x ``eco_upshift_scale``, full pedal at ``eco_full_pedal_upshift_rpm``) or
 ``sport`` (x ``sport_upshift_scale``, ``sport_full_pedal_upshift_rpm``). In sport mode (the
-controller's latch) the sport map is used whatever ``shift_map`` says.
+controller's latch) the sport map is used whatever ``shift_map`` says, at full pedal (the full-load
+schedule: every shift at the full-pedal line) or, with ``sport_follows_pedal``, at the accelerator's
+position (a sport map that shifts later than the normal one at every pedal, and downshifts when
+braking at the light-pedal lines, as the production sport modes do).
 """
 from typing import Literal, NamedTuple
 
@@ -66,6 +71,8 @@ class TransmissionConfig(Section):
     inertia_out_kgm2: float = Field(0.03, ge=0, description="output shaft and gears")
     upshift_light_mph: list[float] = [12.0, 20.0, 28.0, 37.0, 45.0]
     light_pedal: float = Field(0.25, ge=0, lt=1)
+    upshift_pedal_exponent: float = Field(1.0, ge=0.5, le=5.0, description="the upshift speeds rise with x^p of "
+                                          "the pedal's share x between light and full pedal (1: linear)")
     full_pedal_upshift_rpm: float = Field(6500.0, gt=1000)
     downshift_offset_mph: float = Field(4.0, ge=0)
     downshift_pedal_offset: float = Field(0.15, ge=0, lt=1, description="the downshift line at a pedal is the "
@@ -90,6 +97,8 @@ class TransmissionConfig(Section):
     downshift_sync: bool = Field(True, description="a locked downshift spins the engine up to the new gear's "
                                                    "speed over shift_time_s, paid by the engine's torque under "
                                                    "power and by the car's when coasting (off: it jumps there)")
+    sport_follows_pedal: bool = Field(False, description="in sport mode the schedule reads the accelerator on the "
+                                                          "sport map (off: it reads full pedal, the full-load schedule)")
     upshift_sync: bool = Field(False, description="an upshift's inertia phase: the engine slows to the new "
                                                   "gear's speed over shift_time_s through the new gear's slipping "
                                                   "clutch, its rotor's energy passed to the wheels (off: it "
@@ -116,6 +125,7 @@ class Transmission(NamedTuple):
     up_light_mps: np.ndarray   # [map, upshift]: map 0 the one of normal driving, map 1 sport mode's
     up_full_mps: np.ndarray
     light_pedal: float
+    up_pedal_exponent: float
     down_offset_mps: float
     down_pedal_offset: float
     kickdown_pedal: float
@@ -127,6 +137,7 @@ class Transmission(NamedTuple):
     anti_hunting: bool
     downshift_sync: bool
     upshift_sync: bool
+    sport_follows_pedal: bool
 
 
 def shift_map(cfg: TransmissionConfig, name: str, final_ratio: float, wheel_radius_m: float):
@@ -148,11 +159,12 @@ def pack(cfg: TransmissionConfig, final_ratio: float, wheel_radius_m: float) -> 
     up_full = np.ascontiguousarray(np.array([m[1] for m in maps]).reshape(2, len(ratios) - 1))
     return Transmission(ratios, len(ratios), cfg.efficiency, cfg.reverse_flow_loss, cfg.inertia_in_kgm2,
                         cfg.inertia_out_kgm2, up_light, up_full,
-                        cfg.light_pedal, cfg.downshift_offset_mph * MPH_TO_MPS, cfg.downshift_pedal_offset,
+                        cfg.light_pedal, cfg.upshift_pedal_exponent, cfg.downshift_offset_mph * MPH_TO_MPS,
+                        cfg.downshift_pedal_offset,
                         cfg.kickdown_pedal,
                         cfg.kickdown_max_rpm * RPM_TO_RADPS, cfg.min_gear_time_s, cfg.shift_time_s,
                         cfg.shift_torque_cut, cfg.shift_torque_cut_light, cfg.anti_hunting,
-                        cfg.downshift_sync, cfg.upshift_sync)
+                        cfg.downshift_sync, cfg.upshift_sync, cfg.sport_follows_pedal)
 
 
 @kernel
@@ -160,6 +172,15 @@ def ratio(tr, gear):
     if gear <= 0:
         return 0.0
     return tr.ratios[gear - 1]
+
+
+@kernel
+def schedule_pedal(tr, accel, sport):
+    """The pedal the shift schedule reads: the accelerator, or in sport mode full pedal (the full-load
+    schedule) unless ``sport_follows_pedal``, which reads the accelerator on the sport map."""
+    if sport and not tr.sport_follows_pedal:
+        return 1.0
+    return accel
 
 
 @kernel
@@ -176,6 +197,8 @@ def upshift_speed(tr, gear, pedal, sport=False):
     sport map)."""
     m = 1 if sport else 0
     x = load_share(tr, pedal)
+    if tr.up_pedal_exponent != 1.0:
+        x = x ** tr.up_pedal_exponent
     lo = tr.up_light_mps[m, gear - 1]
     return lo + (tr.up_full_mps[m, gear - 1] - lo) * x
 

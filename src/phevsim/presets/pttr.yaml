@@ -1,0 +1,28 @@
+# phevsim preset "pttr": the real car as well as phevsim can model it - the thesis vehicle with every
+# advancement of the complete model on (the physics the reference named as missing: torque converter,
+# shift execution seen by the controller, upshift synchronisation, engine braking with fuel cut-off,
+# traction limit with ABS/EBD/blending, load-based brake split, motor loss model, peak/continuous
+# ratings, sport mode as the car uses it, HV wiring), calibrated only on the measured calibration set
+# (docs/calibration.md lists every tuned value, its plausible range, the figure and the residual).
+# `phevsim vehicle show pttr` prints the fully resolved vehicle.
+base: thesis
+name: pttr
+description: the converted PTTR PHEV as built, complete model (default vehicle)
+advancements:
+  complete_model: true
+# ---- calibration (docs/calibration.md, `phevsim calibrate pttr`): tuned values marked "tuned", the rest assumed
+motor:
+  peak_torque_nm: 383.26        # tuned: motor-only 0-60 mph 11.3 s (with the tyres' slip)
+  base_speed_rpm: 2865.32       # follows: 115 kW / peak torque
+engine:
+  torque_response_s: 0.363      # tuned: hybrid 0-60 mph 6.4 s (the engine's torque rise, intake and throttle)
+chassis:
+  parasitic_drag_n: 80.0        # assumed: brake pads, wheel bearings, the idle front transmission, the rear gears' churning
+controller:
+  regen_torque_fraction: 0.0900 # tuned: 523.1 Wh/mi over the CD driving with the trailer (the rear axle's regeneration)
+trailer:
+  delta_cda_m2: 0.2911          # tuned: with/without-trailer energy ratio 523.1 / 434.7
+battery:
+  cell_capacity_ah: 20.30       # tuned: 15.85 kWh over the event's CD phase
+traction:
+  front_weight_fraction: 0.53   # assumed: the stock car's 61 % front with the conversion's 610 kg mostly aft
