@@ -423,7 +423,7 @@ def calibrate_complete(vehicle=CALIBRATED) -> dict:
 # the dyno's range), its value in the preset, its plausible range, the figure, and the result now.
 # Ranges are quoted only with their source; otherwise "assumed" with the reasoning.
 TUNED_TABLE = (
-    # (parameter, unit, plausible range, tuned to)
+    # (parameter, unit, plausible range, tuned to)  (the range's numbers: PLAUSIBLE below)
     ("motor.iron_loss_coefficient", "W/(rad/s)^1.5",
      "assumed 0.05-0.15: the loss model's iron term, with the copper, windage and (zero) standstill terms at "
      "their values",
@@ -447,6 +447,9 @@ TUNED_TABLE = (
      "assumed 20.0-21.0 Ah: the cells' nominal 20 Ah, fresh cells up to 5 % above it",
      "battery energy over the event's CD phase (100 % SOC to the switch): 15.85 kWh"),
 )
+PLAUSIBLE = {"motor.iron_loss_coefficient": (0.05, 0.15), "motor.peak_torque_nm": (300.0, 428.0),
+             "engine.torque_response_s": (0.05, 0.5), "controller.regen_torque_fraction": (0.0, 1.0),
+             "trailer.delta_cda_m2": (0.1, 0.6), "battery.cell_capacity_ah": (20.0, 21.0)}
 # what the complete model assumes instead of tuning (value from the preset, the reasoning)
 ASSUMED_TABLE = (
     ("chassis.parasitic_drag_n", "N",

@@ -157,7 +157,81 @@ def eec_metrics(result, uf_curve: str = "fleet", factors: str = "ecocar_referenc
         "motor_fault_s": s["motor_fault_s"],
         "audit_residual_pct": s["audit_residual_pct"],
     }
+    m["uf_method"] = "cd_range"   # the headline uf_* figures: UF(CD range) x CD + (1 - UF) x CS
+    m["uf_j1711"] = j1711_uf_weighting(result, uf_curve, factors)
     return m
+
+
+def j1711_uf_weighting(result, uf_curve: str = "fleet", factors: str = "ecocar_reference") -> dict:
+    """The UF weighting as SAE J1711 weights a charge-depleting test, cycle by cycle (metrics.uf_cycle_weights),
+    the event's driving segments taken as its cycles: each segment up to and including the one in which the
+    controller switches to CS (the transition cycle, counted as charge depleting as J1711 counts it) weighted
+    by its own UF increment, the CS figure (the segments after it) by 1 - UF(R_CDC). Per segment: fuel
+    [Lge/100 km] and AC electric energy [Wh/km] (battery energy / charger efficiency); the weighted fuel, AC
+    electric and total energy, and the WTW petroleum and GHG of them. A vehicle that never switches: every
+    segment is charge depleting (no CS figure); a vehicle held in CS: all CS (UF 0)."""
+    from .metrics import uf_cycle_weights
+    df = result.timeseries
+    t = df.time_s.to_numpy()
+    dt = result.output_dt_s
+    veh = result.vehicle
+    fuel = veh.engine.fuel
+    switch = result.summary["cd_cs_switch_time_s"]
+    held_cs = switch is None and int(df["mode"].iloc[0]) == 1
+    segs = []
+    for name, a, b in result.cycle.segments:
+        m = (t > a) & (t <= b)
+        dist_km = m_to_km(float(df.distance_m[m].iloc[-1] - df.distance_m[(t <= a)].iloc[-1])) if m.any() else 0.0
+        fuel_j = float(df.fuel_rate_gps[m].sum()) * dt / 1000.0 * fuel.lower_heating_value_j_per_kg
+        batt_j = float(df.battery_power_kw[m].sum()) * dt * 1000.0
+        segs.append({"segment": name, "start_s": a, "end_s": b, "distance_km": dist_km, "fuel_j": fuel_j, "battery_j": batt_j})
+    driven = [s for s in segs if s["distance_km"] > 0.01]
+    if held_cs:
+        n_cd = 0
+    elif switch is None:
+        n_cd = len(driven)
+    else:
+        n_cd = next((i + 1 for i, s in enumerate(driven) if s["end_s"] >= switch), len(driven))
+    ends_mi, d = [], 0.0
+    for s in driven:
+        d += km_to_mi(s["distance_km"])
+        ends_mi.append(d)
+    w_cd, w_cs = uf_cycle_weights(ends_mi, n_cd, uf_curve) if n_cd else ([], 1.0)
+    chg = veh.charger
+    f = energy_factors(factors)
+    fk = "e85" if fuel.name.upper().startswith("E85") else "gasoline"
+
+    def per_km(j, km):
+        return j_to_wh(j) / km if km > 0 else 0.0
+    cs = driven[n_cd:]
+    cs_km = sum(s["distance_km"] for s in cs)
+    cs_fuel = per_km(sum(s["fuel_j"] for s in cs), cs_km)
+    cs_ac = per_km(ac_energy_j(chg, sum(s["battery_j"] for s in cs)), cs_km)
+    if not cs:
+        w_cs = 0.0 if n_cd else w_cs
+    rows = []
+    fuel_wh = ac_wh = 0.0
+    for j, s in enumerate(driven):
+        cd = j < n_cd
+        fw, aw = per_km(s["fuel_j"], s["distance_km"]), per_km(ac_energy_j(chg, s["battery_j"]), s["distance_km"])
+        w = w_cd[j] if cd else None
+        if cd:
+            fuel_wh += w * fw
+            ac_wh += w * aw
+        rows.append({"segment": s["segment"], "mode": "cd" if cd else "cs", "transition": cd and j == n_cd - 1 and switch is not None,
+                     "end_mi": ends_mi[j], "uf_weight": w, "fuel_lge_per_100km": 100.0 * fw / (1000.0 * KWH_PER_LGE),
+                     "ac_electric_wh_per_km": aw})
+    fuel_wh += w_cs * cs_fuel
+    ac_wh += w_cs * cs_ac
+    return {"method": "SAE J1711 cycle-by-cycle: each CD cycle (through the transition cycle) by its UF increment, "
+                      "CS by 1 - UF(R_CDC); the event's segments as cycles",
+            "uf_curve": uf_curve, "r_cdc_mi": ends_mi[n_cd - 1] if n_cd else 0.0,
+            "uf_r_cdc": 1.0 - w_cs if (n_cd and cs) else (1.0 if n_cd else 0.0),
+            "cs_weight": w_cs, "uf_fuel_lge_per_100km": 100.0 * fuel_wh / (1000.0 * KWH_PER_LGE),
+            "uf_fuel_wh_per_km": fuel_wh, "uf_ac_electric_wh_per_km": ac_wh, "uf_total_wh_per_km": fuel_wh + ac_wh,
+            "uf_wtw_petroleum_wh_per_km": fuel_wh * f[fk]["petroleum_wh_per_wh"] + ac_wh * f["grid"]["petroleum_wh_per_wh"],
+            "uf_wtw_ghg_g_per_km": (fuel_wh * f[fk]["ghg_g_per_kwh"] + ac_wh * f["grid"]["ghg_g_per_kwh"]) / 1000.0,
+            "cycles": rows}
 
 
 def run_eec(vehicle=cfgmod.DEFAULT_VEHICLE, overrides=None, fault=None, trailer: bool = True, uf_curve: str = "fleet",

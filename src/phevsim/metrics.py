@@ -37,3 +37,27 @@ def energy_factors(name: str = "ecocar_reference") -> dict:
     if name not in data:
         raise InputError(f"--factors {name!r}: choose {', '.join(data)}")
     return data[name]
+
+
+def uf_cycle_weights(cycle_end_mi, n_cd: int, curve: str = "fleet") -> tuple[list, float]:
+    """The cycle-by-cycle utility-factor weights of a charge-depleting test (SAE J1711's full-charge test
+    weighting, with the J2841 curve): charge-depleting cycle j (1..``n_cd``, the transition cycle the
+    last of them) is weighted by UF(D_j) - UF(D_j-1), D_j the distance [mi] at its end; the charge-
+    sustaining figure by 1 - UF(R_CDC), R_CDC = D_n_cd the charge-depleting cycle range (through the end
+    of the transition cycle). Returns ([w_1 .. w_n_cd], w_CS); the weights sum to 1."""
+    ends = [float(d) for d in cycle_end_mi[:n_cd]]
+    ufs = [0.0] + [utility_factor(d, curve) for d in ends]
+    return [ufs[j + 1] - ufs[j] for j in range(len(ends))], 1.0 - ufs[-1]
+
+
+def nominal_voltage_v(vehicle) -> float:
+    """The pack's nominal voltage [V]: cells in series x the cell's plateau voltage."""
+    b = vehicle.battery
+    return b.cells_series * b.ocv_plateau_v
+
+
+def net_energy_change_kwh(vehicle, soc_start: float, soc_end: float) -> float:
+    """SAE J1711's net energy change of the pack over a test, > 0 when it was discharged: the charge it gave
+    (SOC start - SOC end) x its capacity [Ah], times its nominal voltage."""
+    b = vehicle.battery
+    return (soc_start - soc_end) * b.cells_parallel * b.cell_capacity_ah * nominal_voltage_v(vehicle) / 1000.0

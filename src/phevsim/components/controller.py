@@ -58,6 +58,7 @@ SHIFT_PARK = 1
 SHIFT_NEUTRAL = 3
 SHIFT_DRIVE = 4
 MIN_POWER_LIMIT_RADPS = 1.0   # the motor's power limit is evaluated at least at this speed
+LOSS_MARGIN_W = 5.0   # an empty pack: the motor generates this much more than its own no-load loss
 CLOSED_THROTTLE = -1e9   # engine torque request: as low as the engine goes (the kernel clips it to its minimum)
 
 
@@ -246,7 +247,44 @@ def motor_torque_limits(mo, inv, ba, dc, soc, w, p_aux_w, derate, battery_h=0.0)
     w_p = max(w, MIN_POWER_LIMIT_RADPS)
     t_mot = _torque_within_power(mo, inv, w_p, t_mot, p_dis, 1.0)
     t_gen = _torque_within_power(mo, inv, w_p, t_gen, p_chg, -1.0)
+    if t_mot <= 0.0 and mo.use_loss_map and w > MIN_POWER_LIMIT_RADPS and _bus_power(mo, inv, w, 0.0, 1.0) > max(p_dis, 0.0):
+        # the pack cannot even pay the spinning motor's no-load loss: the motor must take it from the wheels,
+        # a small generating torque whose bus power is the pack's limit (at most zero)
+        # (a 5 % and 5 W margin, as the limits are read at the step's start: the motor charges a little rather
+        # than the pack being asked for what it cannot give)
+        t_mot = -_torque_paying_own_loss(mo, inv, w, t_curve, 0.95 * max(p_dis, 0.0) - LOSS_MARGIN_W)
     return t_mot, t_gen
+
+
+@kernel_inline
+def _torque_paying_own_loss(mo, inv, w, t_max, p_dis):
+    """The smallest generating torque in [0, t_max] at which the pack gives at most ``p_dis`` [W] (>= 0) to the
+    motor, that is whose own generation pays the rest of its no-load loss; where none does (near standstill,
+    where torque costs more copper loss than it generates), the torque of the least draw. The draw is convex
+    in the torque (generation linear, copper loss quadratic): a ternary search for its least, then bisection."""
+    lo, hi = 0.0, t_max
+    for _ in range(40):
+        a = lo + (hi - lo) / 3.0
+        b = hi - (hi - lo) / 3.0
+        if -_bus_power(mo, inv, w, a, -1.0) <= -_bus_power(mo, inv, w, b, -1.0):
+            hi = b
+        else:
+            lo = a
+        if hi - lo < 1e-6:
+            break
+    t_least = 0.5 * (lo + hi)
+    if -_bus_power(mo, inv, w, t_least, -1.0) > p_dis:
+        return t_least
+    lo, hi = 0.0, t_least
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        if -_bus_power(mo, inv, w, mid, -1.0) > p_dis:
+            lo = mid
+        else:
+            hi = mid
+        if hi - lo < 1e-6:
+            break
+    return hi
 
 
 @kernel_inline
@@ -410,4 +448,6 @@ def split(veh, s, mode, accel, brake, v, soc, key, shifter, gear, w_engine, w_mo
     if f_eng_brake > 0.0 and f_engine <= 0.0 and accel <= 0.0:   # closed throttle, engine not asked for work
         t_engine = CLOSED_THROTTLE
     t_motor = motor_torque_for_force(rd, rr, r_rear, f_motor)
+    if t_mot_max < 0.0 and motor_ok:   # (an empty pack: the motor generates its own no-load loss)
+        t_motor = min(t_motor, t_mot_max)
     return t_engine, t_motor, f_friction
