@@ -118,11 +118,16 @@ class Audit:
 
     @property
     def residual_pct(self):
+        """The residual in % of the positive tractive energy; null below
+        plausibility.MIN_TRACTIVE_FOR_PCT_KWH (a % of almost nothing says nothing)."""
+        from .plausibility import MIN_TRACTIVE_FOR_PCT_KWH
         ref = self.road["required_pos_kwh"]
-        return 100.0 * self.residual_kwh / ref if ref > 1e-12 else 0.0
+        return 100.0 * self.residual_kwh / ref if ref >= MIN_TRACTIVE_FOR_PCT_KWH else None
 
     def per_km(self, kwh):
-        return 1000.0 * kwh / self.distance_km if self.distance_km > 0 else 0.0
+        """Wh per km driven; null below plausibility.MIN_DISTANCE_PER_KM_M."""
+        from .plausibility import MIN_DISTANCE_PER_KM_M
+        return 1000.0 * kwh / self.distance_km if 1000.0 * self.distance_km >= MIN_DISTANCE_PER_KM_M else None
 
     def as_dict(self):
         return {

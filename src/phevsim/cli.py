@@ -4,6 +4,7 @@ from __future__ import annotations
 import functools
 import json
 import math
+import re
 import sys
 from pathlib import Path
 from typing import List, Optional
@@ -49,6 +50,18 @@ def emit_json(obj):
     sys.stdout.write(json.dumps(_clean(obj), indent=2) + "\n")
 
 
+# the Python API's argument names and the flags the commands give them by (errors name the flag)
+API_FLAGS = {"dt_s": "--dt", "output_dt_s": "--output-dt", "soc0": "--soc0", "fault": "--fault",
+             "channels": "--channels", "launch_target_mph": "--launch-target-mph", "ignore_columns": "--ignore-columns"}
+_API_ARG = re.compile(r"(^|\(|, |; |\bthe time step \(|\blonger )(" + "|".join(sorted(API_FLAGS, key=len, reverse=True))
+                      + r")\b")
+
+
+def cli_message(msg: str) -> str:
+    """An API error in the command line's words: the argument names (``dt_s``) become flags (``--dt``)."""
+    return _API_ARG.sub(lambda m: m.group(1) + API_FLAGS[m.group(2)], msg)
+
+
 def guarded(fn):
     """Bad input: one line on stderr and exit 2. A broken simulation: one line and exit 1."""
     @functools.wraps(fn)
@@ -56,7 +69,7 @@ def guarded(fn):
         try:
             return fn(*a, **kw)
         except InputError as e:
-            sys.stderr.write(f"phevsim: error: {' '.join(str(e).split())}\n")
+            sys.stderr.write(f"phevsim: error: {cli_message(' '.join(str(e).split()))}\n")
             raise typer.Exit(2)
         except SimulationError as e:
             sys.stderr.write(f"phevsim: simulation stopped: {' '.join(str(e).split())}\n")
@@ -101,8 +114,14 @@ SUMMARY_ROWS = [
     ("trace_miss_s", "trace miss", "s"), ("mean_abs_speed_error_mph", "mean |speed error|", "mph"),
     ("stop_creep_mph", "creep at stops", "mph"), ("fuel_kg", "fuel", "kg"), ("fuel_l", "fuel", "L"),
     ("fuel_lge", "fuel", "Lge"), ("fuel_l_per_100km", "fuel consumption", "L/100 km"),
-    ("fuel_mpg", "fuel economy (unadjusted)", "mpg (US)"), ("battery_energy_out_kwh", "battery energy out", "kWh"),
+    ("fuel_mpg", "fuel economy (unadjusted)", "mpg (US)"),
+    ("net_energy_pct_of_fuel", "CS net battery energy", "% of fuel energy"),
+    ("fuel_l_per_100km_corrected", "fuel consumption, charge-corrected", "L/100 km"),
+    ("fuel_mpg_corrected", "fuel economy, charge-corrected", "mpg (US)"),
+    ("fuel_mpg_label", "fuel economy, EPA label-adjusted", "mpg (US)"),
+    ("battery_energy_out_kwh", "battery energy out", "kWh"),
     ("battery_energy_in_kwh", "battery energy in", "kWh"), ("electric_wh_per_km", "electric energy", "Wh/km"),
+    ("electric_wh_per_km_label", "electric energy, EPA label-adjusted", "Wh/km"),
     ("soc_start", "SOC start", "-"), ("soc_end", "SOC end", "-"),
     ("cd_cs_switch_time_s", "CD -> CS switch", "s"), ("positive_tractive_wh_per_km", "positive tractive", "Wh/km"),
     ("audit_residual_pct", "audit residual", "% of tractive"),
@@ -110,11 +129,16 @@ SUMMARY_ROWS = [
 
 
 def write_timeseries(df, path: Path):
-    path.parent.mkdir(parents=True, exist_ok=True)
-    if path.suffix.lower() == ".parquet":
-        df.to_parquet(path)
-    else:
-        df.to_csv(path, index=False)
+    """The time series as CSV or Parquet, written atomically (phevsim.atomic)."""
+    from .atomic import write_frame
+    write_frame(df, path)
+
+
+def print_warnings(ws):
+    """The plausibility warnings under a table, one line each (phevsim.plausibility)."""
+    from .plausibility import format_warning
+    for w in ws or ():
+        out.print(format_warning(w), style="yellow", markup=False, highlight=False)
 
 
 def print_summary(s: dict, title: str):
@@ -125,9 +149,16 @@ def print_summary(s: dict, title: str):
     for k, label, unit in SUMMARY_ROWS:
         t.add_row(label, fmt(s.get(k)), unit)
     out.print(t)
+    print_warnings(s.get("warnings"))
 
 
 SpeedUnitOpt = typer.Option(None, "--speed-unit", help="unit of a CSV 'speed' column: mps, mph, kmh")
+IgnoreColumnsOpt = typer.Option(None, "--ignore-columns", help="columns of a cycle CSV to drop: a,b,c (else unknown "
+                                "or unused columns are an error)")
+
+
+def _columns(text):
+    return [c.strip() for c in text.split(",") if c.strip()] if text else None
 
 
 @app.command()
@@ -140,6 +171,7 @@ def run(vehicle: str = VehicleOpt,
                                                   "a multiple of --dt (default: the one nearest 0.1 s)"),
         set_: Optional[List[str]] = SetOpt,
         speed_unit: Optional[str] = SpeedUnitOpt,
+        ignore_columns: Optional[str] = IgnoreColumnsOpt,
         fault: Optional[str] = FaultOpt,
         out_file: Optional[Path] = typer.Option(None, "--out", help="write the time series (.csv or .parquet)"),
         channels: Optional[str] = typer.Option(None, "--channels", help="comma-separated time-series columns to keep in --out"),
@@ -152,7 +184,7 @@ def run(vehicle: str = VehicleOpt,
     if channels is not None and plot is not None:
         raise InputError("--channels and --plot: the plot needs every channel; leave --channels out")
     veh = load_vehicle(vehicle, set_)
-    cyc = cycmod.load_cycle(cycle, speed_unit)
+    cyc = cycmod.load_cycle(cycle, speed_unit, _columns(ignore_columns))
     chan = [c.strip() for c in channels.split(",") if c.strip()] if channels else None
     res = simulate(veh, cyc, dt_s=dt, output_dt_s=output_dt, soc0=soc0, fault=fault, channels=chan)
     if out_file is not None:
@@ -189,7 +221,8 @@ def print_audit(a: dict, title: str):
     road.add_row("positive_tractive_wh_per_km", fmt(a["positive_tractive_wh_per_km"], 1))
     road.add_row("battery_internal_loss_kwh", fmt(a["battery_internal_loss_kwh"]))
     road.add_row("residual_kwh", f"{a['residual_kwh']:.3e}")
-    road.add_row("audit_residual_pct", f"{a['audit_residual_pct']:.3e}")
+    pct = a["audit_residual_pct"]
+    road.add_row("audit_residual_pct", "-" if pct is None else f"{pct:.3e}")
     out.print(road)
 
 
@@ -197,15 +230,18 @@ def print_audit(a: dict, title: str):
 @guarded
 def audit(vehicle: str = VehicleOpt, cycle: str = typer.Option("udds", "--cycle", "-c"),
           soc0: Optional[float] = typer.Option(None), dt: float = typer.Option(0.01, "--dt"),
-          set_: Optional[List[str]] = SetOpt, speed_unit: Optional[str] = SpeedUnitOpt, as_json: bool = JsonOpt):
+          set_: Optional[List[str]] = SetOpt, speed_unit: Optional[str] = SpeedUnitOpt,
+          ignore_columns: Optional[str] = IgnoreColumnsOpt, as_json: bool = JsonOpt):
     """Energy flow audit: every component's energy in/out (positive and negative), losses, closure."""
     veh = load_vehicle(vehicle, set_)
-    res = simulate(veh, cycmod.load_cycle(cycle, speed_unit), dt_s=dt, soc0=soc0)
+    res = simulate(veh, cycmod.load_cycle(cycle, speed_unit, _columns(ignore_columns)), dt_s=dt, soc0=soc0)
     a = res.audit.as_dict()
+    a["warnings"] = res.summary["warnings"]
     if as_json:
         emit_json(a)
     else:
         print_audit(a, f"energy audit: {veh.name} on {res.cycle.name}")
+        print_warnings(a["warnings"])
 
 
 @app.command()
@@ -324,6 +360,7 @@ def performance(vehicle: str = VehicleOpt,
     out.print(t)
     for k, rule in figs["rules"].items():
         out.print(f"[bold]{k}[/bold]: {rule}")
+    print_warnings(figs["warnings"])
     if plot is not None:
         out.print(f"wrote {plot}")
 
@@ -333,6 +370,8 @@ EEC_ROWS = [("distance_km", "distance driven", "km"), ("trace_miss_pct", "trace 
             ("cd_range_mi", "CD range", "mi"), ("cd_battery_energy_kwh", "battery energy over CD", "kWh"),
             ("cd_battery_wh_per_mi", "battery energy over CD", "Wh/mi"), ("cd_fuel_l", "CD fuel", "L"),
             ("cs_fuel_lge_per_100km", "CS fuel", "Lge/100 km"), ("cs_battery_net_kwh", "CS net battery energy", "kWh"),
+            ("cs_net_energy_pct_of_fuel", "CS net battery energy", "% of CS fuel energy"),
+            ("cs_fuel_lge_per_100km_corrected", "CS fuel, charge-corrected", "Lge/100 km"),
             ("total_range_km", "total range (34.2 L tank)", "km"), ("utility_factor", "utility factor", "-"),
             ("uf_fuel_lge_per_100km", "UF fuel", "Lge/100 km"), ("uf_fuel_wh_per_km", "UF fuel", "Wh/km"),
             ("uf_ac_electric_wh_per_km", "UF AC electric", "Wh/km"), ("uf_total_wh_per_km", "UF total energy", "Wh/km"),
@@ -398,6 +437,7 @@ def eec(vehicle: str = VehicleOpt, set_: Optional[List[str]] = SetOpt,
         p.add_row(r["segment"], f"{r['soc_used_pct']:.1f}", f"{r['trace_miss_pct']:.2f}", f"{r['distance_km']:.2f}",
                   f"{r['fuel_l']:.2f}", f"{r['motor_max_temp_c']:.0f}")
     out.print(p)
+    print_warnings(m["warnings"])
     for q in (plot, out_file):
         if q is not None:
             out.print(f"wrote {q}")
@@ -413,17 +453,21 @@ def four_cycle_cmd(vehicle: str = VehicleOpt, set_: Optional[List[str]] = SetOpt
         emit_json(r)
         return
     t = Table(title=f"4-cycle: {r['vehicle']}")
-    for c in ("cycle", "weight", "CD Wh/km", "CD miss %", "CS Lge/100 km", "CS Wh/km", "CS miss %"):
+    for c in ("cycle", "weight", "CD Wh/km", "CD miss %", "CS Lge/100 km", "CS net % of fuel",
+              "CS Lge/100 km corrected", "CS Wh/km", "CS miss %"):
         t.add_column(c)
+
     def f(x, nd):
         return "-" if x is None else f"{x:.{nd}f}"
     for row in r["cycles"]:
         t.add_row(row["cycle"], f"{row['weight']:.2f}", f(row["cd_electric_wh_per_km"], 1),
                   f(row["cd_trace_miss_pct"], 2), f(row["cs_fuel_lge_per_100km"], 2),
+                  f(row["cs_net_energy_pct_of_fuel"], 2), f(row["cs_fuel_lge_per_100km_corrected"], 2),
                   f(row["cs_electric_wh_per_km"], 1), f(row["cs_trace_miss_pct"], 2))
-    t.add_row("weighted", "1.00", f(r["cd_electric_wh_per_km"], 1), "", f(r["cs_fuel_lge_per_100km"], 2),
-              f(r["cs_electric_wh_per_km"], 1), "")
+    t.add_row("weighted", "1.00", f(r["cd_electric_wh_per_km"], 1), "", f(r["cs_fuel_lge_per_100km"], 2), "",
+              f(r["cs_fuel_lge_per_100km_corrected"], 2), f(r["cs_electric_wh_per_km"], 1), "")
     out.print(t)
+    print_warnings(r["warnings"])
 
 
 @app.command()

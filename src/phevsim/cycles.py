@@ -43,21 +43,45 @@ class Cycle:
     description: str = ""
 
     def __post_init__(self):
-        n = len(self.time_s)
-        self.time_s = np.asarray(self.time_s, float)
-        self.speed_mps = np.asarray(self.speed_mps, float)
-        if self.grade is None:
-            self.grade = np.zeros(n)
-        if self.key is None:
-            self.key = np.full(n, KEY_RUN, dtype=np.int64)
-        if self.shifter is None:
-            self.shifter = np.full(n, SHIFT_DRIVE, dtype=np.int64)
-        if self.brake_hold is None:
-            self.brake_hold = np.zeros(n, dtype=np.int64)
-        self.grade = np.asarray(self.grade, float)
-        self.key = np.asarray(self.key, np.int64)
-        self.shifter = np.asarray(self.shifter, np.int64)
-        self.brake_hold = np.asarray(self.brake_hold, np.int64)
+        self.validate()
+
+    def validate(self):
+        """The checks a cycle file gets (:func:`check_samples`), for a Cycle built in Python: equal
+        lengths, at least two samples, finite numbers, time increasing, speed >= 0 and plausible, grade
+        within 50 %, valid key/shifter/brake-hold codes. One InputError naming the cycle, the array and
+        the sample."""
+        label = f"Cycle {self.name!r}"
+        arrays = {}
+        for name in ("time_s", "speed_mps", "grade", "key", "shifter", "brake_hold"):
+            x = getattr(self, name)
+            if x is None:
+                continue
+            try:
+                a = np.asarray(x, dtype=float)
+            except (TypeError, ValueError):
+                raise InputError(f"{label}: {name} is not an array of numbers") from None
+            if a.ndim != 1:
+                raise InputError(f"{label}: {name} must be one-dimensional (shape {a.shape})")
+            arrays[name] = a
+        n = len(arrays["time_s"])
+        for name, a in arrays.items():
+            if len(a) != n:
+                raise InputError(f"{label}: {name} has {len(a)} samples, time_s has {n}: give every array "
+                                 "one value per time sample")
+        if n < 2:
+            raise InputError(f"{label}: needs at least two samples (it has {n})")
+
+        def where(i):
+            return f"sample {i} (t = {arrays['time_s'][i]:g} s)" if math.isfinite(arrays["time_s"][i]) else f"sample {i}"
+        t = check_samples(label, arrays["time_s"], arrays["speed_mps"], arrays.get("grade"),
+                          {c: arrays[c] for c in STATE_CODES if c in arrays}, where,
+                          {"time": "time_s", "speed": "speed_mps", "grade": "grade"})
+        self.time_s = t
+        self.speed_mps = arrays["speed_mps"]
+        self.grade = arrays["grade"] if "grade" in arrays else np.zeros(n)
+        for c in STATE_CODES:
+            default = {"key": KEY_RUN, "shifter": SHIFT_DRIVE, "brake_hold": 0}[c]
+            setattr(self, c, arrays[c].astype(np.int64) if c in arrays else np.full(n, default, dtype=np.int64))
 
     @property
     def duration_s(self) -> float:
@@ -78,6 +102,51 @@ class Cycle:
                      self.shifter[m], self.brake_hold[m])
 
 
+MAX_SPEED_MPS = 100.0
+MAX_GRADE = 0.5
+
+
+def check_samples(label, t, v, grade, states: dict, where, names: dict):
+    """The checks every cycle gets, from a file or from Python: time finite and increasing, speed finite,
+    >= 0 and at most 100 m/s, grade finite and within 50 %, state columns whole numbers of their codes.
+    ``where(i)`` names sample i (a file's line, an array's index); ``names`` the columns as the user
+    wrote them. Returns the time array."""
+    for key, a in (("time", t), ("speed", v), ("grade", grade)):
+        if a is None:
+            continue
+        bad = np.flatnonzero(~np.isfinite(a))
+        if len(bad):
+            raise InputError(f"{label}: {where(bad[0])}: {names[key]} is {a[bad[0]]}, not a finite number")
+    for c, x in states.items():
+        bad = np.flatnonzero(~np.isfinite(x))
+        if len(bad):
+            raise InputError(f"{label}: {where(bad[0])}: {c} is {x[bad[0]]}, not a finite number")
+    d = np.diff(t)
+    bad = np.flatnonzero(d <= 0)
+    if len(bad):
+        k = bad[0]
+        raise InputError(f"{label}: {where(k + 1)}: {names['time']} {t[k + 1]:g} does not increase (previous {t[k]:g})")
+    neg = np.flatnonzero(v < 0)
+    if len(neg):
+        raise InputError(f"{label}: {where(neg[0])}: {names['speed']} is negative ({v[neg[0]]:g} m/s)")
+    if v.max() > MAX_SPEED_MPS:
+        k = int(np.argmax(v))
+        raise InputError(f"{label}: {where(k)}: speed {v[k]:.1f} m/s is beyond any road vehicle (wrong unit?)")
+    if grade is not None and np.any(np.abs(grade) > MAX_GRADE):
+        k = int(np.argmax(np.abs(grade) > MAX_GRADE))
+        g = names["grade"]
+        given = (f"{g} {grade[k] * 100:g}" if g in PERCENT_GRADES
+                 else f"grade {grade[k]:g} (from {g})" if g == "elevation_m"
+                 else f"{g} {grade[k]:g} (a fraction; name the column grade_pct for %)")
+        raise InputError(f"{label}: {where(k)}: {given} is steeper than 50 %")
+    for c, x in states.items():
+        ok = (x == np.round(x)) & np.isin(np.round(x), STATE_CODES[c][0])
+        if not ok.all():
+            k = int(np.argmin(ok))
+            raise InputError(f"{label}: {where(k)}: {c} {x[k]:g} is not one of {STATE_CODES[c][1]}")
+    return t
+
+
 def concatenate(name: str, parts: list[Cycle], gap_s: float = 1.0, description: str = "") -> Cycle:
     """Join cycles end to end; each part starts ``gap_s`` after the previous one's last sample."""
     ts, vs, gs, ks, ss, bs, segs = [], [], [], [], [], [], []
@@ -96,17 +165,71 @@ def concatenate(name: str, parts: list[Cycle], gap_s: float = 1.0, description: 
                  np.concatenate(ss), np.concatenate(bs), segs, description)
 
 
-def _read_table(text: str, label: str, speed_unit: str | None = None) -> Cycle:
-    numbered = [(i + 1, r) for i, r in enumerate(csv.reader(io.StringIO(text))) if any(c.strip() for c in r)]
+TIME_COLUMNS = ("time_s", "time", "t_s", "t")
+FRACTION_GRADES = ("grade",)
+PERCENT_GRADES = ("grade_pct", "grade_percent")
+GRADE_COLUMNS = FRACTION_GRADES + PERCENT_GRADES + ("elevation_m",)
+DELIMITERS = {",": "comma", ";": "semicolon", "\t": "tab", "|": "vertical bar"}
+
+
+def _delimiter(text: str, label: str) -> str:
+    """The header line's delimiter: the one of , ; tab | it has most of (a comma when it has none)."""
+    first = next((ln for ln in text.splitlines() if ln.strip()), "")
+    counts = {d: first.count(d) for d in DELIMITERS}
+    best = max(counts, key=counts.get)
+    return best if counts[best] > 0 else ","
+
+
+def known_columns(speed_unit=None) -> set:
+    return (set(TIME_COLUMNS) | {"speed"} | {f"speed_{u}" for u in SPEED_UNITS} | set(GRADE_COLUMNS)
+            | set(STATE_CODES))
+
+
+def grade_from_elevation(t, v, elev):
+    """Grade (rise/run) at each sample from an elevation profile [m] over the distance the speed trace
+    covers: each interval's rise over its horizontal run, sqrt(ds^2 - dh^2), given to the sample that
+    starts it (the last sample repeats the one before); an interval with (nearly) no distance, a stop,
+    takes the grade of the moving interval before it (the first moving one for stops at the start).
+    An elevation change at a standstill is an error (the caller names the line)."""
+    ds = 0.5 * (v[1:] + v[:-1]) * np.diff(t)
+    dh = np.diff(elev)
+    moving = ds > 1e-3
+    g = np.zeros(len(ds))
+    run = np.sqrt(np.maximum(ds[moving] ** 2 - dh[moving] ** 2, 0.0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        g[moving] = np.where(run > 0, dh[moving] / np.maximum(run, 1e-300), np.inf * np.sign(dh[moving]))
+    if moving.any():
+        idx = np.where(moving, np.arange(len(ds)), -1)
+        idx = np.maximum.accumulate(idx)
+        first = int(np.argmax(moving))
+        idx[idx < 0] = first
+        g = g[idx]
+    bad = np.flatnonzero(~moving & (np.abs(dh) > 1e-6))
+    grade = np.concatenate([g, g[-1:]]) if len(g) else np.zeros(1)
+    return grade, (int(bad[0]) + 1 if len(bad) else None)
+
+
+def _read_table(text: str, label: str, speed_unit: str | None = None, ignore_columns=None) -> Cycle:
+    delim = _delimiter(text, label)
+    dname = DELIMITERS[delim]
+    numbered = [(i + 1, r) for i, r in enumerate(csv.reader(io.StringIO(text), delimiter=delim))
+                if any(c.strip() for c in r)]
     lines = [n for n, _ in numbered]
     rows = [r for _, r in numbered]
     if not rows:
         raise InputError(f"{label}: the file is empty (expected a header row: time_s,speed_mps[,grade])")
     header = [h.strip().lower() for h in rows[0]]
+    dup = sorted({h for h in header if header.count(h) > 1})
+    if dup:
+        raise InputError(f"{label}: column {dup[0]!r} is given twice")
     cols = {h: i for i, h in enumerate(header)}
-    tcol = next((c for c in ("time_s", "time", "t_s", "t") if c in cols), None)
+    tcol = next((c for c in TIME_COLUMNS if c in cols), None)
     if tcol is None:
-        raise InputError(f"{label}: header {','.join(rows[0])!r} has no time column (time_s)")
+        seen = ", ".join(repr(h) for h in header[:6])
+        hint = ("" if len(header) > 1 else
+                "; the header has one column: separate the columns with a comma, semicolon, tab or |")
+        raise InputError(f"{label}: header has no time column (time_s); read {len(header)} column(s) split at "
+                         f"the {dname}: {seen}{hint}")
     if speed_unit is not None and speed_unit not in SPEED_UNITS:
         raise InputError(f"--speed-unit {speed_unit!r}: unknown unit (use {', '.join(SPEED_UNITS)})")
     speeds = [h for h in header if h == "speed" or h in {f"speed_{u}" for u in SPEED_UNITS}]
@@ -125,18 +248,37 @@ def _read_table(text: str, label: str, speed_unit: str | None = None) -> Cycle:
         if speed_unit is not None and SPEED_UNITS[speed_unit] != SPEED_UNITS[unit]:
             raise InputError(f"{label}: --speed-unit {speed_unit} contradicts the column {scol}")
         scale = SPEED_UNITS[unit]
-    grades = [h for h in header if h in ("grade", "grade_pct")]
+    ignore = {c.strip().lower() for c in (ignore_columns or ()) if c.strip()}
+    missing = sorted(ignore - set(header))
+    if missing:
+        raise InputError(f"{label}: --ignore-columns {missing[0]}: the file has no such column "
+                         f"(its columns: {', '.join(header)})")
+    grades = [h for h in header if h in GRADE_COLUMNS and h not in ignore]
     if len(grades) > 1:
-        raise InputError(f"{label}: header has both grade and grade_pct: keep one")
-    gcol, gscale = None, 1.0
-    if grades:
-        gcol = grades[0]
-        gscale = 0.01 if gcol == "grade_pct" else 1.0
-    extra = [c for c in ("key", "shifter", "brake_hold") if c in cols]
+        if set(grades) == {"grade", "grade_pct"}:
+            raise InputError(f"{label}: header has both grade and grade_pct: keep one")
+        raise InputError(f"{label}: header has {len(grades)} grade columns ({', '.join(grades)}): keep one "
+                         "(or drop the others with --ignore-columns)")
+    gcol = grades[0] if grades else None
+    gscale = 0.01 if gcol in PERCENT_GRADES else 1.0
+    extra = [c for c in STATE_CODES if c in cols and c not in ignore]
+    used = {tcol, scol} | ({gcol} if gcol else set()) | set(extra)
+    unknown = [h for h in header if h not in used and h not in ignore]
+    if unknown:
+        what = ", ".join(repr(h) for h in unknown)
+        why = ("not a cycle column" if any(h not in known_columns() for h in unknown)
+               else "another column of the same kind is used")
+        raise InputError(f"{label}: column(s) {what}: {why} (cycle columns: time_s, speed_mps|speed_mph|speed_kmh|"
+                         f"speed, grade|grade_pct|grade_percent|elevation_m, key, shifter, brake_hold); "
+                         "drop them with --ignore-columns " + ",".join(unknown) + " (Python: ignore_columns=[...])")
     if len(rows) < 3:
         raise InputError(f"{label}: needs at least two data rows")
     data = {c: [] for c in [tcol, scol] + ([gcol] if gcol else []) + extra}
+    width = len(header)
     for lineno, r in zip(lines[1:], rows[1:]):
+        if len(r) > width and any(c.strip() for c in r[width:]):
+            raise InputError(f"{label}: line {lineno}: {len(r)} fields, the header has {width} "
+                             f"(split at the {dname})")
         for c in data:
             i = cols[c]
             if i >= len(r) or not r[i].strip():
@@ -150,36 +292,32 @@ def _read_table(text: str, label: str, speed_unit: str | None = None) -> Cycle:
             data[c].append(x)
     t = np.asarray(data[tcol])
     v = np.asarray(data[scol]) * scale
-    bad = np.nonzero(np.diff(t) <= 0)[0]
-    if len(bad):
-        k = bad[0]
-        raise InputError(f"{label}: line {lines[k + 2]}: {tcol} {t[k + 1]:g} does not increase (previous {t[k]:g})")
-    neg = np.nonzero(v < 0)[0]
-    if len(neg):
-        raise InputError(f"{label}: line {lines[neg[0] + 1]}: {scol} {data[scol][neg[0]]:g} is negative")
-    if v.max() > 100.0:
-        k = int(np.argmax(v))
-        raise InputError(f"{label}: line {lines[k + 1]}: speed {v[k]:.1f} m/s is beyond any road vehicle (wrong unit?)")
-    grade = np.asarray(data[gcol]) * gscale if gcol else None
-    if grade is not None and np.any(np.abs(grade) > 0.5):
-        k = int(np.argmax(np.abs(grade) > 0.5))
-        given = f"grade_pct {grade[k] * 100:g}" if gcol == "grade_pct" else f"grade {grade[k]:g} (a fraction; name the column grade_pct for %)"
-        raise InputError(f"{label}: line {lines[k + 1]}: {given} is steeper than 50 %")
-    kw = {}
-    for c in extra:
-        x = np.asarray(data[c])
-        ok = (x == np.round(x)) & np.isin(np.round(x), STATE_CODES[c][0])
-        if not ok.all():
-            k = int(np.argmin(ok))
-            raise InputError(f"{label}: line {lines[k + 1]}: {c} {x[k]:g} is not one of {STATE_CODES[c][1]}")
-        kw[c] = x.astype(np.int64)
+
+    def where(k):
+        return f"line {lines[k + 1]}"
+    names = {"time": tcol, "speed": scol, "grade": gcol or "grade"}
+    check_samples(label, t, v, None, {}, where, names)
+    grade = None
+    if gcol == "elevation_m":
+        grade, stand = grade_from_elevation(t, v, np.asarray(data[gcol]))
+        if stand is not None:
+            raise InputError(f"{label}: {where(stand)}: elevation_m changes while the vehicle stands still "
+                             f"(no distance since the line before): check the elevation or the speed")
+    elif gcol:
+        grade = np.asarray(data[gcol]) * gscale
+    states = {c: np.asarray(data[c]) for c in extra}
+    check_samples(label, t, v, grade, states, where, names)
+    kw = {c: x.astype(np.int64) for c, x in states.items()}
     return Cycle(label, t - t[0], v, grade, **kw)
 
 
-def read_csv(path: str | Path, speed_unit: str | None = None, name: str | None = None) -> Cycle:
+def read_csv(path: str | Path, speed_unit: str | None = None, name: str | None = None,
+             ignore_columns=None) -> Cycle:
+    """A user's cycle CSV. Unknown or unused columns are an error naming them, unless ``ignore_columns``
+    (a list of column names; ``--ignore-columns a,b``) drops them."""
     p = Path(path)
     text = read_user_text(p, f"cycle {path}")
-    c = _read_table(text, str(p), speed_unit)
+    c = _read_table(text, str(p), speed_unit, ignore_columns)
     c.name = name or p.stem
     return c
 
@@ -261,10 +399,16 @@ def names():
     return list(BUILTIN)
 
 
-def load_cycle(name_or_path, speed_unit: str | None = None) -> Cycle:
-    """A shipped cycle by name, or a user CSV file (time_s, speed_<unit>[, grade | grade_pct])."""
+def load_cycle(name_or_path, speed_unit: str | None = None, ignore_columns=None) -> Cycle:
+    """A shipped cycle by name, or a user CSV file (time_s, speed_<unit>[, grade | grade_pct |
+    grade_percent | elevation_m][, key, shifter, brake_hold]); ``ignore_columns`` drops named columns of a
+    CSV file. A Cycle object is validated (:meth:`Cycle.validate`) and returned."""
     if isinstance(name_or_path, Cycle):
+        name_or_path.validate()
         return name_or_path
+    if ignore_columns is not None and str(name_or_path).lower() in BUILTIN:
+        raise InputError(f"--ignore-columns: applies to a CSV file's columns, not to the shipped cycle "
+                         f"{str(name_or_path)!r}")
     key = str(name_or_path)
     if key.lower() in BUILTIN:
         if speed_unit is not None:
@@ -277,6 +421,6 @@ def load_cycle(name_or_path, speed_unit: str | None = None) -> Cycle:
     if p.suffix.lower() == ".csv" or p.exists():
         if not p.exists():
             raise InputError(f"cycle {key}: no such file")
-        return read_csv(p, speed_unit)
+        return read_csv(p, speed_unit, ignore_columns=ignore_columns)
     raise InputError(f"cycle {key!r}: not a shipped cycle ({', '.join(BUILTIN)}) nor a CSV file")
 

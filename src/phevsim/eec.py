@@ -26,7 +26,9 @@ from . import config as cfgmod
 from .components.charger import ac_energy_j
 from .cycles import load_cycle
 from .errors import InputError
-from .metrics import energy_factors, uf_weighted, utility_factor
+from . import plausibility as plaus
+from .metrics import (charge_corrected_fuel_j, energy_factors, epa_label_electric, epa_label_mpg,
+                      net_energy_pct_of_fuel, uf_weighted, utility_factor)
 from .simulate import load_vehicle, simulate
 from .units import J_PER_KWH, J_PER_LGE, KWH_PER_LGE, MPH_TO_MPS, j_to_wh, km_to_mi, m_to_km
 
@@ -93,7 +95,11 @@ def eec_metrics(result, uf_curve: str = "fleet", factors: str = "ecocar_referenc
     cd_fuel_j, cs_fuel_j = a("cd_fuel"), a("cs_fuel")
     lge = lambda j: j / J_PER_LGE  # noqa: E731
     cd_fuel_lge_100 = 100.0 * lge(cd_fuel_j) / cd_km if cd_km > 0 else 0.0
-    cs_fuel_lge_100 = 100.0 * lge(cs_fuel_j) / cs_km if cs_km > 0 else None
+    cs_per_km = cs_km * 1000.0 >= plaus.MIN_DISTANCE_PER_KM_M
+    cs_fuel_lge_100 = 100.0 * lge(cs_fuel_j) / cs_km if cs_per_km else None
+    cs_nec = net_energy_pct_of_fuel(cs_batt_j, cs_fuel_j)
+    cs_corr_j = charge_corrected_fuel_j(cs_fuel_j, cs_batt_j)
+    cs_fuel_corr_100 = 100.0 * lge(cs_corr_j) / cs_km if (cs_per_km and cs_corr_j is not None) else None
     if tank_l is None:
         tank_l = fuel.tank_l
     tank_lge = tank_l * fuel.density_kg_per_l * fuel.lower_heating_value_j_per_kg / J_PER_LGE
@@ -133,6 +139,9 @@ def eec_metrics(result, uf_curve: str = "fleet", factors: str = "ecocar_referenc
         "cs_fuel_l": cs_fuel_j / (fuel.lower_heating_value_j_per_kg * fuel.density_kg_per_l),
         "cs_fuel_lge_per_100km": cs_fuel_lge_100,
         "cs_battery_net_kwh": cs_batt_j / J_PER_KWH,
+        "cs_net_energy_pct_of_fuel": cs_nec,
+        "cs_charge_balanced": None if cs_nec is None else abs(cs_nec) <= plaus.NEC_LIMIT_PCT,
+        "cs_fuel_lge_per_100km_corrected": cs_fuel_corr_100,
         "tank_l": tank_l,
         "tank_lge": tank_lge,
         "cs_range_km": cs_range,
@@ -157,6 +166,9 @@ def eec_metrics(result, uf_curve: str = "fleet", factors: str = "ecocar_referenc
         "motor_fault_s": s["motor_fault_s"],
         "audit_residual_pct": s["audit_residual_pct"],
     }
+    # the run's warnings, but its whole-run charge balance: the event's CS part is checked instead
+    m["warnings"] = ([w for w in s["warnings"] if w["code"] != "charge_not_balanced"]
+                     + plaus.check_charge_balance("cs_fuel_lge_per_100km", cs_nec))
     return m
 
 
@@ -174,29 +186,51 @@ FOUR_CYCLE = (("505", 0.29), ("hwfet", 0.12), ("us06_city", 0.14), ("us06_highwa
 def four_cycle(vehicle=cfgmod.DEFAULT_VEHICLE, overrides=None, dt_s: float = 0.01) -> dict:
     """EcoCAR 4-cycle: 505, HWFET, US06 city, US06 highway weighted 0.29/0.12/0.14/0.45, for CD
     (electric, from 90 % SOC) and CS (from the CS target SOC, controller forced to CS). A vehicle
-    held in CS (``controller.mode: cs``, e.g. the stock car) has no CD figures (null)."""
+    held in CS (``controller.mode: cs``, e.g. the stock car) has no CD figures (null). Each CS row has
+    its charge balance (net battery energy in % of the fuel energy) and its charge-corrected fuel
+    (metrics.CHARGE_CORRECTION_EFFICIENCY); the weighted figures both ways; EPA label-adjusted figures
+    where the cycle has a label equation (505: city, HWFET: highway)."""
     veh = load_vehicle(vehicle, overrides)
     cs_veh = load_vehicle(veh, {"controller.mode": "cs"})
     has_cd = veh.controller.mode != "cs"
     rows = []
-    cd_wh = cs_lge = cs_wh = 0.0
+    warnings = []
+    cd_wh = cs_lge = cs_lge_corr = cs_wh = 0.0
     for name, w in FOUR_CYCLE:
         c = load_cycle(name)
         rcd = simulate(veh, c, dt_s=dt_s, soc0=0.9) if has_cd else None
         rcs = simulate(cs_veh, c, dt_s=dt_s, soc0=veh.controller.cs_target_soc)
-        d_cs = rcs.summary["distance_km"]
+        scs = rcs.summary
+        d_cs = scs["distance_km"]
+        nec = net_energy_pct_of_fuel(scs["battery_net_kwh"] * J_PER_KWH, scs["fuel_energy_kwh"] * J_PER_KWH)
+        corr_j = charge_corrected_fuel_j(scs["fuel_energy_kwh"] * J_PER_KWH, scs["battery_net_kwh"] * J_PER_KWH)
+        cd_elec = rcd.summary["electric_wh_per_km"] if has_cd else None
         row = {"cycle": name, "weight": w,
-               "cd_electric_wh_per_km": (rcd.summary["battery_net_kwh"] * 1000.0 / rcd.summary["distance_km"]
-                                         if has_cd else None),
+               "cd_electric_wh_per_km": cd_elec,
+               "cd_electric_wh_per_km_label": (epa_label_electric(cd_elec)
+                                               if name in ("505", "hwfet") and has_cd else None),
                "cd_trace_miss_pct": rcd.summary["trace_miss_pct"] if has_cd else None,
-               "cs_fuel_lge_per_100km": 100.0 * rcs.summary["fuel_lge"] / d_cs,
-               "cs_electric_wh_per_km": rcs.summary["battery_net_kwh"] * 1000.0 / d_cs,
-               "cs_trace_miss_pct": rcs.summary["trace_miss_pct"]}
+               "cs_fuel_lge_per_100km": 100.0 * scs["fuel_lge"] / d_cs,
+               "cs_net_energy_pct_of_fuel": nec,
+               "cs_fuel_lge_per_100km_corrected": (100.0 * corr_j / J_PER_LGE / d_cs if corr_j is not None else None),
+               "cs_fuel_mpg_label": epa_label_mpg(scs["fuel_mpg_corrected"] or scs["fuel_mpg"],
+                                                  {"505": "city", "hwfet": "highway"}.get(name, "")),
+               "cs_electric_wh_per_km": scs["battery_net_kwh"] * 1000.0 / d_cs,
+               "cs_trace_miss_pct": scs["trace_miss_pct"]}
         rows.append(row)
+        for src, r in (("CD", rcd), ("CS", rcs)):
+            if r is not None:
+                warnings += [dict(x, message=f"{name} {src}: {x['message']}") for x in r.summary["warnings"]
+                             if x["code"] != "charge_not_balanced"]
+        warnings += [dict(x, message=f"{name} CS: {x['message']}")
+                     for x in plaus.check_charge_balance("cs_fuel_lge_per_100km", nec)]
         if has_cd:
             cd_wh += w * row["cd_electric_wh_per_km"]
         cs_lge += w * row["cs_fuel_lge_per_100km"]
+        cs_lge_corr = (cs_lge_corr + w * row["cs_fuel_lge_per_100km_corrected"]
+                       if cs_lge_corr is not None and row["cs_fuel_lge_per_100km_corrected"] is not None else None)
         cs_wh += w * row["cs_electric_wh_per_km"]
     return {"vehicle": veh.name, "cycles": rows, "cd_electric_wh_per_km": cd_wh if has_cd else None,
             "cd_ac_electric_wh_per_km": cd_wh / veh.charger.efficiency if has_cd else None,
-            "cs_fuel_lge_per_100km": cs_lge, "cs_electric_wh_per_km": cs_wh}
+            "cs_fuel_lge_per_100km": cs_lge, "cs_fuel_lge_per_100km_corrected": cs_lge_corr,
+            "cs_electric_wh_per_km": cs_wh, "warnings": warnings}

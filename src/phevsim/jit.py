@@ -80,6 +80,31 @@ def _cache_dir() -> str:
 numba.config.CACHE_DIR = _cache_dir()
 
 
+def cache_is_cold(dispatcher=None) -> bool:
+    """True when the compiled loop is not in the cache yet (no index file of ``kernel.run`` in the folder
+    numba keeps it in, under the cache folder named after the sources' hash) and not compiled in this
+    process: the next run compiles. One directory listing, no loading of the compiled code."""
+    if os.environ.get("NUMBA_DISABLE_JIT") == "1":
+        return False
+    if dispatcher is None:
+        from . import kernel as kernel_mod
+        dispatcher = kernel_mod.run
+    if getattr(dispatcher, "signatures", None):
+        return False
+    try:
+        from numba.core.caching import _UserProvidedCacheLocator
+        loc = _UserProvidedCacheLocator.from_function(dispatcher.py_func, dispatcher.py_func.__code__.co_filename)
+        folder = loc.get_cache_path()
+    except Exception:   # another numba layout: look anywhere under the cache folder
+        folder = numba.config.CACHE_DIR
+    name = dispatcher.py_func.__qualname__
+    stem = os.path.splitext(os.path.basename(dispatcher.py_func.__code__.co_filename))[0]
+    for _, _, files in os.walk(folder):
+        if any(f.startswith(f"{stem}.{name}-") and f.endswith(".nbi") for f in files):
+            return False
+    return True
+
+
 def kernel(fn):
     # error_model="numpy": a float division by zero gives inf/nan, which the kernel's non-finite
     # guard reports with the time and the component, instead of raising inside the compiled loop

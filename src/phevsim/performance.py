@@ -249,4 +249,21 @@ def run_performance(vehicle=DEFAULT_VEHICLE, mode: str = "hybrid", overrides=Non
     res = simulate(veh, cyc, dt_s=dt_s, output_dt_s=dt_s, soc0=soc0)
     figs = measure(res)
     figs["mode"] = mode
+    figs["warnings"] = performance_warnings(res, figs)
     return figs, res
+
+
+# the run's checks that do not apply to the performance cycle: its steps are meant to be missed, and it
+# has no per-km or charge-sustaining figure
+_NOT_FOR_EVENTS = {"trace_miss", "charge_not_balanced", "per_km_null", "pct_of_tractive_null",
+                   "accel_beyond_grip", "decel_beyond_grip"}
+
+
+def performance_warnings(res, figs) -> list[dict]:
+    """The events' plausibility warnings (phevsim.plausibility): the launch's peak acceleration and the
+    stop's peak deceleration against the tyres' grip, each axle's force, the power against the sources
+    and the time step."""
+    from . import plausibility as plaus
+    w = plaus.check_grip(res.vehicle, figs.get("launch_peak_accel_g"), figs.get("braking_peak_decel_g"),
+                         "launch_peak_accel_g", "braking_peak_decel_g")
+    return w + [x for x in res.summary["warnings"] if x["code"] not in _NOT_FOR_EVENTS]

@@ -14,10 +14,15 @@ from .components import motor as motor_mod  # noqa: E402
 
 
 def _save(fig, path, dpi=110):
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
-    return Path(path)
+    """Write the figure atomically (phevsim.atomic): an interrupted save leaves an earlier file whole."""
+    from .atomic import atomic_path
+    path = Path(path)
+    try:
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=dpi, format=path.suffix.lstrip(".").lower() or "png")
+    finally:
+        plt.close(fig)
+    return path
 
 
 def plot_run(result, path: str | Path):

@@ -312,7 +312,7 @@ def build_report(vehicle=DEFAULT_VEHICLE, overrides=None, out_dir=".", force: bo
     doc = ("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
            f"<title>phevsim validation report: {_e(run.vehicle)}</title>\n<style>{CSS}</style>\n</head>\n<body>\n"
            + "\n".join(parts) + "\n</body>\n</html>\n")
-    out_dir.mkdir(parents=True, exist_ok=True)
-    index.write_text(doc, encoding="utf-8")
+    from .atomic import write_text
+    write_text(index, doc)
     return {"report": str(index), "figures": nfig, "bytes": index.stat().st_size, "vehicle": run.vehicle,
             "scoreboard": rows, "comparison": cmp.as_dict() if cmp is not None else None}

@@ -20,6 +20,8 @@ from . import accounts as ac
 from . import config as cfgmod
 from . import cycles as cyc
 from . import kernel
+from . import metrics
+from . import plausibility as plaus
 from .audit import Audit
 from .components import controller, driver, thermal
 from .errors import InputError, SimulationError
@@ -44,8 +46,10 @@ def load_vehicle(name_or_path=cfgmod.DEFAULT_VEHICLE, overrides=None, **kw) -> c
     return cfgmod.resolve(data, merged, label, origins)
 
 
-def load_cycle(name_or_path, speed_unit=None) -> cyc.Cycle:
-    return cyc.load_cycle(name_or_path, speed_unit)
+def load_cycle(name_or_path, speed_unit=None, ignore_columns=None) -> cyc.Cycle:
+    """A shipped cycle by name or a CSV file (``ignore_columns``: columns of the file to drop); a
+    Cycle object is validated and returned."""
+    return cyc.load_cycle(name_or_path, speed_unit, ignore_columns)
 
 
 @dataclass
@@ -85,6 +89,7 @@ class Result:
     controller_state: np.ndarray
     thermal_state: np.ndarray
     soc0: float
+    peaks: dict | None = None   # plausibility.peaks of the full time series
     audit: Audit = field(init=False)
     summary: dict = field(init=False)
 
@@ -114,10 +119,16 @@ MAX_CYCLE_S = 1.0e6
 DEFAULT_OUTPUT_DT_S = 0.1
 SOC_TOLERANCE = 1e-4   # a broken invariant: the pack's state of charge must stay within 0-1
 MAX_OUTPUT_BYTES = 4 * 2**30
+# the time-series memory of a run, in copies of the output array (rows x channels x 8 bytes): the
+# kernel's array (its first row the initial state), the DataFrame's int columns and the mph columns
+# (0.3), the plausibility checks' row-length arrays (0.4) and the channel selection or a CSV writer's
+# buffers (0.3); measured with tracemalloc in tests/test_trust.py (the estimate must not be below the
+# peak)
+OUTPUT_COPIES = 2.0
 
 
 MIN_DT_S = 0.0005
-MAX_DT_S = 0.5
+MAX_DT_S = plaus.MAX_DT_S
 
 
 def _check_rating_steps(cfg, veh, dt_s):
@@ -131,11 +142,74 @@ def _check_rating_steps(cfg, veh, dt_s):
                                      battery_mod.rating_peak_ratio(cfg.battery))):
         dt_max = rating.max_step_s(tau, ratio) if on else math.inf
         if dt_s > dt_max:
-            hint = (f"lengthen it, or shorten the time step (--dt, where the command has it) to {dt_max:.3g} s"
+            hint = (f"lengthen it, or shorten the time step (dt_s) to {dt_max:.3g} s"
                     if dt_max >= MIN_DT_S else f"lengthen it (no allowed step is short enough: at least {MIN_DT_S:g} s)")
             raise InputError(f"{section}.peak_duration_s {getattr(cfg, section).peak_duration_s:g} s is too short "
                              f"for the {dt_s:g} s time step: its rating budget needs a step of at most "
                              f"{dt_max:.3g} s; {hint}")
+
+
+def _number(name: str, x, lo=None, hi=None, unit="") -> float:
+    """An API argument that must be a finite number (not a bool), optionally within [lo, hi]."""
+    if isinstance(x, bool) or not isinstance(x, (int, float, np.integer, np.floating)):
+        raise InputError(f"{name} {x!r}: must be a number")
+    x = float(x)
+    if not math.isfinite(x):
+        raise InputError(f"{name} {x}: must be a finite number")
+    if (lo is not None and x < lo) or (hi is not None and x > hi):
+        raise InputError(f"{name} {x:g}{unit}: must be between {lo:g} and {hi:g}{unit}")
+    return x
+
+
+def output_bytes(duration_s: float, output_dt_s: float, channels=None) -> int:
+    """The memory a run's time series takes at its peak, every copy counted (:data:`OUTPUT_COPIES`)."""
+    rows = int(duration_s / output_dt_s) + 2
+    return int(rows * ac.N_CHANNELS * 8 * OUTPUT_COPIES)
+
+
+def check_arguments(c, dt_s, output_dt_s, soc0, fault, v0_mps, thermal_start_c, channels):
+    """The arguments of :func:`simulate`, checked; errors name the argument (the CLI names its flag).
+    Returns (dt_s, output_dt_s, soc0, fault)."""
+    dt_s = _number("dt_s", dt_s)
+    if not (MIN_DT_S <= dt_s <= MAX_DT_S):
+        raise InputError(f"dt_s {dt_s:g}: the time step must be between {MIN_DT_S:g} and {MAX_DT_S:g} s "
+                         f"(results converge up to {plaus.CONVERGED_DT_S:g} s)")
+    if output_dt_s is None:   # the whole multiple of the step nearest DEFAULT_OUTPUT_DT_S
+        output_dt_s = max(1, round(DEFAULT_OUTPUT_DT_S / dt_s)) * dt_s
+    output_dt_s = _number("output_dt_s", output_dt_s)
+    if output_dt_s < dt_s - 1e-12:
+        raise InputError(f"output_dt_s {output_dt_s:g}: must be a finite interval not shorter than the time step {dt_s:g}")
+    ratio = output_dt_s / dt_s
+    if abs(ratio - round(ratio)) > 1e-6 * ratio:
+        raise InputError(f"output_dt_s {output_dt_s:g}: must be a whole multiple of the time step {dt_s:g} "
+                         f"(e.g. {round(ratio) * dt_s:g})")
+    if c.duration_s > MAX_CYCLE_S:
+        raise InputError(f"cycle {c.name!r}: lasts {c.duration_s:.3g} s, beyond the {MAX_CYCLE_S:g} s "
+                         "a run may simulate (check its time column's unit)")
+    n_bytes = output_bytes(c.duration_s, output_dt_s, channels)
+    if n_bytes > MAX_OUTPUT_BYTES:
+        raise InputError(f"output_dt_s {output_dt_s:g}: {c.duration_s:g} s of output would take {n_bytes / 2**30:.1f} GiB "
+                         f"with its copies (at most {MAX_OUTPUT_BYTES / 2**30:g}); use a longer output_dt_s")
+    soc0 = DEFAULT_SOC0 if soc0 is None else _number("soc0", soc0)
+    if not (0.0 <= soc0 <= 1.0):
+        raise InputError(f"soc0 {soc0}: SOC must be between 0 and 1")
+    _number("v0_mps", v0_mps, 0.0, cyc.MAX_SPEED_MPS, " m/s")
+    if thermal_start_c is not None:
+        _number("thermal_start_c", thermal_start_c, -40.0, 200.0, " °C")
+    if isinstance(fault, str):
+        fault = Fault.parse(fault)
+    if fault is not None and not isinstance(fault, Fault):
+        raise InputError(f"fault {fault!r}: give a Fault, a text such as 'inverter@100' or None")
+    if fault is not None and fault.start_s >= c.duration_s:
+        raise InputError(f"fault at {fault.start_s:g} s: the cycle {c.name!r} ends at {c.duration_s:g} s")
+    if channels is not None:
+        if isinstance(channels, str) or not all(isinstance(x, str) for x in channels):
+            raise InputError(f"channels {channels!r}: give a list of column names")
+        known = set(ac.CHANNELS) | {"speed_mph", "target_speed_mph"}
+        bad = [x for x in channels if x not in known]
+        if bad:
+            raise InputError(f"channels: unknown channel {bad[0]!r} (see the README's time-series columns)")
+    return dt_s, output_dt_s, soc0, fault
 
 
 def simulate(vehicle=cfgmod.DEFAULT_VEHICLE, cycle="udds", dt_s: float = 0.01, output_dt_s: float | None = None,
@@ -147,45 +221,28 @@ def simulate(vehicle=cfgmod.DEFAULT_VEHICLE, cycle="udds", dt_s: float = 0.01, o
     0.1 s, ``Result.output_dt_s``).
     ``progress``: optional callable ``progress(steps_done, steps_total)``, called between chunks.
     ``channels``: optional list of time-series columns to keep (``time_s`` always kept); the summary and
-    audit do not depend on it."""
+    audit do not depend on it.
+    Every argument is checked before the run starts (a Cycle object as a cycle file is); an error is an
+    InputError naming the argument."""
+    if not isinstance(vehicle, (str, cfgmod.VehicleConfig)) and not hasattr(vehicle, "__fspath__"):
+        raise InputError(f"vehicle {vehicle!r}: give a preset name, a YAML path or a VehicleConfig")
     veh_cfg = vehicle if isinstance(vehicle, cfgmod.VehicleConfig) else load_vehicle(vehicle)
-    c = cycle if isinstance(cycle, cyc.Cycle) else load_cycle(cycle)
-    if not (MIN_DT_S <= dt_s <= MAX_DT_S):
-        raise InputError(f"--dt {dt_s}: the time step must be between {MIN_DT_S:g} and {MAX_DT_S:g} s")
-    if output_dt_s is None:   # the whole multiple of the step nearest DEFAULT_OUTPUT_DT_S
-        output_dt_s = max(1, round(DEFAULT_OUTPUT_DT_S / dt_s)) * dt_s
-    if not math.isfinite(output_dt_s) or output_dt_s < dt_s - 1e-12:
-        raise InputError(f"--output-dt {output_dt_s}: must be a finite interval not shorter than the time step {dt_s}")
-    ratio = output_dt_s / dt_s
-    if abs(ratio - round(ratio)) > 1e-6 * ratio:
-        raise InputError(f"--output-dt {output_dt_s:g}: must be a whole multiple of the time step {dt_s:g} "
-                         f"(e.g. {round(ratio) * dt_s:g})")
-    if c.duration_s > MAX_CYCLE_S:
-        raise InputError(f"cycle {c.name!r}: lasts {c.duration_s:.3g} s, beyond the {MAX_CYCLE_S:g} s "
-                         "a run may simulate (check its time column's unit)")
-    n_bytes = int(c.duration_s / output_dt_s) * ac.N_CHANNELS * 8
-    if n_bytes > MAX_OUTPUT_BYTES:
-        raise InputError(f"--output-dt {output_dt_s:g}: {c.duration_s:g} s of output would take {n_bytes / 2**30:.1f} GiB "
-                         f"(at most {MAX_OUTPUT_BYTES / 2**30:g}); use a longer --output-dt")
-    soc0 = DEFAULT_SOC0 if soc0 is None else float(soc0)
-    if not (0.0 <= soc0 <= 1.0):
-        raise InputError(f"--soc0 {soc0}: SOC must be between 0 and 1")
-    if isinstance(fault, str):
-        fault = Fault.parse(fault)
-    if fault is not None and fault.start_s >= c.duration_s:
-        raise InputError(f"--fault at {fault.start_s:g} s: the cycle {c.name!r} ends at {c.duration_s:g} s")
-    if channels is not None:
-        known = set(ac.CHANNELS) | {"speed_mph", "target_speed_mph"}
-        bad = [c for c in channels if c not in known]
-        if bad:
-            raise InputError(f"--channels: unknown channel {bad[0]!r} (see the README's time-series columns)")
+    if not isinstance(cycle, (str, cyc.Cycle)) and not hasattr(cycle, "__fspath__"):
+        raise InputError(f"cycle {cycle!r}: give a shipped cycle name, a CSV path or a Cycle")
+    c = load_cycle(cycle)
+    if progress is not None and not callable(progress):
+        raise InputError(f"progress {progress!r}: must be a callable progress(done, total)")
+    dt_s, output_dt_s, soc0, fault = check_arguments(c, dt_s, output_dt_s, soc0, fault, v0_mps,
+                                                     thermal_start_c, channels)
     veh = build(veh_cfg)
     _check_rating_steps(veh_cfg, veh, dt_s)
     cyc_dt, sp, gr, key, sh, hold = _uniform_cycle(c)
     n_steps = int(round(c.duration_s / dt_s))
     out_every = max(1, int(round(output_dt_s / dt_s)))
     n_rows = n_steps // out_every
-    out = np.zeros((n_rows, ac.N_CHANNELS))
+    # row 0 is the initial state; the kernel writes its records from row 1 on (a view: no copy later)
+    out = np.zeros((n_rows + 1, ac.N_CHANNELS))
+    rec = out[1:]
     acc = np.zeros(ac.N_ACCOUNTS)
     dr_s = driver.initial_state()
     ct_s = controller.initial_state(veh.controller, soc0)
@@ -193,16 +250,17 @@ def simulate(vehicle=cfgmod.DEFAULT_VEHICLE, cycle="udds", dt_s: float = 0.01, o
                                  else veh_cfg.thermal.initial_c)
     f0, f1, fk = (math.inf, math.inf, False) if fault is None else (fault.start_s, fault.end_s, fault.until_key_cycle)
     ks = np.zeros(kernel.N_KS)
-    ks[kernel.KS_V] = v0_mps
+    ks[kernel.KS_V] = float(v0_mps)
     ks[kernel.KS_SOC] = soc0
     ks[kernel.KS_M_EFF_PREV] = -1.0
     args = (np.ascontiguousarray(sp, float), np.ascontiguousarray(gr, float), np.ascontiguousarray(key, np.int64),
             np.ascontiguousarray(sh, np.int64), np.ascontiguousarray(hold, np.int64))
     n_chunks = max(1, min(200, n_steps // 20000)) if progress is not None else 1
     bounds = np.linspace(0, n_steps, n_chunks + 1).astype(np.int64)
+    announce_compile()
     for k0, k1 in zip(bounds[:-1], bounds[1:]):
         err, t_err = kernel.run(veh, cyc_dt, *args, float(dt_s), int(k0), int(k1), out_every, f0, f1, fk,
-                                out, acc, ks, dr_s, ct_s, th_s)
+                                rec, acc, ks, dr_s, ct_s, th_s)
         if err != kernel.ERR_NONE:
             raise SimulationError(f"the simulation went non-finite at t = {t_err:.2f} s in the "
                                   f"{kernel.ERR_NAMES[err]}")
@@ -211,49 +269,101 @@ def simulate(vehicle=cfgmod.DEFAULT_VEHICLE, cycle="udds", dt_s: float = 0.01, o
     kernel.finish(acc, ks)
     n_out = int(ks[kernel.KS_N_OUT])
     # first row: the initial state (slow states from the first sample, motion from the start values)
-    first = out[:1].copy() if n_out > 0 else np.zeros((1, ac.N_CHANNELS))
-    first[0, ac.C_TIME_S] = 0.0
-    first[0, ac.C_TARGET_SPEED_MPS] = sp[0]
-    first[0, ac.C_SPEED_MPS] = v0_mps
-    first[0, ac.C_DISTANCE_M] = 0.0
-    first[0, ac.C_SOC] = soc0
+    first = out[0]
+    first[:] = rec[0] if n_out > 0 else 0.0
+    first[ac.C_TIME_S] = 0.0
+    first[ac.C_TARGET_SPEED_MPS] = sp[0]
+    first[ac.C_SPEED_MPS] = v0_mps
+    first[ac.C_DISTANCE_M] = 0.0
+    first[ac.C_SOC] = soc0
     for ch in ("accel_pedal", "brake_pedal", "engine_torque_nm", "engine_power_kw", "fuel_rate_gps",
                "motor_torque_nm", "motor_mech_power_kw", "motor_elec_power_kw", "inverter_dc_power_kw",
                "battery_power_kw", "battery_current_a", "friction_brake_force_n", "front_force_n", "rear_force_n"):
-        first[0, ac.C[ch]] = 0.0
-    soc_out = out[:n_out, ac.C_SOC]
+        first[ac.C[ch]] = 0.0
+    soc_out = rec[:n_out, ac.C_SOC]
     off = np.flatnonzero((soc_out < -SOC_TOLERANCE) | (soc_out > 1.0 + SOC_TOLERANCE))
     if len(off):
         k = off[0]
-        raise SimulationError(f"the battery's SOC left 0-1 ({soc_out[k]:.4f}) at t = {out[k, ac.C_TIME_S]:.2f} s "
+        raise SimulationError(f"the battery's SOC left 0-1 ({soc_out[k]:.4f}) at t = {rec[k, ac.C_TIME_S]:.2f} s "
                               "in the battery")
-    df = pd.DataFrame(np.vstack([first, out[:n_out]]), columns=ac.CHANNELS)
+    df = pd.DataFrame(out[:n_out + 1], columns=ac.CHANNELS, copy=False)
     for col in ("mode", "gear", "key", "engine_on", "regen_enabled", "fan_state", "motor_available", "sport_mode",
                 "converter_locked", "engine_coupled"):
         df[col] = df[col].round().astype(np.int64)
     df["speed_mph"] = df["speed_mps"] / MPH_TO_MPS
     df["target_speed_mph"] = df["target_speed_mps"] / MPH_TO_MPS
+    pk = plaus.peaks(df, veh_cfg)       # on every channel, before any selection
     if channels is not None:
-        keep = ["time_s"] + [c for c in channels if c != "time_s"]
+        keep = ["time_s"] + [x for x in channels if x != "time_s"]
         df = df[keep].copy()
     df.attrs["soc_end"] = float(ks[kernel.KS_SOC])   # the state after the last step, whatever the output rate
-    return Result(veh_cfg, c, dt_s, out_every * dt_s, acc, df, ct_s, th_s, soc0)
+    return Result(veh_cfg, c, dt_s, out_every * dt_s, acc, df, ct_s, th_s, soc0, pk)
+
+
+_announced = False
+
+
+def announce_compile():
+    """One line on stderr before the kernel compiles (a cold cache: the first run after an install or
+    an edit of the kernel's sources), so that the 20 s do not look like a hang."""
+    global _announced
+    if _announced:
+        return
+    _announced = True
+    from .jit import cache_is_cold
+    if cache_is_cold():
+        import sys
+        sys.stderr.write("phevsim: compiling the simulation kernel (once per install, about 20 s)\n")
+        sys.stderr.flush()
+
+
+PER_KM_KEYS = ("fuel_l_per_100km", "fuel_mpg", "electric_wh_per_km", "positive_tractive_wh_per_km",
+               "fuel_l_per_100km_corrected", "fuel_mpg_corrected", "fuel_lge_per_100km",
+               "fuel_lge_per_100km_corrected", "fuel_mpg_label", "electric_wh_per_km_label")
+PCT_OF_TRACTIVE_KEYS = ("audit_residual_pct",)
+
+
+def _charge_balance(r: Result, dist_km, fuel_j, batt_net_j, fuel_l) -> dict:
+    """The run's charge-balance figures: over the whole run when it is charge sustaining throughout
+    (no time in CD, some fuel): the net battery energy in % of the fuel energy and the fuel figures
+    corrected for it (metrics.CHARGE_CORRECTION_EFFICIENCY). Null otherwise."""
+    cs_only = r.account("time_cd") <= 0.0 and r.account("time_cs") > 0.0 and fuel_j > 0.0
+    out = {"charge_sustaining": bool(cs_only), "net_energy_pct_of_fuel": None, "charge_balanced": None,
+           "fuel_l_per_100km_corrected": None, "fuel_mpg_corrected": None, "fuel_lge_per_100km_corrected": None}
+    if not cs_only:
+        return out
+    nec = metrics.net_energy_pct_of_fuel(batt_net_j, fuel_j)
+    out["net_energy_pct_of_fuel"] = nec
+    out["charge_balanced"] = abs(nec) <= plaus.NEC_LIMIT_PCT
+    corr = metrics.charge_corrected_fuel_j(fuel_j, batt_net_j)
+    if corr is not None and dist_km is not None:
+        out["fuel_lge_per_100km_corrected"] = 100.0 * corr / J_PER_LGE / dist_km
+        l100 = 100.0 * fuel_l * corr / fuel_j / dist_km
+        out["fuel_l_per_100km_corrected"] = l100
+        out["fuel_mpg_corrected"] = l_per_100km_to_mpg(l100)
+    return out
 
 
 def make_summary(r: Result) -> dict:
     a = r.account
     dist = a("distance_m")
+    per_km = dist >= plaus.MIN_DISTANCE_PER_KM_M
+    dist_km = m_to_km(dist) if per_km else None
     drive_t = a("driving_time_s")
     fuel_kg = a("fuel_kg")
     e = r.vehicle.engine.fuel
     fuel_l = fuel_kg / e.density_kg_per_l
-    l_per_100km = 100.0 * fuel_l / m_to_km(dist) if dist > 0 else None
+    l_per_100km = 100.0 * fuel_l / dist_km if per_km else None
     fuel_j = a("fuel")
     out_j, in_j = a("battery_out_pos"), -a("battery_out_neg")
     mode_time = a("time_cd") + a("time_cs")
     ct = r.controller_state
     th = r.thermal_state
     soc_end = float(r.timeseries.attrs["soc_end"])
+    tractive_kwh = r.audit.road["required_pos_kwh"]
+    electric = j_to_wh(out_j - in_j) / dist_km if per_km else None
+    kind = metrics.EPA_CYCLE_TYPE.get(r.cycle.name)
+    mpg = l_per_100km_to_mpg(l_per_100km) if l_per_100km else None
     s = {
         "vehicle": r.vehicle.name,
         "cycle": r.cycle.name,
@@ -277,19 +387,20 @@ def make_summary(r: Result) -> dict:
         "fuel_l": fuel_l,
         "fuel_lge": fuel_j / J_PER_LGE,
         "fuel_l_per_100km": l_per_100km,
-        "fuel_mpg": l_per_100km_to_mpg(l_per_100km) if l_per_100km else None,
+        "fuel_mpg": mpg,
+        "fuel_lge_per_100km": 100.0 * fuel_j / J_PER_LGE / dist_km if per_km else None,
         "fuel_energy_kwh": fuel_j / J_PER_KWH,
         "battery_energy_out_kwh": out_j / J_PER_KWH,
         "battery_energy_in_kwh": in_j / J_PER_KWH,
         "battery_net_kwh": (out_j - in_j) / J_PER_KWH,
-        "electric_wh_per_km": j_to_wh(out_j - in_j) / m_to_km(dist) if dist > 0 else 0.0,
+        "electric_wh_per_km": electric,
         "soc_start": r.soc0,
         "soc_end": soc_end,
         "cd_cs_switch_time_s": float(ct[controller.S_SWITCH_TIME]) if ct[controller.S_SWITCH_TIME] >= 0 else None,
         "cd_cs_switch_distance_km": (m_to_km(float(ct[controller.S_SWITCH_DIST]))
                                      if ct[controller.S_SWITCH_DIST] >= 0 else None),
         "engine_on_s": a("engine_on_s"),
-        "positive_tractive_wh_per_km": r.audit.per_km(r.audit.road["required_pos_kwh"]),
+        "positive_tractive_wh_per_km": r.audit.per_km(tractive_kwh) if per_km else None,
         "audit_residual_pct": r.audit.residual_pct,
         "pedal_overlap_steps": int(a("pedal_overlap_steps")),
         "battery_limit_clipped_s": a("battery_clipped_s"),
@@ -301,4 +412,12 @@ def make_summary(r: Result) -> dict:
         "motor_rating_limited_s": a("motor_rating_limited_s"),
         "battery_rating_limited_s": a("battery_rating_limited_s"),
     }
+    s.update(_charge_balance(r, dist_km, fuel_j, out_j - in_j, fuel_l))
+    # EPA label figures (derived 5-cycle equations; city for the UDDS and the 505, highway for HWFET)
+    s["epa_cycle_type"] = kind
+    s["fuel_mpg_label"] = metrics.epa_label_mpg(s["fuel_mpg_corrected"] or mpg, kind) if kind else None
+    s["electric_wh_per_km_label"] = metrics.epa_label_electric(electric) if kind else None
+    s["peaks"] = dict(r.peaks or {})
+    s["warnings"] = (plaus.run_warnings(r.vehicle, s, r.peaks or {}, r.dt_s)
+                     + plaus.null_notes(s, dist, tractive_kwh, PER_KM_KEYS, PCT_OF_TRACTIVE_KEYS))
     return s

@@ -171,8 +171,8 @@ class Study:
         return header, rows
 
     def write_csv(self, path) -> Path:
+        from .atomic import atomic_path
         path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
         header, rows = self.csv_rows()
 
         def cellfmt(v):
@@ -181,7 +181,7 @@ class Study:
             if isinstance(v, float):
                 return "" if math.isnan(v) else repr(v)
             return v
-        with open(path, "w", newline="") as f:
+        with atomic_path(path) as tmp, open(tmp, "w", newline="") as f:
             w = csv.DictWriter(f, fieldnames=header)
             w.writeheader()
             for r in rows:
