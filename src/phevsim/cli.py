@@ -244,24 +244,72 @@ def audit(vehicle: str = VehicleOpt, cycle: str = typer.Option("udds", "--cycle"
         print_warnings(a["warnings"])
 
 
+def _version(value: bool):
+    if value:
+        from . import __version__
+        sys.stdout.write(f"phevsim {__version__}\n")
+        raise typer.Exit(0)
+
+
+@app.callback()
+def _main_options(version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
+                                               help="print the version and exit")):
+    """phevsim: forward-looking PHEV simulator (PTTR reference vehicle)."""
+
+
+def export_cycle(name: str, out_file: Optional[Path], force: bool):
+    """A shipped cycle as CSV (time_s, speed_mps, grade and, where it has them, key, shifter and
+    brake_hold), to stdout or to ``out_file`` (atomically; an existing file only with --force)."""
+    import pandas as pd
+    if name.lower() not in cycmod.BUILTIN:
+        raise InputError(f"--export {name!r}: not a shipped cycle ({', '.join(cycmod.names())})")
+    if out_file is not None:
+        if out_file.exists() and not force:
+            raise InputError(f"--out {out_file}: the file exists; pass --force to overwrite it")
+        if out_file.suffix.lower() != ".csv":
+            raise InputError(f"--out {out_file}: write a .csv file")
+    c = cycmod.load_cycle(name)
+    df = pd.DataFrame({"time_s": c.time_s, "speed_mps": c.speed_mps, "grade": c.grade})
+    for col, default in (("key", 2), ("shifter", 4), ("brake_hold", 0)):
+        x = getattr(c, col)
+        if (x != default).any():
+            df[col] = x
+    text = df.to_csv(index=False, float_format="%.6g")
+    if out_file is None:
+        sys.stdout.write(text)
+    else:
+        from .atomic import write_text
+        write_text(out_file, text)
+        err.print(f"wrote {out_file}")
+
+
 @app.command()
 @guarded
-def cycles(as_json: bool = JsonOpt):
-    """List the shipped drive cycles."""
+def cycles(as_json: bool = JsonOpt,
+           export: Optional[str] = typer.Option(None, "--export", help="write the shipped cycle NAME as CSV "
+                                                 "(to stdout, or to --out)"),
+           out_file: Optional[Path] = typer.Option(None, "--out", help="with --export: the CSV file to write"),
+           force: bool = typer.Option(False, "--force", help="with --export --out: overwrite an existing file")):
+    """List the shipped drive cycles (with their source and licence), or export one as CSV."""
+    if export is not None:
+        return export_cycle(export, out_file, force)
+    if out_file is not None or force:
+        raise InputError("--out/--force: only with --export NAME")
     rows = []
     for name in cycmod.names():
         c = cycmod.load_cycle(name)
         rows.append({"name": name, "description": cycmod.BUILTIN[name][0], "duration_s": c.duration_s,
-                     "distance_km": m_to_km(c.distance_m), "top_speed_mph": mps_to_mph(c.top_speed_mps)})
+                     "distance_km": m_to_km(c.distance_m), "top_speed_mph": mps_to_mph(c.top_speed_mps),
+                     "source": cycmod.SOURCES.get(name, "")})
     if as_json:
         emit_json({"cycles": rows})
         return
-    t = Table(title="shipped cycles")
-    for col in ("name", "description", "duration [s]", "distance [km]", "top speed [mph]"):
-        t.add_column(col)
+    t = Table(title="shipped cycles (phevsim cycles --export NAME writes one as CSV)")
+    for col in ("name", "description", "duration [s]", "distance [km]", "top speed [mph]", "source and licence"):
+        t.add_column(col, overflow="fold")
     for r in rows:
         t.add_row(r["name"], r["description"], f"{r['duration_s']:.0f}", f"{r['distance_km']:.2f}",
-                  f"{r['top_speed_mph']:.1f}")
+                  f"{r['top_speed_mph']:.1f}", r["source"])
     out.print(t)
 
 
@@ -498,6 +546,45 @@ def calibrate(what: str = typer.Argument(..., help="performance | eec | driver |
         out.print_json(json.dumps(_clean(result)))
 
 
+@vehicle_app.command("fields")
+@guarded
+def vehicle_fields(vehicle: str = typer.Option(cfgmod.DEFAULT_VEHICLE, "--vehicle", "-v",
+                                               help="the vehicle whose values are listed beside the defaults"),
+                   set_: Optional[List[str]] = SetOpt,
+                   section: Optional[str] = typer.Option(None, "--section", help="only this section (e.g. motor)"),
+                   as_json: bool = JsonOpt):
+    """Every vehicle parameter: path, unit, allowed range, default, the vehicle's value and meaning."""
+    from .schema import field_catalogue
+    v = load_vehicle(vehicle, set_)
+    rows = field_catalogue(cfgmod.VehicleConfig, v)
+    if section is not None:
+        rows = [r for r in rows if r["path"].split(".")[0] == section]
+        if not rows:
+            raise InputError(f"--section {section!r}: no such section (see `phevsim vehicle show`)")
+    if as_json:
+        emit_json({"vehicle": v.name, "fields": rows})
+        return
+    t = Table(title=f"vehicle parameters ({v.name}'s values; --set PATH=VALUE changes one)")
+    for c in ("path", "unit", "range", "default", "value", "meaning"):
+        t.add_column(c, overflow="fold")
+
+    def rng(r):
+        b = r["bounds"]
+        lo = f"{'>' if 'gt' in b else '>='} {b.get('gt', b.get('ge'))}" if ("gt" in b or "ge" in b) else ""
+        hi = f"{'<' if 'lt' in b else '<='} {b.get('lt', b.get('le'))}" if ("lt" in b or "le" in b) else ""
+        txt = ", ".join(x for x in (lo, hi) if x)
+        if r["pattern"]:
+            txt = r["pattern"].strip("^$").replace("|", ", ")
+        return txt or ("-" if not r["type"].startswith("one of") else r["type"])
+
+    def short(x):
+        txt = json.dumps(_clean(x)) if not isinstance(x, str) else x
+        return txt if len(txt) <= 40 else txt[:37] + "..."
+    for r in rows:
+        t.add_row(r["path"], r["unit"], rng(r), short(r["default"]), short(r.get("value")), r["description"])
+    Console(width=max(out.width, 160)).print(t) if not out.is_terminal else out.print(t)
+
+
 @vehicle_app.command("advancements")
 @guarded
 def vehicle_advancements(as_json: bool = JsonOpt):
@@ -527,3 +614,4 @@ if __name__ == "__main__":
 
 # commands of the validation workflow (issue #5) live in their own module and register on `app`
 from . import cli_validation  # noqa: E402,F401
+from . import cli_compare  # noqa: E402,F401

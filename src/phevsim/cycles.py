@@ -382,12 +382,31 @@ BUILTIN = {
     "us06_highway": ("US06 highway part (130-495 s)", lambda: _us06().slice(130, 495, "us06_highway")),
     "505": ("First 505 s of the UDDS (bag 1)", lambda: _udds().slice(0, 505, "505")),
     "wltc3b": ("WLTC class 3b", lambda: _shipped("wltc_class3b.csv", "wltc3b")),
+    "wltc1": ("WLTC class 1 (power-to-mass <= 22 W/kg)", lambda: _shipped("wltc_class1.csv", "wltc1")),
+    "wltc2": ("WLTC class 2 (22-34 W/kg)", lambda: _shipped("wltc_class2.csv", "wltc2")),
+    "nedc": ("New European Driving Cycle (ECE-15 x 4 + EUDC)", lambda: _shipped("nedc.csv", "nedc")),
     "eec_to_track": ("E&EC segment: garage to track", lambda: _shipped("eec_to_track.csv", "eec_to_track")),
     "eec_city_highway": ("E&EC segment: one city/highway period",
                          lambda: _shipped("eec_city_highway.csv", "eec_city_highway")),
     "eec_from_track": ("E&EC segment: track to garage", lambda: _shipped("eec_from_track.csv", "eec_from_track")),
     "eec": ("E&EC on-road energy event, assembled (SPEC §9)", _eec),
     "performance": ("Performance events: sport pulse, 0-60 launch, 50-70 pass, 60-0 stop", _performance),
+}
+
+
+# where each shipped cycle's data comes from, and under which licence (README, "Cycles")
+_EPA = "US EPA dynamometer driving schedule (public domain, US government work)"
+_WLTP = ("UN GTR No. 15 (WLTP), as tabulated in the JRC's `wltp` package 0.1.2a0 (PyPI), EUPL 1.1+: "
+         "data/cycles/LICENSE-EUPL-1.1.txt")
+SOURCES = {
+    "udds": _EPA, "hwfet": _EPA, "us06": _EPA, "us06_city": _EPA + ", parts of the US06",
+    "us06_highway": _EPA + ", part of the US06", "505": _EPA + ", first 505 s of the UDDS",
+    "wltc3b": "UN GTR No. 15 (WLTP) class 3b, 1 Hz", "wltc1": _WLTP, "wltc2": _WLTP,
+    "nedc": ("UN ECE R83 (NEDC), as tabulated in the JRC's `wltp` package 0.1.2a0 (PyPI), EUPL 1.1+: "
+             "data/cycles/LICENSE-EUPL-1.1.txt"),
+    "eec_to_track": "the competition's E&EC route (this project)", "eec_city_highway": "the competition's "
+    "E&EC route (this project)", "eec_from_track": "the competition's E&EC route (this project)",
+    "eec": "assembled by phevsim from the E&EC segments", "performance": "built by phevsim (performance.py)",
 }
 
 
