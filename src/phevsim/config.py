@@ -89,6 +89,24 @@ class _UniqueKeyLoader(yaml.SafeLoader):
         return super().construct_mapping(node, deep)
 
 
+# a vehicle file's sections nest 3-4 levels (thermal.motor.shutdown_c); deeper is not a vehicle file
+MAX_YAML_DEPTH = 20
+
+
+def _depth(obj) -> int:
+    """How many levels of mappings and lists a parsed YAML value nests (iteratively: no recursion limit)."""
+    best, todo = 0, [(obj, 1)]
+    while todo:
+        x, d = todo.pop()
+        if isinstance(x, dict):
+            best = max(best, d)
+            todo.extend((v, d + 1) for v in x.values())
+        elif isinstance(x, list):
+            best = max(best, d)
+            todo.extend((v, d + 1) for v in x)
+    return best
+
+
 def preset_names():
     return sorted(p.name[:-5] for p in resources.files("phevsim").joinpath(PRESET_DIR).iterdir()
                   if p.name.endswith(".yaml"))
@@ -111,6 +129,11 @@ def _read_yaml(name_or_path: str) -> tuple[dict, str]:
         mark = getattr(e, "problem_mark", None)
         where = f" line {mark.line + 1}" if mark else ""
         raise InputError(f"{label}:{where}: not valid YAML ({getattr(e, 'problem', e)})") from None
+    except RecursionError:
+        raise InputError(f"{label}: nested too deep for a vehicle file (at most {MAX_YAML_DEPTH} levels)") from None
+    depth = _depth(data)
+    if depth > MAX_YAML_DEPTH:
+        raise InputError(f"{label}: nested {depth} levels deep; a vehicle file has at most {MAX_YAML_DEPTH}")
     if data is None:
         data = {}
     if not isinstance(data, dict):
@@ -242,9 +265,14 @@ def parse_overrides(items) -> dict:
                 raise InputError(f"--set {it!r}: expected section.field=value")
             k, v = it.split("=", 1)
             try:
-                pairs.append((k.strip(), yaml.safe_load(v)))
+                val = yaml.safe_load(v)
             except yaml.YAMLError:
                 raise InputError(f"--set {it!r}: the value is not a valid YAML scalar") from None
+            except RecursionError:
+                raise InputError(f"--set {k.strip()}: the value is nested too deep") from None
+            if _depth(val) > MAX_YAML_DEPTH:
+                raise InputError(f"--set {k.strip()}: the value nests {_depth(val)} levels (at most {MAX_YAML_DEPTH})")
+            pairs.append((k.strip(), val))
     for k, v in pairs:
         k = k.replace("__", ".")
         _check_override_path(k)
@@ -272,8 +300,25 @@ def _fill_defaults(model: type[Section], data: dict) -> None:
         if not (isinstance(sub, dict) and isinstance(ann, type) and issubclass(ann, Section)):
             continue
         if isinstance(field.default, Section):
-            sub = data[name] = _deep_merge(field.default.model_dump(), sub)
+            sub = data[name] = _deep_merge(_default_dump(field.default), sub)
         _fill_defaults(ann, sub)
+
+
+def _default_dump(section: Section) -> dict:
+    """A default section as a mapping, without the fields its class derives from another one
+    (``DERIVED_FROM``: a fuel's heating value and density follow from its name), so that a file or a
+    --set that changes the source field gets the derived ones anew rather than the default's."""
+    d = section.model_dump()
+
+    def strip(model, node):
+        for k in getattr(model, "DERIVED_FROM", {}):
+            node.pop(k, None)
+        for name, f in model.model_fields.items():
+            ann = f.annotation
+            if isinstance(node.get(name), dict) and isinstance(ann, type) and issubclass(ann, Section):
+                strip(ann, node[name])
+    strip(type(section), d)
+    return d
 
 
 def _is_preset(origin: str) -> bool:
@@ -367,6 +412,18 @@ def _check_consistency(cfg: VehicleConfig, source) -> None:
             raise InputError(f"{label}: transmission.{name} ({rpm:g}) is above the engine's red line, "
                              f"engine.max_speed_rpm ({cfg.engine.max_speed_rpm:g}): the full-pedal upshift "
                              "must come before it")
+    r = cfg.transmission.ratios
+    up = next((i for i in range(len(r) - 1) if r[i + 1] >= r[i]), None)
+    if up is not None:
+        label = source("transmission.ratios")
+        raise InputError(f"{label}: transmission.ratios: gear {up + 2} ({r[up + 1]:g}) is not below gear {up + 1} "
+                         f"({r[up]:g}): the ratios must fall from 1st to top gear (each upshift to a longer gear)")
+    c = cfg.controller
+    if c.cs_switch_soc > c.cs_target_soc:
+        label = source("controller.cs_switch_soc", "controller.cs_target_soc")
+        raise InputError(f"{label}: controller.cs_switch_soc ({c.cs_switch_soc:g}) is above controller.cs_target_soc "
+                         f"({c.cs_target_soc:g}): charge sustaining would start above the SOC it holds, and "
+                         "discharge down to it; the switch must be at or below the target")
     if not cfg.controller.motor_enabled and cfg.controller.mode != "cs":
         label = source("controller.motor_enabled", "controller.mode")
         raise InputError(f"{label}: controller.motor_enabled: false (no motor) needs controller.mode 'cs', but it is "

@@ -24,7 +24,7 @@ With the defaults the map gives a peak brake efficiency of 35-36 % near 2000-300
 an idle fuel flow of about 0.9 L/h of E85 (figures checked in tests/test_components.py).
 """
 import math
-from typing import NamedTuple
+from typing import ClassVar, NamedTuple
 
 import numpy as np
 from pydantic import Field, model_validator
@@ -35,11 +35,46 @@ from ..schema import Section
 from ..units import BAR_PA, M3_PER_L, RPM_TO_RADPS
 
 
+# fuels chosen by name, with their own properties: (lower heating value J/kg, density kg/L). E85: the
+# reference vehicle's fuel (29.0 MJ/kg, 0.786 kg/L); gasoline (E0): 43.0 MJ/kg x 0.745 kg/L = 8.90 kWh/L,
+# one litre of gasoline equivalent (units.KWH_PER_LGE). Another fuel: any other name, with both
+# properties given.
+FUELS = {"e85": (29.0e6, 0.786), "gasoline": (43.0e6, 0.745), "e0": (43.0e6, 0.745)}
+FUEL_PROPERTY_TOLERANCE = 0.02
+
+
 class FuelConfig(Section):
-    name: str = "E85"
-    lower_heating_value_j_per_kg: float = Field(29.0e6, gt=1e6, lt=60e6)
-    density_kg_per_l: float = Field(0.786, gt=0.3, lt=1.2)
+    # fields that follow from another one when not given (config leaves them out of the defaults it fills in)
+    DERIVED_FROM: ClassVar[dict] = {"lower_heating_value_j_per_kg": "name", "density_kg_per_l": "name"}
+    name: str = Field("E85", description="E85 or gasoline (E0) take their own heating value and density; "
+                                         "another name needs both given")
+    lower_heating_value_j_per_kg: float | None = Field(None, gt=1e6, lt=60e6,
+                                                       description="default: the named fuel's")
+    density_kg_per_l: float | None = Field(None, gt=0.3, lt=1.2, description="default: the named fuel's")
     tank_l: float = Field(34.2, gt=0, lt=1000, description="usable fuel tank volume")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _named_fuel(cls, data):
+        """A known fuel's properties fill what is not given; a given one that contradicts the name (by more
+        than 2 %) is an error, so that naming a fuel can never keep another fuel's heating value."""
+        if not isinstance(data, dict):
+            return data
+        data = dict(data)
+        name = data.get("name", "E85")
+        props = FUELS.get(str(name).strip().lower())
+        for key, i, unit, scale in (("lower_heating_value_j_per_kg", 0, "MJ/kg", 1e-6), ("density_kg_per_l", 1, "kg/L", 1.0)):
+            given = data.get(key)
+            if given is None:
+                if props is None:
+                    raise ValueError(f"fuel {name!r} is not one phevsim knows (E85, gasoline): give its "
+                                     f"{key}")
+                data[key] = props[i]
+            elif props is not None and isinstance(given, (int, float)) and not isinstance(given, bool) \
+                    and abs(given / props[i] - 1.0) > FUEL_PROPERTY_TOLERANCE:
+                raise ValueError(f"{key} {given:g} contradicts the fuel {name!r} ({props[i] * scale:g} {unit}): "
+                                 f"leave it out to take the fuel's own, or give the fuel another name")
+        return data
 
 
 class EngineConfig(Section):
