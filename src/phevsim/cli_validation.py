@@ -22,7 +22,8 @@ SHORT = {"accel_0_60_hybrid_s": "0-60 hyb", "accel_0_60_motor_s": "0-60 mot", "m
          "soc_used_period_2_pct": "SOC p2", "distance_mi": "dist mi", "accessory_load_w": "acc W",
          "charger_efficiency_pct": "chg eff"}
 
-DataOpt = typer.Option(None, "--data", help="measured log (CSV, CAN .blf/.asc/.log, MDF, NMEA) to compare with")
+DataOpt = typer.Option(None, "--data", help="measured log (CSV, CAN .blf/.asc/.log, MDF, NMEA) to compare with; "
+                       "'synthetic': the shipped synthetic log")
 MapOpt = typer.Option(None, "--map", help="channel-map YAML of the log (docs/validation.md)")
 CycleOpt = typer.Option(None, "--cycle", "-c", help="cycle the log drove (default: the E&EC event, eec)")
 SegmentsOpt = typer.Option(None, "--segments",
@@ -169,6 +170,14 @@ def validate(vehicle: str = VehicleOpt, set_: Optional[List[str]] = SetOpt,
                       f"{100 * hi:.0f} % ({dyno['inside']} of {dyno['n_points']} points inside; docs/calibration.md)")
         return
     _check_offset(offset)
+    if str(data) == "synthetic" and not data.exists():   # the shipped synthetic log (validation.synthetic)
+        from .validation import synthetic
+        data, shipped_map = synthetic.shipped()
+        map_ = map_ or shipped_map
+        cycle = cycle or synthetic.CYCLE
+        if not as_json:
+            out.print(f"the shipped SYNTHETIC log {data.name} (a phevsim run seen by an imaginary logger, not a "
+                      f"measurement) against the {cycle}", markup=False)
     from .scoreboard import compare_log
     sig = [s.strip() for s in signals.split(",") if s.strip()] if signals else None
     try:
@@ -181,8 +190,14 @@ def validate(vehicle: str = VehicleOpt, set_: Optional[List[str]] = SetOpt,
         raise
     if as_json:
         emit_json(cmp.as_dict())
-        return
-    print_log_comparison(cmp)
+    else:
+        print_log_comparison(cmp)
+        from .cli import print_warnings
+        print_warnings(cmp.warnings)
+    if not cmp.meaningful:
+        import sys
+        sys.stderr.write("phevsim: the comparison is not meaningful (see its warnings); exit 3\n")
+        raise typer.Exit(3)
 
 
 def _cell(c: dict) -> str:

@@ -40,8 +40,8 @@ from .units import STANDARD_GRAVITY_MPS2
 GRIP_MARGIN = 0.05
 POWER_MARGIN = 0.05
 TRACE_MISS_LIMIT_PCT = 2.0
-# the largest step whose figures are within 1 % of the 0.002 s run (docs/model.md, "Time step")
-CONVERGED_DT_S = 0.05
+# the longest step whose figures are all within 1.1 % of the 0.002 s run (energy figures within 0.03 %) (docs/model.md, "Time step")
+CONVERGED_DT_S = 0.02
 MAX_DT_S = 0.5
 NEC_LIMIT_PCT = 1.0
 MIN_DISTANCE_PER_KM_M = 100.0
@@ -156,7 +156,7 @@ def check_step(dt_s: float) -> list[dict]:
     if dt_s > CONVERGED_DT_S + 1e-12:
         return [warning("time_step", "dt_s", dt_s, CONVERGED_DT_S,
                         f"time step {dt_s:g} s is beyond {CONVERGED_DT_S:g} s, the longest step whose figures "
-                        "are within 1 % of a 0.002 s run (docs/model.md, 'Time step'): the results have not "
+                        "are all within 1.1 % of a 0.002 s run (docs/model.md, 'Time step'): the results have not "
                         "converged; use a shorter step")]
     return []
 

@@ -273,6 +273,12 @@ class LogComparison:
     cycle: str
     filter: str | None
     source: dict
+    warnings: list = field(default_factory=list)
+
+    @property
+    def meaningful(self) -> bool:
+        """False when a warning says the comparison cannot be trusted (``NOT_MEANINGFUL``)."""
+        return not any(w["code"] in NOT_MEANINGFUL for w in self.warnings)
 
     def alignment_dict(self) -> dict:
         d = self.alignment.as_dict()
@@ -283,7 +289,57 @@ class LogComparison:
     def as_dict(self) -> dict:
         return {"vehicle": self.result.vehicle.name, "cycle": self.cycle, "filter": self.filter,
                 "source": self.source, "alignment": self.alignment_dict(),
-                "signals": {k: c.as_dict() for k, c in self.signals.items()}, "segments": self.segments}
+                "signals": {k: c.as_dict() for k, c in self.signals.items()}, "segments": self.segments,
+                "warnings": self.warnings, "meaningful": self.meaningful}
+
+
+# a measured log's comparison is meaningful only when its alignment is clear and it covers the run:
+MIN_ALIGNMENT_CORRELATION = 0.8   # Pearson r of the speeds at the chosen global offset
+MIN_COVERED_FRACTION = 0.9        # share of the simulated run the aligned log covers
+MIN_OVERLAP_SAMPLES = 100         # speed samples compared
+NOT_MEANINGFUL = {"low_alignment_correlation", "short_overlap", "truncated_log"}
+
+
+def comparison_warnings(sim, aligned, al, signals) -> list[dict]:
+    """What makes a log comparison untrustworthy (plausibility.warning form): a low correlation at the
+    alignment, too few samples compared, a log that ends (or starts) inside the run; and, as notes, the
+    segments whose own alignment fell back to the global offset."""
+    from .plausibility import warning
+    w = []
+    g = al.global_alignment if hasattr(al, "global_alignment") else al
+    r = g.correlation
+    if r is None or not np.isfinite(r) or r < MIN_ALIGNMENT_CORRELATION:
+        w.append(warning("low_alignment_correlation", "alignment.global.correlation", r, MIN_ALIGNMENT_CORRELATION,
+                         f"the speeds correlate at r = {r:.2f} at the chosen offset (below "
+                         f"{MIN_ALIGNMENT_CORRELATION:g}): the log may not be this cycle, or its time unit is "
+                         "wrong; the comparison is not meaningful"))
+    for seg in getattr(al, "segments", []) or []:
+        if seg.method == "global" and seg.note:
+            w.append(warning("segment_alignment_fallback", f"segments.{seg.name}", seg.correlation, None,
+                             f"segment {seg.name}: {seg.note}; it uses the global offset"))
+    t_sim = sim["time_s"].to_numpy(float)
+    dur = float(t_sim[-1] - t_sim[0]) if len(t_sim) > 1 else 0.0
+    spd = signals.get("speed_mps")
+    n = spd.n_samples if spd is not None else 0
+    if n < MIN_OVERLAP_SAMPLES:
+        w.append(warning("short_overlap", "signals.speed_mps.n_samples", n, MIN_OVERLAP_SAMPLES,
+                         f"only {n} speed samples overlap the simulated run (at least {MIN_OVERLAP_SAMPLES}): "
+                         "the comparison is not meaningful"))
+    ta = aligned["time_s"].to_numpy(float) if len(aligned) else np.array([])
+    if dur > 0 and len(ta):
+        lo, hi = max(float(ta.min()), t_sim[0]), min(float(ta.max()), t_sim[-1])
+        covered = max(hi - lo, 0.0) / dur
+        if covered < MIN_COVERED_FRACTION:
+            end_short = float(ta.max()) < t_sim[-1] - (1 - MIN_COVERED_FRACTION) * dur / 2
+            w.append(warning("truncated_log", "covered_fraction", covered, MIN_COVERED_FRACTION,
+                             f"the aligned log covers {100 * covered:.0f} % of the {dur:.0f} s run (at least "
+                             f"{100 * MIN_COVERED_FRACTION:g} %)"
+                             + ("; it ends early (a truncated or cut log?)" if end_short else "")
+                             + ": the comparison is not meaningful"))
+    elif dur > 0:
+        w.append(warning("truncated_log", "covered_fraction", 0.0, MIN_COVERED_FRACTION,
+                         "no measured sample falls in the simulated run: the comparison is not meaningful"))
+    return w
 
 
 SEGMENT_MODES = ("auto", "none", "global", "cycle", "eec")
@@ -362,4 +418,5 @@ def compare_log(vehicle=DEFAULT_VEHICLE, overrides=None, data=None, channel_map=
     src = dict(meas.attrs.get("source") or {})
     src = {k: src[k] for k in ("file", "format", "channel_map", "n_samples", "duration_s", "native_rate_hz",
                                "sample_rate_hz", "warnings") if k in src}
-    return LogComparison(res, meas, on, al, comps, seg_rows, name, filter, src)
+    return LogComparison(res, meas, on, al, comps, seg_rows, name, filter, src,
+                         comparison_warnings(sim, on, al, comps))

@@ -119,12 +119,13 @@ MAX_CYCLE_S = 1.0e6
 DEFAULT_OUTPUT_DT_S = 0.1
 SOC_TOLERANCE = 1e-4   # a broken invariant: the pack's state of charge must stay within 0-1
 MAX_OUTPUT_BYTES = 4 * 2**30
-# the time-series memory of a run, in copies of the output array (rows x channels x 8 bytes): the
-# kernel's array (its first row the initial state), the DataFrame's int columns and the mph columns
-# (0.3), the plausibility checks' row-length arrays (0.4) and the channel selection or a CSV writer's
-# buffers (0.3); measured with tracemalloc in tests/test_trust.py (the estimate must not be below the
-# peak)
-OUTPUT_COPIES = 2.0
+# the time-series memory of a run, in copies of the output array (rows x channels x 8 bytes), every copy
+# counted: the kernel's array, which the DataFrame wraps without a copy (its first row the initial state),
+# the int columns and the mph columns pandas adds and the plausibility checks' row-length arrays
+# (together 1.49 copies at the peak, measured with tracemalloc on a 20 000 s run; tests/test_trust.py
+# checks the estimate against the peak), a CSV writer's buffers (0.11) and, with ``channels``, the
+# selected columns' own copy
+OUTPUT_COPIES = 1.6
 
 
 MIN_DT_S = 0.0005
@@ -164,7 +165,8 @@ def _number(name: str, x, lo=None, hi=None, unit="") -> float:
 def output_bytes(duration_s: float, output_dt_s: float, channels=None) -> int:
     """The memory a run's time series takes at its peak, every copy counted (:data:`OUTPUT_COPIES`)."""
     rows = int(duration_s / output_dt_s) + 2
-    return int(rows * ac.N_CHANNELS * 8 * OUTPUT_COPIES)
+    copies = OUTPUT_COPIES + ((len(set(channels) | {"time_s"}) / ac.N_CHANNELS) if channels is not None else 0.0)
+    return int(rows * ac.N_CHANNELS * 8 * copies)
 
 
 def check_arguments(c, dt_s, output_dt_s, soc0, fault, v0_mps, thermal_start_c, channels):

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import csv
 import difflib
+import sys
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -483,11 +484,30 @@ def _load_can(path: Path, cmap: ChannelMap | None, o: dict, src: MeasuredSource)
 
 
 # ------------------------------------------------------------------------------------------- MDF
+def _quiet_mdf_teardown():
+    """asammdf's MDF3/MDF4 objects that failed half-way through opening a corrupt file raise in their
+    ``__del__`` (a missing ``_file``), which Python prints as an 'Exception ignored' traceback after the
+    one-line error. Such teardown errors of asammdf's own objects are dropped (every other unraisable
+    exception still reaches the previous hook)."""
+    prev = sys.unraisablehook
+    if getattr(prev, "_phevsim_quiet_mdf", False):
+        return
+
+    def hook(u):
+        obj = getattr(u, "object", None)
+        if str(getattr(obj, "__module__", "") or "").startswith("asammdf"):
+            return
+        prev(u)
+    hook._phevsim_quiet_mdf = True
+    sys.unraisablehook = hook
+
+
 def _load_mdf(path: Path, cmap: ChannelMap | None, o: dict, src: MeasuredSource):
     try:
         from asammdf import MDF
     except ImportError:  # pragma: no cover
         raise InputError("reading MDF files needs asammdf (pip install asammdf)") from None
+    _quiet_mdf_teardown()
     try:
         mdf = MDF(str(path))
     except Exception as e:
