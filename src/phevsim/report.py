@@ -183,15 +183,42 @@ def _audit_html(a: dict) -> str:
                  [[r["component"], _num(r["in_pos_kwh"]), _num(r["in_neg_kwh"]), _num(r["out_pos_kwh"]),
                    _num(r["out_neg_kwh"]), _num(r["loss_kwh"]), _pct(r["efficiency_driving"]),
                    _pct(r["efficiency_backdriven"])] for r in a["components"]])]
-    road = [[k, _num(v)] for k, v in a["road"].items()]
-    for k in ("positive_tractive_wh_per_km", "battery_internal_loss_kwh", "stored_change_kwh", "residual_kwh",
-              "audit_residual_pct"):
+    road = [[ROAD_LABELS.get(k, (k, ""))[0], ROAD_LABELS.get(k, (k, ""))[1], _num(v)] for k, v in a["road"].items()]
+    for k in ("positive_tractive_wh_per_km", "battery_internal_loss_kwh", "residual_kwh", "audit_residual_pct"):
         v = a.get(k)
-        if isinstance(v, (int, float)):
-            road.append([k, _num(v)])
+        if isinstance(v, (int, float)) or v is None:
+            label, unit = ROAD_LABELS.get(k, (k, ""))
+            road.append([label, unit, _num(v)])
     out.append("<h3>road load and closure</h3>")
-    out.append(table(["item", "value"], road))
+    out.append(table(["item", "unit", "value"], road, numeric={2}))
     return "\n".join(out)
+
+
+# the audit's road-load keys as the report names them (the --json keys stay as they are)
+ROAD_LABELS = {
+    "tractive_pos_kwh": ("tractive energy, positive (wheels driven)", "kWh"),
+    "tractive_neg_kwh": ("tractive energy, negative (wheels back-driven)", "kWh"),
+    "required_pos_kwh": ("required energy, positive (the trace driven)", "kWh"),
+    "required_neg_kwh": ("required energy, negative", "kWh"),
+    "aero_kwh": ("aerodynamic drag", "kWh"), "rolling_kwh": ("rolling resistance", "kWh"),
+    "parasitic_kwh": ("parasitic drag", "kWh"), "brake_front_kwh": ("friction brakes, front", "kWh"),
+    "brake_rear_kwh": ("friction brakes, rear", "kWh"), "grade_pos_kwh": ("grade, climbing", "kWh"),
+    "grade_neg_kwh": ("grade, descending", "kWh"), "kinetic_change_kwh": ("change of kinetic energy", "kWh"),
+    "shift_inertia_exchange_kwh": ("inertia exchanged at gear changes and lock-ups", "kWh"),
+    "accessories_kwh": ("accessories", "kWh"),
+    "positive_tractive_wh_per_km": ("positive tractive energy per km", "Wh/km"),
+    "battery_internal_loss_kwh": ("battery internal loss", "kWh"),
+    "residual_kwh": ("closure residual", "kWh"), "audit_residual_pct": ("closure residual", "% of positive tractive"),
+}
+
+
+def _warnings_html(groups) -> str:
+    """The plausibility warnings of each run (phevsim.plausibility), or a line saying there are none."""
+    rows = [[where, w["code"], w["figure"], _num(w["value"]), _num(w["limit"]), w["message"]]
+            for where, ws in groups for w in (ws or [])]
+    if not rows:
+        return "<p>No plausibility warning: every figure is within the physics the model checks.</p>"
+    return table(["run", "code", "figure", "value", "limit", "message"], rows, numeric={3, 4})
 
 
 def _validation_html(cmp) -> tuple[str, int]:
@@ -237,15 +264,19 @@ def _validation_html(cmp) -> tuple[str, int]:
                 row += [_num(r.get("soc_used_sim_pct"), 2), _num(r.get("soc_used_meas_pct"), 2)]
             rows.append(row)
         out.append(table(hdr, rows, numeric=set(range(1, len(hdr))) - {2}))
+    for w in getattr(cmp, "warnings", []) or []:
+        out.append(f'<p class="note">warning [{_e(w["code"])}]: {_e(w["message"])}</p>')
     n = 0
     sigs = list(cmp.signals)
-    if sigs:
-        sim = cmp.result.timeseries
-        out.append(img(comparison_png(sim, cmp.aligned, sigs, f"{cmp.result.vehicle.name} on {cmp.cycle}: "
-                                      "simulated against measured"), "measured against simulated traces"))
+    sim = cmp.result.timeseries
+    per = 8
+    for i in range(0, len(sigs), per):            # every compared signal, 8 panels a figure
+        part = sigs[i:i + per]
+        out.append(img(comparison_png(sim, cmp.aligned, part, f"{cmp.result.vehicle.name} on {cmp.cycle}: "
+                                      f"simulated against measured ({i + 1}-{i + len(part)} of {len(sigs)})",
+                                      max_signals=per),
+                       f"measured against simulated traces {i + 1}-{i + len(part)}"))
         n += 1
-        if len(sigs) > 8:
-            out.append(f'<p class="note">plotted: the first 8 of {len(sigs)} signals.</p>')
     return "\n".join(out), n
 
 
@@ -279,11 +310,22 @@ def build_report(vehicle=DEFAULT_VEHICLE, overrides=None, out_dir=".", force: bo
     parts.append(f'<p class="meta">vehicle <code>{_e(vehicle)}</code> ({_e(res_eec.vehicle.description)}); '
                  f"overrides: <code>{_e(ov)}</code>; time step {_e(dt_s)} s; phevsim {_e(__version__)}; "
                  f"written {_e(stamp)}.</p>")
-    parts.append("<h2>Scoreboard: the measured figures of SPEC §12</h2>")
+    toc = [("scoreboard", "Scoreboard"), ("warnings", "Plausibility warnings"), ("performance", "Performance events"),
+           ("eec", "Emissions & Energy Consumption event"), ("audit", "Energy audit")]
+    if data is not None:
+        toc.append(("log", "Comparison with the measured log"))
+    parts.append('<nav><h2>Contents</h2><ol>' + "".join(f'<li><a href="#{a}">{_e(t)}</a></li>' for a, t in toc)
+                 + "</ol></nav>")
+    parts.append('<h2 id="scoreboard">Scoreboard: the measured figures of SPEC §12</h2>')
     parts.append("<p>error = simulated − measured (SOC used: percentage points); "
                  "% error = (simulated − measured) / measured × 100. Rows within 5 % are green, beyond 10 % red.</p>")
     parts.append(_scoreboard_html(rows))
-    parts.append("<h2>Performance events</h2>")
+    parts.append('<h2 id="warnings">Plausibility warnings</h2>')
+    parts.append("<p>Each run's figures checked against the physics the model knows (tyre grip, the sources' "
+                 "power, trace miss, time step, charge balance; README, \"Plausibility warnings\").</p>")
+    parts.append(_warnings_html([(f"performance, {m}", run.performance[m].get("warnings")) for m in run.performance]
+                                + [("E&EC", run.eec.get("warnings"))]))
+    parts.append('<h2 id="performance">Performance events</h2>')
     parts.append(_perf_html(run.performance))
     for mode in ("hybrid", "motor"):
         if mode not in run.results:
@@ -292,20 +334,20 @@ def build_report(vehicle=DEFAULT_VEHICLE, overrides=None, out_dir=".", force: bo
         parts.append(img(_from_plotting(plot_performance, run.results[mode], run.performance[mode]),
                          f"performance cycle, {mode}: speed against target, pedals, torques, speeds, gear"))
         nfig += 1
-    parts.append("<h2>Emissions &amp; Energy Consumption event</h2>")
+    parts.append('<h2 id="eec">Emissions &amp; Energy Consumption event</h2>')
     parts.append(_eec_html(run.eec))
     parts.append("<h3>trace following: E&amp;EC</h3>")
     parts.append(img(_from_plotting(plot_eec, res_eec, run.eec),
                      "E&EC event: speed against target, SOC, mode, power, temperatures"))
     parts.append(img(speed_error_png(res_eec, f"E&EC, {run.vehicle}"), "E&EC speed error against the 2 mph band"))
     nfig += 2
-    parts.append("<h2>Energy audit of the E&amp;EC event</h2>")
+    parts.append('<h2 id="audit">Energy audit of the E&amp;EC event</h2>')
     parts.append("<p>Per component: energy in and out, positive (driving: source → wheels) and negative "
                  "(back-driven) flow, loss and efficiency each way; then the road load and the closure "
                  "(see README, <code>phevsim audit</code>).</p>")
     parts.append(_audit_html(res_eec.audit.as_dict()))
     if cmp is not None:
-        parts.append("<h2>Comparison with the measured log</h2>")
+        parts.append('<h2 id="log">Comparison with the measured log</h2>')
         h, n = _validation_html(cmp)
         parts.append(h)
         nfig += n
