@@ -1320,7 +1320,9 @@ def test_a_coasting_downshift_is_paid_by_the_car():
         assert (win.front_force_n < -50.0).all()
         assert win.engine_speed_rpm.iloc[-1] > win.engine_speed_rpm.iloc[0] + 50.0
     a = r.audit.as_dict()
-    assert a["losses_kwh"]["clutch"] > 0.0 and abs(a["audit_residual_pct"]) < 1e-8
+    # 5.7 Wh of positive tractive energy: below the 10 Wh a % of it needs, the % is null, so the closure
+    # is checked in kWh (round-off)
+    assert a["losses_kwh"]["clutch"] > 0.0 and a["audit_residual_pct"] is None and abs(a["residual_kwh"]) < 1e-12
 
 
 @PROPS

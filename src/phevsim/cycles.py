@@ -369,6 +369,18 @@ def _eec():
     return concatenate("eec", parts, description="EcoCAR on-road Emissions & Energy Consumption event")
 
 
+def _wltc1():
+    """WLTC class 1: its low phase, its medium phase and the low phase again (UN GTR No. 15, Annex 1);
+    the shipped file holds the first two (samples 0-589 low, 590-1022 medium), as the source tabulates it."""
+    lm = _shipped("wltc_class1.csv", "wltc1")
+    low = lm.slice(0, 589, "low")
+    t = np.concatenate([lm.time_s, lm.time_s[-1] + low.time_s[1:]])
+    v = np.concatenate([lm.speed_mps, low.speed_mps[1:]])
+    end = float(lm.time_s[-1])
+    return Cycle("wltc1", t, v, segments=[("low1", 0.0, 589.0), ("medium1", 589.0, end),
+                                           ("low1_again", end, float(t[-1]))])
+
+
 def _performance():
     from .performance import performance_cycle
     return performance_cycle()
@@ -382,7 +394,7 @@ BUILTIN = {
     "us06_highway": ("US06 highway part (130-495 s)", lambda: _us06().slice(130, 495, "us06_highway")),
     "505": ("First 505 s of the UDDS (bag 1)", lambda: _udds().slice(0, 505, "505")),
     "wltc3b": ("WLTC class 3b", lambda: _shipped("wltc_class3b.csv", "wltc3b")),
-    "wltc1": ("WLTC class 1 (power-to-mass <= 22 W/kg)", lambda: _shipped("wltc_class1.csv", "wltc1")),
+    "wltc1": ("WLTC class 1 (power-to-mass <= 22 W/kg): Low1, Medium1, Low1", lambda: _wltc1()),
     "wltc2": ("WLTC class 2 (22-34 W/kg)", lambda: _shipped("wltc_class2.csv", "wltc2")),
     "nedc": ("New European Driving Cycle (ECE-15 x 4 + EUDC)", lambda: _shipped("nedc.csv", "nedc")),
     "eec_to_track": ("E&EC segment: garage to track", lambda: _shipped("eec_to_track.csv", "eec_to_track")),
