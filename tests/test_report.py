@@ -75,6 +75,8 @@ def test_report_is_self_contained(report_dir):
     assert len(imgs) == info["figures"] == 5
     for t, a in p.tags:
         for k, v in a.items():
+            if k == "href" and t == "a" and v.startswith("#"):
+                continue                                  # the contents: links within the page
             if k in ("src", "href", "srcset", "data", "action", "poster"):
                 assert v.startswith("data:image/png;base64,"), (t, k, v[:60])
             assert "http://" not in (v or "") and "https://" not in (v or "")
@@ -95,7 +97,8 @@ def test_report_sections_and_tables(report_dir):
               "trace following: E&EC", "alignment (offset = t_measured - t_simulated)", "per signal", "per segment"):
         assert s in text, s
     for s in ("0-60 mph, motor only", "CD -> CS switch", "SOC used, period 1", "AC charging efficiency",
-              "rear_differential", "inverter", "residual_kwh", "city_highway_6", "battery_current_a", "moving_average:3"):
+              "rear_differential", "inverter", "closure residual", "tractive energy, positive", "city_highway_6",
+              "battery_current_a", "moving_average:3", "Contents", "Plausibility warnings"):
         assert s in text, s
     rows = {r["metric"]: r for r in info["scoreboard"]}
     assert len(rows) == 13
