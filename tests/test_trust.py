@@ -521,3 +521,26 @@ def test_report_road_rows_are_named():
     a = phevsim.simulate("thesis", "505").audit.as_dict()
     h = _audit_html(a)
     assert "tractive_pos_kwh" not in h and "tractive energy, positive" in h
+
+
+@pytest.mark.parametrize("name", ["half.asc", "half.blf", "half.log"])
+def test_a_half_truncated_can_log_is_flagged_thesis(tmp_path, name):
+    """A CAN log cut half-way (a text log's lines, a .blf's bytes) is read up to where it ends; the
+    comparison with the whole 505 run says the log is truncated and is not meaningful (exit 3)."""
+    import shutil
+    from test_validation_synth import DATA, truth, write_can
+    full = write_can(truth(), tmp_path / ("full" + name[4:]))
+    data = full.read_bytes()
+    if name.endswith(".blf"):
+        cut = data[:len(data) // 2]
+    else:
+        lines = data.splitlines(keepends=True)
+        cut = b"".join(lines[:len(lines) // 2])
+    (tmp_path / name).write_bytes(cut)
+    for f in ("can_map.yaml", "phevsim_test.dbc"):
+        shutil.copy(DATA / f, tmp_path / f)
+    r = runner.invoke(app, ["validate", "--vehicle", "thesis", "--data", str(tmp_path / name), "--map",
+                            str(tmp_path / "can_map.yaml"), "--cycle", "505", "--json"])
+    assert r.exit_code == 3, r.output
+    d = json.loads(r.stdout[r.stdout.index("{"):r.stdout.rindex("}") + 1])
+    assert "truncated_log" in codes(d["warnings"]) and d["meaningful"] is False

@@ -68,12 +68,12 @@ class Fault:
         num = r"(\d+(?:\.\d*)?|\.\d+)"
         m = re.fullmatch(rf"\s*inverter@{num}(?:\.\.{num})?(!)?\s*", text)
         if not m:
-            raise InputError(f"--fault {text!r}: expected inverter@T, inverter@T1..T2 or inverter@T!")
+            raise InputError(f"fault {text!r}: expected inverter@T, inverter@T1..T2 or inverter@T!")
         start = float(m.group(1))
         if m.group(2):
             end = float(m.group(2))
             if end <= start:
-                raise InputError(f"--fault {text!r}: the end time must follow the start")
+                raise InputError(f"fault {text!r}: the end time must follow the start")
             return cls(start, end, False)
         return cls(start, math.inf, m.group(3) is None)
 
