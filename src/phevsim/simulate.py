@@ -418,7 +418,11 @@ def make_summary(r: Result) -> dict:
     # EPA label figures (derived 5-cycle equations; city for the UDDS and the 505, highway for HWFET)
     s["epa_cycle_type"] = kind
     s["fuel_mpg_label"] = metrics.epa_label_mpg(s["fuel_mpg_corrected"] or mpg, kind) if kind else None
-    s["electric_wh_per_km_label"] = metrics.epa_label_electric(electric) if kind else None
+    # the electric label figure is a charge-depleting one: a charge-sustaining run's battery energy is in
+    # its corrected fuel instead
+    s["electric_wh_per_km_label"] = (metrics.epa_label_electric(electric)
+                                     if kind and electric is not None and electric > 0 and not s["charge_sustaining"]
+                                     else None)
     s["peaks"] = dict(r.peaks or {})
     s["warnings"] = (plaus.run_warnings(r.vehicle, s, r.peaks or {}, r.dt_s)
                      + plaus.null_notes(s, dist, tractive_kwh, PER_KM_KEYS, PCT_OF_TRACTIVE_KEYS))
