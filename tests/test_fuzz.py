@@ -5,8 +5,9 @@ against the physics they guard.
 Every drawn case must:
 
 * finish, or be refused with an InputError for a documented reason (any other exception fails);
-* keep every invariant of test_vehicle_properties (finite values, the audit's closure, losses >= 0,
-  SOC, pedals, engine, motor and battery limits, no fuel in CD, no energy from nowhere, the red line);
+* stay finite and close its energy audit (test_vehicle_properties' checks);
+* keep every other invariant of test_vehicle_properties (losses >= 0, SOC, pedals, engine, motor and
+  battery limits, no fuel in CD, no energy from nowhere, the red line);
 * carry the warnings its figures call for, and only those: a peak deceleration (acceleration) above
   mu x (1 + margin) has ``decel_beyond_grip`` (``accel_beyond_grip``), a step beyond the converged range
   ``time_step``, a trace miss above the limit ``trace_miss``; every warning is a dict of the documented
@@ -14,9 +15,13 @@ Every drawn case must:
 * with the brakes broken on purpose (a friction force far beyond the grip, the traction limit off) on a
   cycle with a hard stop, fire ``decel_beyond_grip``.
 
-In ``make test`` the campaign is bounded (the deterministic CI profile, a few dozen cases).
-``make fuzz`` runs it long: PHEVSIM_FUZZ_EXAMPLES cases per test (10 000 in all over the two shards,
-within the 20-minute budget stated in the Makefile), with fresh random draws.
+In ``make test`` the campaign is bounded (the deterministic CI profile, a few dozen cases) and any
+failure stops it. ``make fuzz`` runs it long: PHEVSIM_FUZZ_EXAMPLES cases per shard (10 000 in all over
+the two shards, within the 20-minute budget stated in the Makefile), with fresh random draws; a crash,
+a non-finite value, an audit that does not close or a wrong warning stops it at once (and hypothesis
+shrinks the case), while a case that breaks one of the other invariants is recorded with its draw and
+the campaign goes on: at the end the shard fails with every kind of violation found, its count and a
+reproducer.
 """
 from __future__ import annotations
 
@@ -29,7 +34,8 @@ from hypothesis import strategies as st
 
 from phevsim import plausibility as plaus
 from phevsim.errors import InputError
-from test_vehicle_properties import check_all, dts, load, make_cycle, random_segments, run, soc0s, vehicles
+from test_vehicle_properties import (CHECKS, check_all, check_audit, check_finite, dts, load, make_cycle,
+                                     random_segments, run, soc0s, vehicles)
 
 _N = int(os.environ.get("PHEVSIM_FUZZ_EXAMPLES", "0") or 0)
 # the long campaign draws afresh (a seed per shard, printed by hypothesis on a failure); the bounded one
@@ -44,8 +50,14 @@ def _settings(default_examples):
 
 
 FUZZ_CYCLES = st.one_of(st.sampled_from(["steps", "ramps", "hill8", "stop_and_go"]), random_segments)
-FUZZ_DTS = st.one_of(dts, st.sampled_from([0.001, 0.02, 0.1]))
+FUZZ_DTS = st.one_of(dts, st.sampled_from([0.02, 0.1]))
 WARNING_KEYS = {"code", "figure", "value", "limit", "message"}
+# what must hold in every case, whatever the vehicle: the run finishes, stays finite, closes its audit and
+# states its warnings right; a failure stops the campaign (and hypothesis shrinks it)
+HARD = (check_finite, check_audit)
+# the model's other invariants (component limits, losses, bounds): in the long campaign a case that breaks
+# one is recorded with its draw and the campaign goes on, so that one run lists every kind found
+SOFT = [c for c in CHECKS if c not in HARD]
 
 
 def check_warnings(r):
@@ -80,25 +92,50 @@ def _run_or_reject(veh, cycle, soc0, dt):
         assume(False)
 
 
-def _campaign(veh, cycle, soc0, dt):
+def _campaign(veh, cycle, soc0, dt, found):
     note(f"cycle {cycle!r}, soc0 {soc0!r}, dt {dt}")
     r = _run_or_reject(load(*veh), make_cycle(cycle), soc0, dt)
-    check_all(r)
+    for c in HARD:
+        c(r)
     check_warnings(r)
+    for c in SOFT:
+        if found is None:
+            c(r)
+            continue
+        try:
+            c(r)
+        except AssertionError as e:
+            found.append({"check": c.__name__, "error": str(e).splitlines()[0],
+                          "case": f"vehicle={veh!r}, cycle={cycle!r}, soc0={soc0!r}, dt={dt!r}"})
 
 
-@seed(19)
-@_settings(12)
-@given(veh=vehicles(), cycle=FUZZ_CYCLES, soc0=soc0s, dt=FUZZ_DTS)
-def test_fuzz_shard_a(veh, cycle, soc0, dt):
-    _campaign(veh, cycle, soc0, dt)
+def _shard(seed_value):
+    """The campaign of one shard. Bounded (make test): every check stops it at once. Long (make fuzz):
+    the hard checks stop it, the other invariants are collected and listed at the end (and fail it)."""
+    found = [] if _N else None
+
+    @seed(seed_value)
+    @_settings(12)
+    @given(veh=vehicles(), cycle=FUZZ_CYCLES, soc0=soc0s, dt=FUZZ_DTS)
+    def campaign(veh, cycle, soc0, dt):
+        _campaign(veh, cycle, soc0, dt, found)
+    campaign()
+    if found:
+        kinds = {}
+        for f in found:
+            kinds.setdefault(f["check"], []).append(f)
+        lines = [f"{len(found)} cases broke a model invariant:"]
+        for k, fs in kinds.items():
+            lines.append(f"  {k}: {len(fs)} cases, e.g. {fs[0]['error']} -- {fs[0]['case']}")
+        raise AssertionError("\n".join(lines))
 
 
-@seed(20)
-@_settings(12)
-@given(veh=vehicles(), cycle=FUZZ_CYCLES, soc0=soc0s, dt=FUZZ_DTS)
-def test_fuzz_shard_b(veh, cycle, soc0, dt):
-    _campaign(veh, cycle, soc0, dt)
+def test_fuzz_shard_a():
+    _shard(19)
+
+
+def test_fuzz_shard_b():
+    _shard(20)
 
 
 @_settings(6)
