@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 import os
+import warnings
 
 import numpy as np
 from hypothesis import HealthCheck, assume, given, note, seed, settings
@@ -92,9 +93,10 @@ def _run_or_reject(veh, cycle, soc0, dt):
         assume(False)
 
 
-def _campaign(veh, cycle, soc0, dt, found):
+def _campaign(veh, cycle, soc0, dt, found, ran):
     note(f"cycle {cycle!r}, soc0 {soc0!r}, dt {dt}")
     r = _run_or_reject(load(*veh), make_cycle(cycle), soc0, dt)
+    ran.append(1)
     for c in HARD:
         c(r)
     check_warnings(r)
@@ -113,20 +115,26 @@ def _shard(seed_value):
     """The campaign of one shard. Bounded (make test): every check stops it at once. Long (make fuzz):
     the hard checks stop it, the other invariants are collected and listed at the end (and fail it)."""
     found = [] if _N else None
+    ran = []
 
     @seed(seed_value)
     @_settings(12)
     @given(veh=vehicles(), cycle=FUZZ_CYCLES, soc0=soc0s, dt=FUZZ_DTS)
     def campaign(veh, cycle, soc0, dt):
-        _campaign(veh, cycle, soc0, dt, found)
+        _campaign(veh, cycle, soc0, dt, found, ran)
     campaign()
+    summary = (f"fuzz shard {seed_value}: {len(ran)} cases simulated, none crashed, went non-finite, left its "
+               f"audit open or stated a wrong warning; {len(found or [])} broke another invariant")
+    if _N:
+        warnings.warn(summary)
     if found:
         kinds = {}
         for f in found:
             kinds.setdefault(f["check"], []).append(f)
-        lines = [f"{len(found)} cases broke a model invariant:"]
+        lines = [summary + ":"]
         for k, fs in kinds.items():
-            lines.append(f"  {k}: {len(fs)} cases, e.g. {fs[0]['error']} -- {fs[0]['case']}")
+            lines.append(f"  {k}: {len(fs)} cases, e.g.")
+            lines += [f"    {f['error']} -- {f['case']}" for f in fs[:3]]
         raise AssertionError("\n".join(lines))
 
 
