@@ -13,7 +13,9 @@ Every drawn case must:
   ``time_step``, a trace miss above the limit ``trace_miss``; every warning is a dict of the documented
   form with finite numbers;
 * with the brakes broken on purpose (a friction force far beyond the grip, the traction limit off) on a
-  cycle with a hard stop, fire ``decel_beyond_grip``.
+  cycle with a hard stop, fire ``decel_beyond_grip``;
+* on the performance events, carry the grip warnings exactly when the launch's peak acceleration or the
+  stop's peak deceleration passes the grip.
 
 In ``make test`` the campaign is bounded (the deterministic CI profile, a few dozen cases) and any
 failure stops it. ``make fuzz`` runs it long: PHEVSIM_FUZZ_EXAMPLES cases per shard (10 000 in all over
@@ -161,3 +163,26 @@ def test_fuzz_broken_brakes_fire_the_grip_warning(preset, force, mu, dt):
     codes = {w["code"] for w in r.summary["warnings"]}
     assert "decel_beyond_grip" in codes, (r.summary["peaks"], codes)
     assert np.isfinite(r.summary["peaks"]["peak_decel_g"])
+
+
+@_settings(6)
+@given(veh=vehicles(modes=("auto",)), mode=st.sampled_from(["hybrid", "engine"]), dt=st.sampled_from([0.005, 0.01, 0.02]))
+def test_fuzz_performance_events_state_their_grip(veh, mode, dt):
+    """The performance events of random vehicles: the braking and launch figures carry the grip warning
+    exactly when they pass mu x (1 + margin), with the traction limit on or off."""
+    from phevsim.performance import run_performance
+    preset, ov = veh
+    if preset == "stock" and mode == "hybrid":
+        mode = "engine"
+    try:
+        figs, res = run_performance(load(preset, ov), mode, dt_s=dt)
+    except InputError as e:
+        assert "peak_duration_s" in str(e) and "time step" in str(e), str(e)
+        assume(False)
+    check_finite(res)
+    check_audit(res)
+    lim = plaus.grip_limit_g(res.vehicle) * (1 + plaus.GRIP_MARGIN)
+    codes = {w["code"] for w in figs["warnings"]}
+    dec, acc = figs.get("braking_peak_decel_g"), figs.get("launch_peak_accel_g")
+    assert (dec is not None and dec > lim) == ("decel_beyond_grip" in codes), (dec, lim, codes)
+    assert (acc is not None and acc > lim) == ("accel_beyond_grip" in codes), (acc, lim, codes)
