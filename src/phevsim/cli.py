@@ -4,6 +4,7 @@ from __future__ import annotations
 import functools
 import json
 import math
+import re
 import sys
 from pathlib import Path
 from typing import List, Optional
@@ -49,6 +50,18 @@ def emit_json(obj):
     sys.stdout.write(json.dumps(_clean(obj), indent=2) + "\n")
 
 
+# the Python API's argument names and the flags the commands give them by (errors name the flag)
+API_FLAGS = {"dt_s": "--dt", "output_dt_s": "--output-dt", "soc0": "--soc0", "fault": "--fault",
+             "channels": "--channels", "launch_target_mph": "--launch-target-mph", "ignore_columns": "--ignore-columns"}
+_API_ARG = re.compile(r"(^|\(|, |; |\bthe time step \(|\blonger )(" + "|".join(sorted(API_FLAGS, key=len, reverse=True))
+                      + r")\b")
+
+
+def cli_message(msg: str) -> str:
+    """An API error in the command line's words: the argument names (``dt_s``) become flags (``--dt``)."""
+    return _API_ARG.sub(lambda m: m.group(1) + API_FLAGS[m.group(2)], msg)
+
+
 def guarded(fn):
     """Bad input: one line on stderr and exit 2. A broken simulation: one line and exit 1."""
     @functools.wraps(fn)
@@ -56,7 +69,7 @@ def guarded(fn):
         try:
             return fn(*a, **kw)
         except InputError as e:
-            sys.stderr.write(f"phevsim: error: {' '.join(str(e).split())}\n")
+            sys.stderr.write(f"phevsim: error: {cli_message(' '.join(str(e).split()))}\n")
             raise typer.Exit(2)
         except SimulationError as e:
             sys.stderr.write(f"phevsim: simulation stopped: {' '.join(str(e).split())}\n")
@@ -101,8 +114,14 @@ SUMMARY_ROWS = [
     ("trace_miss_s", "trace miss", "s"), ("mean_abs_speed_error_mph", "mean |speed error|", "mph"),
     ("stop_creep_mph", "creep at stops", "mph"), ("fuel_kg", "fuel", "kg"), ("fuel_l", "fuel", "L"),
     ("fuel_lge", "fuel", "Lge"), ("fuel_l_per_100km", "fuel consumption", "L/100 km"),
-    ("fuel_mpg", "fuel economy (unadjusted)", "mpg (US)"), ("battery_energy_out_kwh", "battery energy out", "kWh"),
+    ("fuel_mpg", "fuel economy (unadjusted)", "mpg (US)"),
+    ("net_energy_pct_of_fuel", "CS net battery energy", "% of fuel energy"),
+    ("fuel_l_per_100km_corrected", "fuel consumption, charge-corrected", "L/100 km"),
+    ("fuel_mpg_corrected", "fuel economy, charge-corrected", "mpg (US)"),
+    ("fuel_mpg_label", "fuel economy, EPA label-adjusted", "mpg (US)"),
+    ("battery_energy_out_kwh", "battery energy out", "kWh"),
     ("battery_energy_in_kwh", "battery energy in", "kWh"), ("electric_wh_per_km", "electric energy", "Wh/km"),
+    ("electric_wh_per_km_label", "electric energy, EPA label-adjusted", "Wh/km"),
     ("soc_start", "SOC start", "-"), ("soc_end", "SOC end", "-"),
     ("cd_cs_switch_time_s", "CD -> CS switch", "s"), ("positive_tractive_wh_per_km", "positive tractive", "Wh/km"),
     ("audit_residual_pct", "audit residual", "% of tractive"),
@@ -110,11 +129,16 @@ SUMMARY_ROWS = [
 
 
 def write_timeseries(df, path: Path):
-    path.parent.mkdir(parents=True, exist_ok=True)
-    if path.suffix.lower() == ".parquet":
-        df.to_parquet(path)
-    else:
-        df.to_csv(path, index=False)
+    """The time series as CSV or Parquet, written atomically (phevsim.atomic)."""
+    from .atomic import write_frame
+    write_frame(df, path)
+
+
+def print_warnings(ws):
+    """The plausibility warnings under a table, one line each (phevsim.plausibility)."""
+    from .plausibility import format_warning
+    for w in ws or ():
+        out.print(format_warning(w), style="yellow", markup=False, highlight=False)
 
 
 def print_summary(s: dict, title: str):
@@ -125,9 +149,16 @@ def print_summary(s: dict, title: str):
     for k, label, unit in SUMMARY_ROWS:
         t.add_row(label, fmt(s.get(k)), unit)
     out.print(t)
+    print_warnings(s.get("warnings"))
 
 
 SpeedUnitOpt = typer.Option(None, "--speed-unit", help="unit of a CSV 'speed' column: mps, mph, kmh")
+IgnoreColumnsOpt = typer.Option(None, "--ignore-columns", help="columns of a cycle CSV to drop: a,b,c (else unknown "
+                                "or unused columns are an error)")
+
+
+def _columns(text):
+    return [c.strip() for c in text.split(",") if c.strip()] if text else None
 
 
 @app.command()
@@ -140,6 +171,7 @@ def run(vehicle: str = VehicleOpt,
                                                   "a multiple of --dt (default: the one nearest 0.1 s)"),
         set_: Optional[List[str]] = SetOpt,
         speed_unit: Optional[str] = SpeedUnitOpt,
+        ignore_columns: Optional[str] = IgnoreColumnsOpt,
         fault: Optional[str] = FaultOpt,
         out_file: Optional[Path] = typer.Option(None, "--out", help="write the time series (.csv or .parquet)"),
         channels: Optional[str] = typer.Option(None, "--channels", help="comma-separated time-series columns to keep in --out"),
@@ -152,7 +184,7 @@ def run(vehicle: str = VehicleOpt,
     if channels is not None and plot is not None:
         raise InputError("--channels and --plot: the plot needs every channel; leave --channels out")
     veh = load_vehicle(vehicle, set_)
-    cyc = cycmod.load_cycle(cycle, speed_unit)
+    cyc = cycmod.load_cycle(cycle, speed_unit, _columns(ignore_columns))
     chan = [c.strip() for c in channels.split(",") if c.strip()] if channels else None
     res = simulate(veh, cyc, dt_s=dt, output_dt_s=output_dt, soc0=soc0, fault=fault, channels=chan)
     if out_file is not None:
@@ -189,7 +221,8 @@ def print_audit(a: dict, title: str):
     road.add_row("positive_tractive_wh_per_km", fmt(a["positive_tractive_wh_per_km"], 1))
     road.add_row("battery_internal_loss_kwh", fmt(a["battery_internal_loss_kwh"]))
     road.add_row("residual_kwh", f"{a['residual_kwh']:.3e}")
-    road.add_row("audit_residual_pct", f"{a['audit_residual_pct']:.3e}")
+    pct = a["audit_residual_pct"]
+    road.add_row("audit_residual_pct", "-" if pct is None else f"{pct:.3e}")
     out.print(road)
 
 
@@ -197,35 +230,86 @@ def print_audit(a: dict, title: str):
 @guarded
 def audit(vehicle: str = VehicleOpt, cycle: str = typer.Option("udds", "--cycle", "-c"),
           soc0: Optional[float] = typer.Option(None), dt: float = typer.Option(0.01, "--dt"),
-          set_: Optional[List[str]] = SetOpt, speed_unit: Optional[str] = SpeedUnitOpt, as_json: bool = JsonOpt):
+          set_: Optional[List[str]] = SetOpt, speed_unit: Optional[str] = SpeedUnitOpt,
+          ignore_columns: Optional[str] = IgnoreColumnsOpt, as_json: bool = JsonOpt):
     """Energy flow audit: every component's energy in/out (positive and negative), losses, closure."""
     veh = load_vehicle(vehicle, set_)
-    res = simulate(veh, cycmod.load_cycle(cycle, speed_unit), dt_s=dt, soc0=soc0)
+    res = simulate(veh, cycmod.load_cycle(cycle, speed_unit, _columns(ignore_columns)), dt_s=dt, soc0=soc0)
     a = res.audit.as_dict()
+    a["warnings"] = res.summary["warnings"]
     if as_json:
         emit_json(a)
     else:
         print_audit(a, f"energy audit: {veh.name} on {res.cycle.name}")
+        print_warnings(a["warnings"])
+
+
+def _version(value: bool):
+    if value:
+        from . import __version__
+        sys.stdout.write(f"phevsim {__version__}\n")
+        raise typer.Exit(0)
+
+
+@app.callback()
+def _main_options(version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
+                                               help="print the version and exit")):
+    """phevsim: forward-looking PHEV simulator (PTTR reference vehicle)."""
+
+
+def export_cycle(name: str, out_file: Optional[Path], force: bool):
+    """A shipped cycle as CSV (time_s, speed_mps, grade and, where it has them, key, shifter and
+    brake_hold), to stdout or to ``out_file`` (atomically; an existing file only with --force)."""
+    import pandas as pd
+    if name.lower() not in cycmod.BUILTIN:
+        raise InputError(f"--export {name!r}: not a shipped cycle ({', '.join(cycmod.names())})")
+    if out_file is not None:
+        if out_file.exists() and not force:
+            raise InputError(f"--out {out_file}: the file exists; pass --force to overwrite it")
+        if out_file.suffix.lower() != ".csv":
+            raise InputError(f"--out {out_file}: write a .csv file")
+    c = cycmod.load_cycle(name)
+    df = pd.DataFrame({"time_s": c.time_s, "speed_mps": c.speed_mps, "grade": c.grade})
+    for col, default in (("key", 2), ("shifter", 4), ("brake_hold", 0)):
+        x = getattr(c, col)
+        if (x != default).any():
+            df[col] = x
+    text = df.to_csv(index=False, float_format="%.6g")
+    if out_file is None:
+        sys.stdout.write(text)
+    else:
+        from .atomic import write_text
+        write_text(out_file, text)
+        err.print(f"wrote {out_file}")
 
 
 @app.command()
 @guarded
-def cycles(as_json: bool = JsonOpt):
-    """List the shipped drive cycles."""
+def cycles(as_json: bool = JsonOpt,
+           export: Optional[str] = typer.Option(None, "--export", help="write the shipped cycle NAME as CSV "
+                                                 "(to stdout, or to --out)"),
+           out_file: Optional[Path] = typer.Option(None, "--out", help="with --export: the CSV file to write"),
+           force: bool = typer.Option(False, "--force", help="with --export --out: overwrite an existing file")):
+    """List the shipped drive cycles (with their source and licence), or export one as CSV."""
+    if export is not None:
+        return export_cycle(export, out_file, force)
+    if out_file is not None or force:
+        raise InputError("--out/--force: only with --export NAME")
     rows = []
     for name in cycmod.names():
         c = cycmod.load_cycle(name)
         rows.append({"name": name, "description": cycmod.BUILTIN[name][0], "duration_s": c.duration_s,
-                     "distance_km": m_to_km(c.distance_m), "top_speed_mph": mps_to_mph(c.top_speed_mps)})
+                     "distance_km": m_to_km(c.distance_m), "top_speed_mph": mps_to_mph(c.top_speed_mps),
+                     "source": cycmod.SOURCES.get(name, "")})
     if as_json:
         emit_json({"cycles": rows})
         return
-    t = Table(title="shipped cycles")
-    for col in ("name", "description", "duration [s]", "distance [km]", "top speed [mph]"):
-        t.add_column(col)
+    t = Table(title="shipped cycles (phevsim cycles --export NAME writes one as CSV)")
+    for col in ("name", "description", "duration [s]", "distance [km]", "top speed [mph]", "source and licence"):
+        t.add_column(col, overflow="fold")
     for r in rows:
         t.add_row(r["name"], r["description"], f"{r['duration_s']:.0f}", f"{r['distance_km']:.2f}",
-                  f"{r['top_speed_mph']:.1f}")
+                  f"{r['top_speed_mph']:.1f}", r["source"])
     out.print(t)
 
 
@@ -324,6 +408,7 @@ def performance(vehicle: str = VehicleOpt,
     out.print(t)
     for k, rule in figs["rules"].items():
         out.print(f"[bold]{k}[/bold]: {rule}")
+    print_warnings(figs["warnings"])
     if plot is not None:
         out.print(f"wrote {plot}")
 
@@ -333,6 +418,8 @@ EEC_ROWS = [("distance_km", "distance driven", "km"), ("trace_miss_pct", "trace 
             ("cd_range_mi", "CD range", "mi"), ("cd_battery_energy_kwh", "battery energy over CD", "kWh"),
             ("cd_battery_wh_per_mi", "battery energy over CD", "Wh/mi"), ("cd_fuel_l", "CD fuel", "L"),
             ("cs_fuel_lge_per_100km", "CS fuel", "Lge/100 km"), ("cs_battery_net_kwh", "CS net battery energy", "kWh"),
+            ("cs_net_energy_pct_of_fuel", "CS net battery energy", "% of CS fuel energy"),
+            ("cs_fuel_lge_per_100km_corrected", "CS fuel, charge-corrected", "Lge/100 km"),
             ("total_range_km", "total range (34.2 L tank)", "km"), ("utility_factor", "utility factor", "-"),
             ("uf_fuel_lge_per_100km", "UF fuel", "Lge/100 km"), ("uf_fuel_wh_per_km", "UF fuel", "Wh/km"),
             ("uf_ac_electric_wh_per_km", "UF AC electric", "Wh/km"), ("uf_total_wh_per_km", "UF total energy", "Wh/km"),
@@ -398,6 +485,7 @@ def eec(vehicle: str = VehicleOpt, set_: Optional[List[str]] = SetOpt,
         p.add_row(r["segment"], f"{r['soc_used_pct']:.1f}", f"{r['trace_miss_pct']:.2f}", f"{r['distance_km']:.2f}",
                   f"{r['fuel_l']:.2f}", f"{r['motor_max_temp_c']:.0f}")
     out.print(p)
+    print_warnings(m["warnings"])
     for q in (plot, out_file):
         if q is not None:
             out.print(f"wrote {q}")
@@ -413,17 +501,21 @@ def four_cycle_cmd(vehicle: str = VehicleOpt, set_: Optional[List[str]] = SetOpt
         emit_json(r)
         return
     t = Table(title=f"4-cycle: {r['vehicle']}")
-    for c in ("cycle", "weight", "CD Wh/km", "CD miss %", "CS Lge/100 km", "CS Wh/km", "CS miss %"):
+    for c in ("cycle", "weight", "CD Wh/km", "CD miss %", "CS Lge/100 km", "CS net % of fuel",
+              "CS Lge/100 km corrected", "CS Wh/km", "CS miss %"):
         t.add_column(c)
+
     def f(x, nd):
         return "-" if x is None else f"{x:.{nd}f}"
     for row in r["cycles"]:
         t.add_row(row["cycle"], f"{row['weight']:.2f}", f(row["cd_electric_wh_per_km"], 1),
                   f(row["cd_trace_miss_pct"], 2), f(row["cs_fuel_lge_per_100km"], 2),
+                  f(row["cs_net_energy_pct_of_fuel"], 2), f(row["cs_fuel_lge_per_100km_corrected"], 2),
                   f(row["cs_electric_wh_per_km"], 1), f(row["cs_trace_miss_pct"], 2))
-    t.add_row("weighted", "1.00", f(r["cd_electric_wh_per_km"], 1), "", f(r["cs_fuel_lge_per_100km"], 2),
-              f(r["cs_electric_wh_per_km"], 1), "")
+    t.add_row("weighted", "1.00", f(r["cd_electric_wh_per_km"], 1), "", f(r["cs_fuel_lge_per_100km"], 2), "",
+              f(r["cs_fuel_lge_per_100km_corrected"], 2), f(r["cs_electric_wh_per_km"], 1), "")
     out.print(t)
+    print_warnings(r["warnings"])
 
 
 @app.command()
@@ -471,6 +563,45 @@ def calibrate(what: str = typer.Argument(..., help="pttr | table | performance |
         out.print_json(json.dumps(_clean(result)))
 
 
+@vehicle_app.command("fields")
+@guarded
+def vehicle_fields(vehicle: str = typer.Option(cfgmod.DEFAULT_VEHICLE, "--vehicle", "-v",
+                                               help="the vehicle whose values are listed beside the defaults"),
+                   set_: Optional[List[str]] = SetOpt,
+                   section: Optional[str] = typer.Option(None, "--section", help="only this section (e.g. motor)"),
+                   as_json: bool = JsonOpt):
+    """Every vehicle parameter: path, unit, allowed range, default, the vehicle's value and meaning."""
+    from .schema import field_catalogue
+    v = load_vehicle(vehicle, set_)
+    rows = field_catalogue(cfgmod.VehicleConfig, v)
+    if section is not None:
+        rows = [r for r in rows if r["path"].split(".")[0] == section]
+        if not rows:
+            raise InputError(f"--section {section!r}: no such section (see `phevsim vehicle show`)")
+    if as_json:
+        emit_json({"vehicle": v.name, "fields": rows})
+        return
+    t = Table(title=f"vehicle parameters ({v.name}'s values; --set PATH=VALUE changes one)")
+    for c in ("path", "unit", "range", "default", "value", "meaning"):
+        t.add_column(c, overflow="fold")
+
+    def rng(r):
+        b = r["bounds"]
+        lo = f"{'>' if 'gt' in b else '>='} {b.get('gt', b.get('ge'))}" if ("gt" in b or "ge" in b) else ""
+        hi = f"{'<' if 'lt' in b else '<='} {b.get('lt', b.get('le'))}" if ("lt" in b or "le" in b) else ""
+        txt = ", ".join(x for x in (lo, hi) if x)
+        if r["pattern"]:
+            txt = r["pattern"].strip("^$").replace("|", ", ")
+        return txt or ("-" if not r["type"].startswith("one of") else r["type"])
+
+    def short(x):
+        txt = json.dumps(_clean(x)) if not isinstance(x, str) else x
+        return txt if len(txt) <= 40 else txt[:37] + "..."
+    for r in rows:
+        t.add_row(r["path"], r["unit"], rng(r), short(r["default"]), short(r.get("value")), r["description"])
+    Console(width=max(out.width, 160)).print(t) if not out.is_terminal else out.print(t)
+
+
 @vehicle_app.command("advancements")
 @guarded
 def vehicle_advancements(as_json: bool = JsonOpt):
@@ -500,3 +631,4 @@ if __name__ == "__main__":
 
 # commands of the validation workflow (issue #5) live in their own module and register on `app`
 from . import cli_validation  # noqa: E402,F401
+from . import cli_compare  # noqa: E402,F401

@@ -47,7 +47,8 @@ S_PULSE_T0 = 5      # time the accelerator was pressed from standstill (-1: not 
 S_PULSE_VMAX = 6    # highest speed during that press
 S_F_MOTOR_MAX = 7   # the motor's available wheel force at the last step [N] (for the shift-back guard)
 S_PULSE_PMAX = 8    # the highest accelerator of the candidate pulse
-N_STATE = 9
+S_SWITCH_SOC = 9    # the SOC at the CD -> CS switch (-1: no switch)
+N_STATE = 10
 
 # the cycle's key and shifter codes (SPEC §9; a cycle file is checked against these in phevsim.cycles)
 KEY_OFF = 0
@@ -143,6 +144,7 @@ def initial_state(ctrl: Controller, soc0: float):
         s[S_MODE] = MODE_CS if soc0 <= ctrl.cs_switch_soc else MODE_CD
     s[S_SWITCH_TIME] = -1.0
     s[S_SWITCH_DIST] = -1.0
+    s[S_SWITCH_SOC] = -1.0
     s[S_REGEN] = 0.0
     s[S_SPORT] = 1.0 if ctrl.sport_mode else 0.0
     s[S_PULSE_T0] = -1.0
@@ -183,6 +185,7 @@ def update_mode(ct, s, soc, t, distance_m):
         s[S_MODE] = MODE_CS
         s[S_SWITCH_TIME] = t
         s[S_SWITCH_DIST] = distance_m
+        s[S_SWITCH_SOC] = soc
     return int(s[S_MODE])
 
 
