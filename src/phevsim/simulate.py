@@ -24,7 +24,7 @@ from .audit import Audit
 from .components import controller, driver, thermal
 from .errors import InputError, SimulationError
 from .units import J_PER_KWH, J_PER_LGE, MPH_TO_MPS, j_to_wh, l_per_100km_to_mpg, m_to_km
-from .vehicle import build
+from .vehicle import PackCache, build
 
 DEFAULT_SOC0 = 0.90
 MIN_DISTANCE_FOR_PCT_M = 1.0   # below this cycle distance the distance error in % is null (a % of nothing)
@@ -85,6 +85,7 @@ class Result:
     controller_state: np.ndarray
     thermal_state: np.ndarray
     soc0: float
+    soc_end: float | None = None   # the state after the last step, whatever the output rate
     audit: Audit = field(init=False)
     summary: dict = field(init=False)
 
@@ -108,6 +109,24 @@ def _uniform_cycle(c: cyc.Cycle):
     idx = np.clip(np.searchsorted(t, tu, side="right") - 1, 0, len(t) - 1)
     return (step, np.interp(tu, t, c.speed_mps), np.interp(tu, t, c.grade), c.key[idx], c.shifter[idx],
             c.brake_hold[idx])
+
+
+class RunCache:
+    """What runs that share a vehicle's sections or a cycle need not rebuild (a study's samples, run one
+    after another in one process): the packed components (``vehicle.PackCache``) and the cycles
+    resampled to a uniform grid (kept while the cycle object is, by identity)."""
+
+    def __init__(self, max_packs: int = 512):
+        self.packs = PackCache(max_packs)
+        self._cycles: dict = {}
+
+    def uniform_cycle(self, c: cyc.Cycle):
+        hit = self._cycles.get(id(c))
+        if hit is None or hit[0] is not c:
+            if len(self._cycles) > 64:
+                self._cycles.clear()
+            hit = self._cycles[id(c)] = (c, _uniform_cycle(c))
+        return hit[1]
 
 
 MAX_CYCLE_S = 1.0e6
@@ -140,14 +159,18 @@ def _check_rating_steps(cfg, veh, dt_s):
 
 def simulate(vehicle=cfgmod.DEFAULT_VEHICLE, cycle="udds", dt_s: float = 0.01, output_dt_s: float | None = None,
              soc0: float | None = None, fault: Fault | str | None = None, v0_mps: float = 0.0,
-             thermal_start_c: float | None = None, progress=None, channels=None) -> Result:
+             thermal_start_c: float | None = None, progress=None, channels=None, summary_only: bool = False,
+             cache: RunCache | None = None) -> Result:
     """Run the forward simulation of ``vehicle`` on ``cycle`` at a fixed step ``dt_s``.
 
     ``output_dt_s``: the time-series interval, a whole multiple of ``dt_s`` (default: the multiple nearest
     0.1 s, ``Result.output_dt_s``).
     ``progress``: optional callable ``progress(steps_done, steps_total)``, called between chunks.
     ``channels``: optional list of time-series columns to keep (``time_s`` always kept); the summary and
-    audit do not depend on it."""
+    audit do not depend on it.
+    ``summary_only``: skip the time-series DataFrame (``Result.timeseries`` is None); the summary and the
+    audit are the same. ``cache``: a :class:`RunCache` shared by the runs of a study, so that packed
+    components and resampled cycles are reused; the result is the same."""
     veh_cfg = vehicle if isinstance(vehicle, cfgmod.VehicleConfig) else load_vehicle(vehicle)
     c = cycle if isinstance(cycle, cyc.Cycle) else load_cycle(cycle)
     if not (MIN_DT_S <= dt_s <= MAX_DT_S):
@@ -179,9 +202,9 @@ def simulate(vehicle=cfgmod.DEFAULT_VEHICLE, cycle="udds", dt_s: float = 0.01, o
         bad = [c for c in channels if c not in known]
         if bad:
             raise InputError(f"--channels: unknown channel {bad[0]!r} (see the README's time-series columns)")
-    veh = build(veh_cfg)
+    veh = build(veh_cfg, None if cache is None else cache.packs)
     _check_rating_steps(veh_cfg, veh, dt_s)
-    cyc_dt, sp, gr, key, sh, hold = _uniform_cycle(c)
+    cyc_dt, sp, gr, key, sh, hold = _uniform_cycle(c) if cache is None else cache.uniform_cycle(c)
     n_steps = int(round(c.duration_s / dt_s))
     out_every = max(1, int(round(output_dt_s / dt_s)))
     n_rows = n_steps // out_every
@@ -227,6 +250,9 @@ def simulate(vehicle=cfgmod.DEFAULT_VEHICLE, cycle="udds", dt_s: float = 0.01, o
         k = off[0]
         raise SimulationError(f"the battery's SOC left 0-1 ({soc_out[k]:.4f}) at t = {out[k, ac.C_TIME_S]:.2f} s "
                               "in the battery")
+    soc_end = float(ks[kernel.KS_SOC])
+    if summary_only:
+        return Result(veh_cfg, c, dt_s, out_every * dt_s, acc, None, ct_s, th_s, soc0, soc_end)
     df = pd.DataFrame(np.vstack([first, out[:n_out]]), columns=ac.CHANNELS)
     for col in ("mode", "gear", "key", "engine_on", "regen_enabled", "fan_state", "motor_available", "sport_mode",
                 "converter_locked", "engine_coupled"):
@@ -236,8 +262,8 @@ def simulate(vehicle=cfgmod.DEFAULT_VEHICLE, cycle="udds", dt_s: float = 0.01, o
     if channels is not None:
         keep = ["time_s"] + [c for c in channels if c != "time_s"]
         df = df[keep].copy()
-    df.attrs["soc_end"] = float(ks[kernel.KS_SOC])   # the state after the last step, whatever the output rate
-    return Result(veh_cfg, c, dt_s, out_every * dt_s, acc, df, ct_s, th_s, soc0)
+    df.attrs["soc_end"] = soc_end
+    return Result(veh_cfg, c, dt_s, out_every * dt_s, acc, df, ct_s, th_s, soc0, soc_end)
 
 
 def make_summary(r: Result) -> dict:
@@ -253,7 +279,7 @@ def make_summary(r: Result) -> dict:
     mode_time = a("time_cd") + a("time_cs")
     ct = r.controller_state
     th = r.thermal_state
-    soc_end = float(r.timeseries.attrs["soc_end"])
+    soc_end = float(r.soc_end if r.soc_end is not None else r.timeseries.attrs["soc_end"])
     s = {
         "vehicle": r.vehicle.name,
         "cycle": r.cycle.name,

@@ -1,0 +1,291 @@
+"""Running a study on dask.distributed.
+
+``run_study(STUDY.yaml, samples=None, workers=None, scheduler=None, out=None, resume=False)``:
+
+1. the study file is checked and its design drawn (``samplers.design``);
+2. the results folder is opened (``storage.Store``): a new study writes its design first; ``resume``
+   reads the finished samples from the part files and runs only the others;
+3. a ``LocalCluster`` of ``workers`` single-threaded worker processes (default: the machine's cores) is
+   started, or the client connects to an existing scheduler (``scheduler="tcp://HOST:PORT"``);
+   every worker must run the same phevsim as the client (its version and a hash of its source files,
+   :func:`version_fingerprint`), else the study is refused with the worker named; each worker then
+   loads (or compiles) the kernel once;
+4. the samples go out in batches (many samples per task: a worker keeps the study's fixed parts
+   between them, ``events.Context``); each finished batch is written as a part file at once, with a
+   progress bar and ETA;
+5. the parts are merged into ``results.parquet`` and the study's analyses run (``analysis``).
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import math
+import os
+import socket
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pandas as pd
+
+from .. import __version__
+from ..errors import InputError
+from .samplers import design as make_design
+from .samplers import sample_count
+from .spec import Study, StudyError, load_study
+from .storage import Store
+
+_FINGERPRINT: str | None = None
+
+
+def version_fingerprint() -> str:
+    """phevsim's version and a hash of every file of the installed package (code, presets, cycles): two
+    processes with the same fingerprint compute the same results."""
+    global _FINGERPRINT
+    if _FINGERPRINT is None:
+        root = Path(__file__).resolve().parent.parent
+        h = hashlib.sha1(__version__.encode())
+        for p in sorted(root.rglob("*")):
+            if p.is_file() and "__pycache__" not in p.parts and p.suffix in (".py", ".yaml", ".csv", ".json"):
+                h.update(p.relative_to(root).as_posix().encode())
+                h.update(p.read_bytes())
+        _FINGERPRINT = f"{__version__}+{h.hexdigest()[:12]}"
+    return _FINGERPRINT
+
+
+def _worker_version() -> str:
+    return version_fingerprint()
+
+
+def _worker_name() -> str:
+    try:
+        from distributed import get_worker
+        return get_worker().address
+    except (ImportError, ValueError):
+        return f"{socket.gethostname()}:{os.getpid()}"
+
+
+class VersionMismatch(RuntimeError):
+    pass
+
+
+def _warm_worker(client_version: str, compile_kernel: bool) -> dict:
+    """On a worker: its phevsim fingerprint and, if it matches, the kernel loaded (a 1 s run)."""
+    v = _worker_version()
+    if v == client_version and compile_kernel:
+        import numpy as np
+
+        from ..cycles import Cycle
+        from ..simulate import load_vehicle, simulate
+        simulate(load_vehicle("thesis"), Cycle("warm", np.array([0.0, 1.0]), np.array([0.0, 1.0])), dt_s=0.1,
+                 summary_only=True)
+    return {"version": v, "pid": os.getpid(), "host": socket.gethostname()}
+
+
+_CONTEXTS: dict = {}
+
+
+def run_batch(payload: dict, client_version: str, rows: list) -> list[dict]:
+    """A worker task: run the samples ``rows`` ([(sample, {input: value})]) of the study ``payload``;
+    one record per sample: sample, the outputs, status, error, run_time_s, worker."""
+    mine = _worker_version()
+    if mine != client_version:
+        raise VersionMismatch(f"worker {_worker_name()} runs phevsim {mine}, the client {client_version}")
+    from .events import Context, run_sample
+    ctx = _CONTEXTS.get(payload["fingerprint"])
+    if ctx is None:
+        _CONTEXTS.clear()
+        ctx = _CONTEXTS[payload["fingerprint"]] = Context(payload)
+    worker = _worker_name()
+    out = []
+    for sample, inputs in rows:
+        t0 = time.perf_counter()
+        outputs, status, error = run_sample(ctx, inputs)
+        rec = {"sample": int(sample), **outputs, "status": status, "error": error,
+               "run_time_s": time.perf_counter() - t0, "worker": worker}
+        out.append(rec)
+    return out
+
+
+@dataclass
+class StudyResult:
+    """A finished (or, if interrupted, partial) study: its table, analyses and folder."""
+    study: Study
+    table: pd.DataFrame
+    out_dir: Path
+    computed: int = 0            # samples run by this call
+    reused: int = 0              # samples found finished in the folder (resume)
+    failed: int = 0
+    elapsed_s: float = 0.0
+    workers: int = 0
+    analyses: dict = field(default_factory=dict)
+    files: list = field(default_factory=list)
+
+    def as_dict(self) -> dict:
+        return {"study": self.study.spec.name, "out": str(self.out_dir), "samples": int(len(self.table)),
+                "computed": self.computed, "reused": self.reused, "failed": self.failed,
+                "elapsed_s": self.elapsed_s, "workers": self.workers,
+                "samples_per_s": (self.computed / self.elapsed_s) if self.elapsed_s > 0 else None,
+                "analyses": self.analyses, "files": [str(f) for f in self.files]}
+
+
+def default_out(study: Study) -> Path:
+    return Path("results") / study.spec.name
+
+
+def open_client(workers: int | None = None, scheduler: str | None = None, processes: bool = True):
+    """(client, cluster, n_workers): a LocalCluster of ``workers`` single-threaded processes, or a client
+    of the scheduler at ``scheduler``."""
+    from distributed import Client, LocalCluster
+    if scheduler is not None:
+        if workers is not None:
+            raise StudyError("--workers and --scheduler: the cluster at --scheduler has its own workers")
+        try:
+            client = Client(scheduler, timeout="15s")
+        except (OSError, TimeoutError, ValueError) as e:
+            raise StudyError(f"--scheduler {scheduler}: cannot reach a dask scheduler there ({e})") from None
+        try:
+            client.wait_for_workers(1, timeout=60)
+        except TimeoutError:
+            client.close()
+            raise StudyError(f"--scheduler {scheduler}: no worker joined the scheduler within 60 s") from None
+        return client, None, len(client.scheduler_info()["workers"])
+    n = workers if workers is not None else (os.cpu_count() or 1)
+    if n < 1:
+        raise StudyError(f"--workers {n}: at least 1")
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes, dashboard_address=None,
+                           silence_logs=logging.ERROR)
+    return Client(cluster), cluster, n
+
+
+def check_workers(client, compile_kernel: bool = True) -> dict:
+    """Every worker's fingerprint must be the client's (else StudyError naming the worker); each then
+    loads the kernel once."""
+    mine = version_fingerprint()
+    infos = client.run(_warm_worker, mine, compile_kernel)
+    for addr, info in infos.items():
+        if info["version"] != mine:
+            raise StudyError(f"worker {addr} on {info['host']} runs phevsim {info['version']}, but this client runs "
+                             f"{mine}: start the workers from the same phevsim installation as the client")
+    return infos
+
+
+def _batches(todo: list, n_workers: int, batch_size: int | None, cheap: bool) -> list:
+    if batch_size is None:
+        cap = 1024 if cheap else 64
+        batch_size = max(1, min(cap, math.ceil(len(todo) / (8 * max(n_workers, 1)))))
+    return [todo[i:i + batch_size] for i in range(0, len(todo), batch_size)]
+
+
+def run_study(source, samples: int | None = None, workers: int | None = None, scheduler: str | None = None,
+              out=None, resume: bool = False, force: bool = False, progress: bool = False, console=None,
+              processes: bool = True, client=None) -> StudyResult:
+    """Run a study file (or a checked :class:`Study`) and return its table and analyses.
+
+    ``samples`` replaces the file's ``sampling.samples``; ``workers`` the LocalCluster's size;
+    ``scheduler`` an existing cluster's address; ``out`` the results folder (default results/NAME);
+    ``resume`` continues a study the folder holds; ``force`` starts it again there; ``progress`` shows
+    a rich progress bar on ``console``; ``client``: an already connected dask client to use."""
+    study = load_study(source)
+    if study.spec.calibrate is not None:
+        from .calibrate import run_calibration
+        return run_calibration(study, workers=workers, scheduler=scheduler, out=out, force=force,
+                               progress=progress, console=console, processes=processes, client=client)
+    if samples is not None and samples < 1:
+        raise StudyError(f"--samples {samples}: at least 1")
+    if samples is not None and study.method == "grid":
+        raise StudyError("--samples: a grid's size is the product of its inputs' levels")
+    t0 = time.perf_counter()
+    des, unit = make_design(study, samples)
+    out_dir = Path(out) if out is not None else default_out(study)
+    store = Store(out_dir, study.input_paths, study.outputs)
+    meta = {"study": study.spec.name, "file": study.label, "fingerprint": study.fingerprint(),
+            "method": study.method, "samples": sample_count(study, samples) if study.method != "grid" else len(des),
+            "rows": len(des), "inputs": study.input_paths, "outputs": study.outputs,
+            "phevsim": version_fingerprint()}
+    store.open(meta, des, resume=resume, force=force)
+    done = store.done_samples() if resume else set()
+    todo = [int(s) for s in des["sample"] if int(s) not in done]
+    computed = failed = 0
+    n_workers = 0
+    if todo:
+        own = client is None
+        cluster = None
+        if own:
+            client, cluster, n_workers = open_client(workers, scheduler, processes)
+        else:
+            n_workers = len(client.scheduler_info()["workers"])
+        try:
+            check_workers(client, compile_kernel=not study.is_ishigami)
+            computed, failed = _run_batches(client, study, des, store, todo, n_workers, progress, console)
+        finally:
+            if own:
+                client.close()
+                if cluster is not None:
+                    cluster.close()
+    table = store.merge(des)
+    res = StudyResult(study, table, out_dir, computed=computed, reused=len(done),
+                      failed=int((table["status"] == "failed").sum()), elapsed_s=time.perf_counter() - t0,
+                      workers=n_workers)
+    from .analysis import run_analyses
+    res.analyses, res.files = run_analyses(study, table, unit, out_dir)
+    (out_dir / "summary.json").write_text(json.dumps(_clean(res.as_dict()), indent=2) + "\n", encoding="utf-8")
+    return res
+
+
+def _run_batches(client, study: Study, des: pd.DataFrame, store: Store, todo: list, n_workers: int,
+                 progress: bool, console) -> tuple[int, int]:
+    from distributed import as_completed
+    from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn,
+                               TimeRemainingColumn)
+    payload = study.worker_payload()
+    mine = version_fingerprint()
+    by_sample = des.set_index("sample")
+    from .samplers import value_of
+    batches = _batches(todo, n_workers, study.spec.batch_size, study.is_ishigami)
+    futures = []
+    for b in batches:
+        rows = [(s, {p: value_of(by_sample.at[s, p]) for p in study.input_paths}) for s in b]
+        futures.append(client.submit(run_batch, payload, mine, rows, pure=False))
+    computed = failed = 0
+    with Progress(TextColumn(f"study {study.spec.name}"), BarColumn(), MofNCompleteColumn(),
+                  TextColumn("samples"), TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
+                  console=console, transient=True, disable=not progress) as prog:
+        task = prog.add_task("run", total=len(todo))
+        try:
+            for fut in as_completed(futures):
+                try:
+                    records = fut.result()
+                except VersionMismatch as e:
+                    raise StudyError(f"{e}: start the workers from the same phevsim installation as the client") from None
+                except InputError:
+                    raise
+                except Exception as e:   # a worker lost (killed, out of memory): the finished parts are kept
+                    raise StudyError(f"a batch of the study could not run ({type(e).__name__}: "
+                                     f"{' '.join(str(e).split())}); the finished samples are kept in "
+                                     f"{store.dir}, --resume continues") from None
+                store.write_part(store.frame(des, records))
+                computed += len(records)
+                failed += sum(1 for r in records if r["status"] != "ok")
+                prog.update(task, advance=len(records))
+        finally:
+            for f in futures:
+                if not f.done():
+                    f.cancel()
+    return computed, failed
+
+
+def _clean(obj):
+    if isinstance(obj, dict):
+        return {str(k): _clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean(v) for v in obj]
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if hasattr(obj, "item") and not isinstance(obj, (str, bytes)):
+        try:
+            return _clean(obj.item())
+        except (ValueError, AttributeError):
+            pass
+    return obj
