@@ -2,15 +2,15 @@
 # phevsim study examples/udds_lhs.yaml --workers 2
 # Any sample is the same as `phevsim run --vehicle thesis --cycle udds --dt 0.1 --set ...` of its inputs.
 name: udds_lhs
-description: UDDS fuel and electric energy over mass, drag, the motor map scale and the cell capacity
+description: UDDS electric energy (charge depleting from 90 % SOC) over mass, drag, the motor map scale and the cell capacity
 vehicle: thesis
 events:
   - {type: cycle, cycle: udds, dt_s: 0.1, soc0: 0.9}
 outputs:
   - udds.electric_wh_per_km
-  - udds.fuel_l_per_100km
+  - udds.battery_energy_out_kwh
   - udds.soc_end
-  - udds.trace_miss_pct
+  - udds.positive_tractive_wh_per_km
 inputs:
   chassis.mass_kg: {low: 2100, high: 2400}
   chassis.drag_coefficient: {low: 0.27, high: 0.33}

@@ -454,6 +454,21 @@ def calibrate(what: str = typer.Argument(..., help="performance | eec | driver |
         out.print_json(json.dumps(_clean(result)))
 
 
+@app.command()
+@guarded
+def study(path: Path = typer.Argument(..., help="the study file (YAML; docs/studies.md)"),
+          samples: Optional[int] = typer.Option(None, "--samples", help="samples to draw (replaces sampling.samples)"),
+          workers: Optional[int] = typer.Option(None, "--workers", help="LocalCluster worker processes (default: the cores)"),
+          scheduler: Optional[str] = typer.Option(None, "--scheduler", help="an existing dask scheduler, tcp://HOST:PORT"),
+          out_dir: Optional[Path] = typer.Option(None, "--out", help="results folder (default results/NAME)"),
+          resume: bool = typer.Option(False, "--resume", help="continue the study the --out folder holds"),
+          force: bool = typer.Option(False, "--force", help="start again in a folder that holds results"),
+          as_json: bool = JsonOpt):
+    """Design study on dask.distributed: sweep, Monte Carlo, Sobol/Morris sensitivity, Pareto, calibration."""
+    from .studies import cli as study_cli
+    study_cli.run(path, samples, workers, scheduler, out_dir, resume, force, as_json, out, err, emit_json)
+
+
 @vehicle_app.command("advancements")
 @guarded
 def vehicle_advancements(as_json: bool = JsonOpt):

@@ -392,9 +392,13 @@ class Study:
         if not c.parameters:
             self.fail("calibrate.parameters", "give at least one parameter with its bounds")
         leaves = vehicle_leaf_paths()
+        from ..schema import field_catalogue
+        types = {r["path"]: r["type"] for r in field_catalogue(cfgmod.VehicleConfig)}
         for path, b in c.parameters.items():
             key = f"calibrate.parameters.{path}"
             check_vehicle_path(path, key, self.label, leaves)
+            if types.get(path) not in ("float", "float | None", "int"):
+                self.fail(key, f"a fitted parameter is a number; {path} is {types.get(path, 'a switch')}")
             if not b.low < b.high:
                 self.fail(f"{key}.low", f"the lower bound {b.low:g} is not below the upper bound {b.high:g}")
         if not c.fit:
