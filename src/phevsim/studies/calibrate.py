@@ -19,7 +19,7 @@ values as overrides (a figure the candidate does not reach counts 1000 %). ``sci
 differential_evolution`` searches the bounds (Latin hypercube start, no local polish, the population
 of a generation evaluated together on the dask cluster: ``updating="deferred"``, ``workers`` = a map
 over the cluster). The budget: ``evaluations`` caps the optimiser's evaluations (its generations are
-cut to fit: popsize x parameters candidates each); ``time_s`` stops it after the generation during
+cut to fit: popsize x parameters candidates each, at least 5); ``time_s`` stops it after the generation during
 which the time ran out. The best candidate and the base vehicle are then evaluated once more, on the
 cluster, for the figure table (fitted and held-out errors, before and after).
 
@@ -127,10 +127,10 @@ def run_calibration(study: Study, workers=None, scheduler=None, out=None, force:
     c = study.spec.calibrate
     paths = list(c.parameters)
     d = len(paths)
-    pop = c.popsize * d
+    pop = max(5, c.popsize * d)   # differential_evolution's population: popsize x parameters, at least 5
     if c.budget.evaluations is not None and c.budget.evaluations < pop:
         raise StudyError(f"{study.label}: calibrate.budget.evaluations: {c.budget.evaluations} is less than one "
-                         f"generation (popsize {c.popsize} x {d} parameters = {pop} candidates)")
+                         f"generation (popsize {c.popsize} x {d} parameters, at least 5: {pop} candidates)")
     maxiter = (c.budget.evaluations // pop - 1) if c.budget.evaluations is not None else 100000
     out_dir = Path(out) if out is not None else default_out(study)
     veh_path = out_dir / "vehicle.yaml"

@@ -1,0 +1,52 @@
+"""The summary-only path with a shared RunCache gives exactly the summary of phevsim.simulate."""
+import numpy as np
+import pytest
+
+import phevsim
+from phevsim.simulate import RunCache
+from phevsim.vehicle import PackCache, build
+
+
+@pytest.mark.parametrize("vehicle,cycle,soc0", [("thesis", "udds", None), ("stock", "hwfet", None),
+                                                 ("thesis", "us06", 0.2), ("original", "505", None)])
+def test_summary_only_equals_the_full_run(vehicle, cycle, soc0):
+    veh = phevsim.load_vehicle(vehicle)
+    cyc = phevsim.load_cycle(cycle)
+    full = phevsim.simulate(veh, cyc, dt_s=0.1, soc0=soc0)
+    cache = RunCache()
+    for _ in range(2):   # the second run takes everything from the cache
+        fast = phevsim.simulate(veh, cyc, dt_s=0.1, soc0=soc0, summary_only=True, cache=cache)
+        assert fast.timeseries is None
+        assert fast.summary == full.summary
+        assert fast.audit.as_dict() == full.audit.as_dict()
+    assert cache.packs.hits >= 18 and cache.packs.misses == 18
+
+
+def test_a_cache_shared_by_samples_that_differ_gives_each_its_own_summary():
+    cyc = phevsim.load_cycle("udds")
+    cache = RunCache()
+    for mass, cap in [(2100.0, 19.0), (2400.0, 19.0), (2100.0, 22.0), (2100.0, 19.0)]:
+        veh = phevsim.load_vehicle("thesis", {"chassis.mass_kg": mass, "battery.cell_capacity_ah": cap})
+        ref = phevsim.simulate(veh, cyc, dt_s=0.1).summary
+        assert phevsim.simulate(veh, cyc, dt_s=0.1, summary_only=True, cache=cache).summary == ref
+    # the engine, motor and every section that did not change were packed once
+    assert cache.packs.misses < 18 + 6
+
+
+def test_pack_cache_reuses_equal_sections_and_is_bounded():
+    cfg = phevsim.load_vehicle("thesis")
+    c = PackCache(max_entries=20)
+    a = build(cfg, c)
+    b = build(phevsim.load_vehicle("thesis", {"motor.efficiency_scale": 0.9}), c)
+    assert a.engine is b.engine and a.motor is not b.motor
+    assert _same(a, build(cfg))          # what the cache gives is what a fresh build packs
+    assert not _same(b.motor, a.motor)
+    assert len(c._packs) <= 20
+
+
+def _same(x, y) -> bool:
+    if isinstance(x, tuple):
+        return len(x) == len(y) and all(_same(a, b) for a, b in zip(x, y))
+    if isinstance(x, np.ndarray):
+        return x.shape == y.shape and bool(np.array_equal(x, y, equal_nan=True))
+    return x == y or (x != x and y != y)
