@@ -188,6 +188,8 @@ def run_study(source, samples: int | None = None, workers: int | None = None, sc
     ``resume`` continues a study the folder holds; ``force`` starts it again there; ``progress`` shows
     a rich progress bar on ``console``; ``client``: an already connected dask client to use."""
     study = load_study(source)
+    if scheduler is not None and workers is not None:
+        raise StudyError("--workers and --scheduler: the cluster at --scheduler has its own workers")
     if study.spec.calibrate is not None:
         from .calibrate import run_calibration
         return run_calibration(study, workers=workers, scheduler=scheduler, out=out, force=force,

@@ -1,0 +1,136 @@
+"""Studies in real processes: a study killed with SIGKILL and resumed, and a study on a cluster started
+by hand (a `dask scheduler` and two `dask worker` processes on localhost): each table equals an
+uninterrupted run's on sample, the inputs, the outputs and status."""
+import copy
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import psutil
+import pytest
+import yaml
+
+from phevsim.studies import run_study
+
+from entry_point import _entry_point
+from studies_common import COMPARED, UDDS_STUDY, client  # noqa: F401
+
+KILL_STUDY = copy.deepcopy(UDDS_STUDY)
+KILL_STUDY.update(name="killed", events=[{"type": "cycle", "cycle": "udds", "dt_s": 0.01, "soc0": 0.9}],
+                  sampling={"method": "lhs", "samples": 36, "seed": 11}, batch_size=2)
+
+
+def _env():
+    env = dict(os.environ)
+    env.pop("NUMBA_DISABLE_JIT", None)
+    return env
+
+
+def _stop(procs):
+    """End the processes this test started (and what they started), by their ids."""
+    alive = []
+    for p in procs:
+        try:
+            alive += [p, *p.children(recursive=True)]
+        except psutil.NoSuchProcess:
+            pass
+    for p in alive:
+        try:
+            p.terminate()
+        except psutil.NoSuchProcess:
+            pass
+    _, left = psutil.wait_procs(alive, timeout=10)
+    for p in left:
+        try:
+            p.kill()
+        except psutil.NoSuchProcess:
+            pass
+
+
+def test_a_study_killed_halfway_resumes_without_recomputing_a_finished_sample(client, tmp_path):  # noqa: F811
+    path = tmp_path / "killed.yaml"
+    path.write_text(yaml.safe_dump(KILL_STUDY))
+    out = tmp_path / "out"
+    cmd = _entry_point() + ["study", str(path), "--workers", "1", "--out", str(out)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=_env())
+    ps = psutil.Process(proc.pid)
+    parts = out / "parts"
+    family = []
+    try:
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < 240:
+            family = ps.children(recursive=True)
+            if parts.exists() and len(list(parts.glob("part-*.parquet"))) >= 4:
+                break
+            assert proc.poll() is None, "the study ended before it could be killed"
+            time.sleep(0.05)
+        else:
+            pytest.fail("no part file within 240 s")
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(30)
+    finally:
+        _stop([ps, *family])
+    kept = pd.concat([pd.read_parquet(p) for p in parts.glob("part-*.parquet")], ignore_index=True)
+    assert 8 <= len(kept) < 36 and not (out / "results.parquet").exists()
+    resumed = run_study(str(path), out=out, resume=True, client=client)
+    assert resumed.reused == len(kept) and resumed.computed == 36 - len(kept)
+    t = resumed.table
+    assert list(t["sample"]) == list(range(36)) and (t["status"] == "ok").all()
+    # the finished samples were not run again: their own run time and worker are the killed run's
+    before = kept.set_index("sample").sort_index()
+    after = t.set_index("sample").loc[before.index]
+    assert after["run_time_s"].equals(before["run_time_s"]) and after["worker"].equals(before["worker"])
+    assert not after["worker"].str.startswith("inproc://").any()
+    whole = run_study(str(path), out=tmp_path / "whole", client=client)
+    assert t[COMPARED].equals(whole.table[COMPARED])
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_the_same_study_on_a_scheduler_and_two_workers_started_by_hand(client, tmp_path):  # noqa: F811
+    dask = str(Path(sys.executable).parent / "dask")
+    port = _free_port()
+    addr = f"tcp://127.0.0.1:{port}"
+    procs = [subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=_env())]
+    try:
+        for _ in range(2):
+            procs.append(subprocess.Popen([dask, "worker", addr, "--nthreads", "1", "--nworkers", "1",
+                                           "--host", "127.0.0.1", "--no-dashboard"],
+                                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=_env()))
+        from distributed import Client
+        deadline = time.monotonic() + 120
+        while True:
+            try:
+                with Client(addr, timeout="5s") as c:
+                    c.wait_for_workers(2, timeout=max(1.0, deadline - time.monotonic()))
+                break
+            except OSError:
+                if time.monotonic() > deadline:
+                    raise
+                time.sleep(0.5)
+        path = tmp_path / "udds4.yaml"
+        path.write_text(yaml.safe_dump(UDDS_STUDY))
+        r = subprocess.run(_entry_point() + ["study", str(path), "--scheduler", addr, "--out", str(tmp_path / "remote"),
+                                             "--json"], capture_output=True, text=True, timeout=600, env=_env())
+        assert r.returncode == 0, r.stderr
+        remote = pd.read_parquet(tmp_path / "remote" / "results.parquet")
+        assert len(set(remote["worker"])) == 2 and remote["worker"].str.startswith("tcp://127.0.0.1:").all()
+        local = run_study(str(path), out=tmp_path / "local", client=client)
+        assert remote[COMPARED].equals(local.table[COMPARED])
+        bad = subprocess.run(_entry_point() + ["study", str(path), "--scheduler", addr, "--workers", "2", "--out",
+                                               str(tmp_path / "bad")], capture_output=True, text=True, timeout=120,
+                             env=_env(), cwd=tmp_path)
+        assert bad.returncode == 2 and "--workers and --scheduler" in bad.stderr, bad.stderr
+        assert not (tmp_path / "bad").exists()
+    finally:
+        _stop([psutil.Process(p.pid) for p in procs if p.poll() is None])
