@@ -509,6 +509,19 @@ def main():
              "time with P > 0 %", "km"], trows))
     P("")
 
+    # ---- design studies (bench/study_bench.py: its own processes and clusters)
+    log("design studies: per-sample cost and samples/s at 1 and 2 workers (bench/study_bench.py)")
+    sp = subprocess.run([sys.executable, str(HERE / "study_bench.py"), "--json"] + (["--quick"] if a.quick else []),
+                        capture_output=True, text=True, timeout=3600)
+    study = json.loads(sp.stdout.strip().splitlines()[-1]) if sp.returncode == 0 else None
+    report["studies"] = study
+    P("## Design studies (`phevsim study`, bench/study_bench.py)")
+    P("")
+    P("```")
+    P("\n".join(sp.stdout.strip().splitlines()[:-1]) if study else f"study bench failed:\n{sp.stderr[-2000:]}")
+    P("```")
+    P("")
+
     # ---- targets
     P("## Targets")
     P("")
@@ -543,6 +556,12 @@ def main():
     m01 = next(r for r in mem if r["output_dt"] == 0.1)
     target(m01["rss_peak_mb"] <= TARGET_RSS_MB,
            f"E&EC 100 Hz with 10 Hz output ≤ {TARGET_RSS_MB:.0f} MB peak RSS: {m01['rss_peak_mb']:.0f} MB")
+    if study:
+        ov = study["overhead"]["study sample (summary only, cached)"]["outside_ms"]
+        target(ov <= 2.0, f"study sample (UDDS, dt 0.1 s, summary only) outside the compiled loop ≤ 2 ms: {ov:.2f} ms")
+        for k in ("udds", "eec"):
+            target(study[k]["ratio"] >= 1.8, f"{k.upper()} study, 2 workers ≥ 1.8 × 1 worker: {study[k]['ratio']:.2f} "
+                   f"(the machine's own 2-process ratio then: {study['machine']['ratio']:.2f})")
     for c in xcyc:
         d = 100 * (xph["cycles"][c]["phevsim"] / xfs["cycles"][c]["pos_wh_per_km"] - 1)
         P(f"{'OK  ' if xpass[c] else 'NOTE'}  cross-check {c.upper()} positive tractive Wh/km within "

@@ -27,7 +27,8 @@ def run(path, samples, workers, scheduler, out_dir, resume, force, as_json, out,
         out.print(f"wrote {res.out_dir}/vehicle.yaml, calibration.json, calibration.csv, figures.csv, "
                   "evaluations.parquet, report.html")
         return
-    rate = f", {d['samples_per_s']:.1f} samples/s" if d["samples_per_s"] else ""
+    rate = (f" ({d['compute_s']:.1f} s running samples, {d['samples_per_s']:.1f} samples/s)"
+            if d["samples_per_s"] else "")
     out.print(f"study {d['study']}: {d['samples']} samples ({d['computed']} run now on {d['workers']} workers, "
               f"{d['reused']} already finished), {d['failed']} failed; {d['elapsed_s']:.1f} s{rate}")
     a = res.analyses

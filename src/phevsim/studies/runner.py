@@ -118,6 +118,7 @@ class StudyResult:
     reused: int = 0              # samples found finished in the folder (resume)
     failed: int = 0
     elapsed_s: float = 0.0
+    compute_s: float = 0.0       # from the first batch sent to the last part written
     workers: int = 0
     analyses: dict = field(default_factory=dict)
     files: list = field(default_factory=list)
@@ -125,8 +126,8 @@ class StudyResult:
     def as_dict(self) -> dict:
         return {"study": self.study.spec.name, "out": str(self.out_dir), "samples": int(len(self.table)),
                 "computed": self.computed, "reused": self.reused, "failed": self.failed,
-                "elapsed_s": self.elapsed_s, "workers": self.workers,
-                "samples_per_s": (self.computed / self.elapsed_s) if self.elapsed_s > 0 else None,
+                "elapsed_s": self.elapsed_s, "compute_s": self.compute_s, "workers": self.workers,
+                "samples_per_s": (self.computed / self.compute_s) if self.compute_s > 0 else None,
                 "analyses": self.analyses, "files": [str(f) for f in self.files]}
 
 
@@ -211,6 +212,7 @@ def run_study(source, samples: int | None = None, workers: int | None = None, sc
     todo = [int(s) for s in des["sample"] if int(s) not in done]
     computed = failed = 0
     n_workers = 0
+    compute_s = 0.0
     if todo:
         own = client is None
         cluster = None
@@ -220,7 +222,9 @@ def run_study(source, samples: int | None = None, workers: int | None = None, sc
             n_workers = len(client.scheduler_info()["workers"])
         try:
             check_workers(client, compile_kernel=not study.is_ishigami)
+            t1 = time.perf_counter()
             computed, failed = _run_batches(client, study, des, store, todo, n_workers, progress, console)
+            compute_s = time.perf_counter() - t1
         finally:
             if own:
                 client.close()
@@ -229,7 +233,7 @@ def run_study(source, samples: int | None = None, workers: int | None = None, sc
     table = store.merge(des)
     res = StudyResult(study, table, out_dir, computed=computed, reused=len(done),
                       failed=int((table["status"] == "failed").sum()), elapsed_s=time.perf_counter() - t0,
-                      workers=n_workers)
+                      compute_s=compute_s, workers=n_workers)
     from .analysis import run_analyses
     res.analyses, res.files = run_analyses(study, table, unit, out_dir)
     (out_dir / "summary.json").write_text(json.dumps(_clean(res.as_dict()), indent=2) + "\n", encoding="utf-8")

@@ -124,15 +124,18 @@ class Store:
             for c, t in (("status", object), ("error", object), ("run_time_s", np.float64), ("worker", object)):
                 out[c] = pd.Series(dtype=t)
             return out
-        rec = pd.DataFrame.from_records(records)
-        out = design.set_index("sample").loc[rec["sample"].to_numpy()].reset_index()
+        samples = np.fromiter((r["sample"] for r in records), np.int64, len(records))
+        pos = np.searchsorted(design["sample"].to_numpy(), samples)   # the design is sorted by sample
+        cols = {"sample": samples}
+        for c in design.columns[1:]:
+            cols[c] = design[c].to_numpy()[pos]
         for o in self.outputs:
-            out[o] = pd.to_numeric(rec[o], errors="coerce").astype(np.float64).to_numpy()
-        out["status"] = rec["status"].astype(object).to_numpy()
-        out["error"] = rec["error"].astype(object).where(rec["error"].notna(), None).to_numpy()
-        out["run_time_s"] = rec["run_time_s"].astype(np.float64).to_numpy()
-        out["worker"] = rec["worker"].astype(object).to_numpy()
-        return out
+            cols[o] = np.array([np.nan if r[o] is None else r[o] for r in records], np.float64)
+        cols["status"] = np.array([r["status"] for r in records], object)
+        cols["error"] = np.array([r["error"] for r in records], object)
+        cols["run_time_s"] = np.array([r["run_time_s"] for r in records], np.float64)
+        cols["worker"] = np.array([r["worker"] for r in records], object)
+        return pd.DataFrame(cols)
 
     def merge(self, design: pd.DataFrame) -> pd.DataFrame:
         """Every finished sample, sorted by sample, written to results.parquet."""
