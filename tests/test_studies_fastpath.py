@@ -50,3 +50,30 @@ def _same(x, y) -> bool:
     if isinstance(x, np.ndarray):
         return x.shape == y.shape and bool(np.array_equal(x, y, equal_nan=True))
     return x == y or (x != x and y != y)
+
+
+@pytest.mark.parametrize("vehicle", ["thesis", "stock", "original"])
+def test_a_samples_vehicle_is_the_one_load_vehicle_resolves_and_fails_the_same(vehicle, tmp_path):
+    from phevsim.errors import InputError
+    from phevsim.studies.events import Context
+    from phevsim.studies.spec import load_study
+    s = load_study({"name": "v", "vehicle": vehicle, "events": [{"type": "cycle", "cycle": "udds"}],
+                    "outputs": ["udds.fuel_kg"], "inputs": {"chassis.mass_kg": {"low": 1, "high": 2}}})
+    ctx = Context(s.worker_payload())
+    cases = [{}, {"chassis.mass_kg": 2300.0, "motor.efficiency_scale": 0.8},
+             {"thermal.motor.shutdown_c": 170.0}, {"transmission.ratios": [4.0, 2.9, 1.9, 1.4, 1.0, 0.75]},
+             {"advancements.brake_split": False, "chassis.mass_kg": 2000.0},
+             {"inverter.efficiency": 1.2}, {"chassis.mass_kg": float("nan")}, {"controller.mode": "warp"},
+             {"transmission.full_pedal_upshift_rpm": 9000.0}, {"accessories.supply": "alternator"}]
+    refused = 0
+    for ov in cases:
+        try:
+            want = phevsim.load_vehicle(vehicle, ov)
+        except InputError as e:
+            refused += 1
+            with pytest.raises(InputError) as got:
+                ctx.vehicle(ov)
+            assert str(got.value) == str(e), ov
+            continue
+        assert ctx.vehicle(ov) == want, ov
+    assert refused >= 4

@@ -51,16 +51,41 @@ class Context:
         self.cache = RunCache()
         self.cycles = {}
         self.chain = None
+        self._base = None
         if not self.ishigami:
             self.chain = cfgmod._load_chain(payload["vehicle"])   # (raw data, label, origins), read once
+            data, label, origins = self.chain
+            self._base = cfgmod.resolve(data, {}, label, origins).model_dump()
             for e in self.events:
                 if e.type == "cycle":
                     self.cycles[e.cycle] = cycmod.load_cycle(e.cycle)
         self._perf_cycles = {}
 
     def vehicle(self, overrides: dict):
+        """The sample's vehicle: ``config.resolve`` of the base vehicle's files with the inputs as
+        overrides. Inputs that are plain fields (no advancement switch) are set on the resolved base
+        instead, which validates the same mapping (the advancement table and the defaults are applied
+        already) with the same messages, without copying and merging the files' data again."""
+        from pydantic import ValidationError
         data, label, origins = self.chain
-        return cfgmod.resolve(data, cfgmod.parse_overrides(overrides), label, origins)
+        ov = cfgmod.parse_overrides(overrides)
+        if any(p.startswith("advancements.") for p in ov):
+            return cfgmod.resolve(data, ov, label, origins)
+        d = dict(self._base)
+        for path, value in ov.items():
+            parts = path.split(".")
+            node = d
+            for part in parts[:-1]:
+                node[part] = dict(node[part])
+                node = node[part]
+            node[parts[-1]] = value
+        try:
+            cfg = cfgmod.VehicleConfig.model_validate(d)
+        except ValidationError as e:
+            loc = e.errors()[0]["loc"]
+            raise InputError(cfgmod._format_validation(e, cfgmod._source(loc, ov, label, origins))) from None
+        cfgmod._check_consistency(cfg, lambda *paths: cfgmod._rule_source(paths, ov, label, origins))
+        return cfg
 
     def evaluate(self, inputs: dict) -> dict:
         """{output: value} of one sample; raises InputError / SimulationError for a failed one."""
