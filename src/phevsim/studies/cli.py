@@ -6,6 +6,9 @@ import math
 from rich.table import Table
 
 
+SMALL_TABLE_ROWS = 20   # a study this small prints its samples
+
+
 def _f(x, nd=4) -> str:
     if x is None or (isinstance(x, float) and not math.isfinite(x)):
         return "-"
@@ -32,6 +35,15 @@ def run(path, samples, workers, scheduler, out_dir, resume, force, as_json, out,
     out.print(f"study {d['study']}: {d['samples']} samples ({d['computed']} run now on {d['workers']} workers, "
               f"{d['reused']} already finished), {d['failed']} failed; {d['elapsed_s']:.1f} s{rate}")
     a = res.analyses
+    if len(res.table) <= SMALL_TABLE_ROWS:
+        t = Table(title="samples")
+        cols = ["sample", *res.study.input_paths, *res.study.outputs, "status"]
+        for c in cols:
+            t.add_column(c, justify="left" if c == "status" else "right")
+        for _, row in res.table.iterrows():
+            t.add_row(*[_f(row[c]) if c != "status" else (row[c] if row[c] == "ok" else f"failed: {row['error']}")
+                        for c in cols])
+        out.print(t)
     if "monte_carlo" in a:
         t = Table(title="Monte Carlo")
         for c in ("output", "n", "mean", "std", "95 % of the mean", "p5", "p50", "p95"):
