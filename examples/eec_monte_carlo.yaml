@@ -2,7 +2,7 @@
 # on the E&EC figures. Each is drawn around its calibrated value with a spread that is an assumption
 # of this example (the calibration gives the value, not its uncertainty): the motor map's scale, the
 # trailer's drag area, the cell capacity, the on-road driver's speed bias, the night accessory load,
-# the charger's efficiency and a parasitic drag the dyno-consistent alternative needs (0-60 N).
+# and the charger's efficiency.
 # 64 Latin-hypercube samples of the whole event at 100 Hz: about 2.5 min on 2 workers.
 # phevsim study examples/eec_monte_carlo.yaml --workers 2
 name: eec_monte_carlo
@@ -25,7 +25,6 @@ inputs:
   driver.speed_bias_pct: {dist: normal, mean: -0.98, sd: 0.25}
   accessories.load_w: {dist: triangular, low: 1000, mode: 1150, high: 1300}
   charger.efficiency: {dist: normal, mean: 0.73, sd: 0.02}
-  chassis.parasitic_drag_n: {dist: uniform, low: 0, high: 60}
 sampling: {method: lhs, samples: 64, seed: 1}
 analysis: [monte_carlo]
 monte_carlo: {percentiles: [2.5, 50, 97.5]}

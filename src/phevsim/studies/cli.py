@@ -46,11 +46,13 @@ def run(path, samples, workers, scheduler, out_dir, resume, force, as_json, out,
         out.print(t)
     if "monte_carlo" in a:
         t = Table(title="Monte Carlo")
-        for c in ("output", "n", "mean", "std", "95 % of the mean", "p5", "p50", "p95"):
+        first = next(iter(a["monte_carlo"].values()))
+        pk = [k for k in first if k.startswith("p") and k[1:2].isdigit()]
+        for c in ("output", "n", "mean", "std", "95 % of the mean", *[f"p{k[1:].replace('_', '.')}" for k in pk]):
             t.add_column(c, justify="left" if c == "output" else "right")
         for o, r in a["monte_carlo"].items():
-            t.add_row(o, str(r["n"]), _f(r["mean"]), _f(r["std"]),
-                      f"{_f(r['ci95_low'])} - {_f(r['ci95_high'])}", _f(r.get("p5")), _f(r.get("p50")), _f(r.get("p95")))
+            t.add_row(o, str(r["n"]), _f(r["mean"]), _f(r["std"]), f"{_f(r['ci95_low'])} - {_f(r['ci95_high'])}",
+                      *[_f(r[k]) for k in pk])
         out.print(t)
     if "sobol" in a:
         t = Table(title="Sobol' indices (± 95 % confidence)")
