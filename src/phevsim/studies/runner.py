@@ -164,7 +164,13 @@ def check_workers(client, compile_kernel: bool = True) -> dict:
     """Every worker's fingerprint must be the client's (else StudyError naming the worker); each then
     loads the kernel once."""
     mine = version_fingerprint()
-    infos = client.run(_warm_worker, mine, compile_kernel)
+    try:
+        infos = client.run(_warm_worker, mine, compile_kernel)
+    except Exception as e:   # a worker without phevsim cannot even receive the check
+        raise StudyError(f"the workers could not run phevsim's check ({type(e).__name__}: "
+                         f"{' '.join(str(e).split())}): start them from the same phevsim installation as the client") from None
+    if not infos:
+        raise StudyError("the cluster has no worker")
     for addr, info in infos.items():
         if info["version"] != mine:
             raise StudyError(f"worker {addr} on {info['host']} runs phevsim {info['version']}, but this client runs "

@@ -66,6 +66,8 @@ class Store:
         if self.dir.exists() and not self.dir.is_dir():
             raise StudyError(f"--out {self.dir}: is a file, not a folder")
         if resume:
+            for tmp in self.dir.glob(".*.tmp"):
+                tmp.unlink(missing_ok=True)   # a merged table that was being written when the study stopped
             if not meta_path.exists():
                 raise StudyError(f"--resume: {self.dir} holds no study to resume (no {META})")
             old = json.loads(meta_path.read_text(encoding="utf-8"))
