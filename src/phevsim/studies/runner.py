@@ -198,6 +198,9 @@ def run_study(source, samples: int | None = None, workers: int | None = None, sc
     if scheduler is not None and workers is not None:
         raise StudyError("--workers and --scheduler: the cluster at --scheduler has its own workers")
     if study.spec.calibrate is not None:
+        if samples is not None or resume:
+            raise StudyError(f"{'--samples' if samples is not None else '--resume'}: a calibration's size is its "
+                             "calibrate.budget, and it starts afresh (its evaluations are kept in evaluations.parquet)")
         from .calibrate import run_calibration
         return run_calibration(study, workers=workers, scheduler=scheduler, out=out, force=force,
                                progress=progress, console=console, processes=processes, client=client)

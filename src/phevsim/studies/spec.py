@@ -560,9 +560,9 @@ def _read(path: Path) -> tuple[dict, str]:
     return data, label
 
 
-def load_study(source, overrides: dict | None = None) -> Study:
-    """A checked :class:`Study` from a YAML file path (or a mapping, ``label`` "study"); ``overrides``
-    replace top-level keys first (the CLI's ``--samples`` sets ``sampling.samples``)."""
+def load_study(source) -> Study:
+    """A checked :class:`Study` from a YAML file path, or from a mapping (named "study" in messages,
+    paths relative to the current folder)."""
     if isinstance(source, Study):
         return source
     if isinstance(source, dict):
@@ -571,12 +571,6 @@ def load_study(source, overrides: dict | None = None) -> Study:
         p = Path(source)
         data, label = _read(p)
         base = p.resolve().parent
-    for k, v in (overrides or {}).items():
-        node = data
-        parts = k.split(".")
-        for part in parts[:-1]:
-            node = node.setdefault(part, {}) if isinstance(node.get(part, {}), dict) else node
-        node[parts[-1]] = v
     try:
         spec = StudySpec.model_validate(data)
     except ValidationError as e:
