@@ -101,6 +101,9 @@ def mc_convergence(study: Study, mc: dict, path: Path) -> Path:
                             label="95 % interval of the mean")
             ax.plot(n, [c["mean"] for c in conv], "o-", ms=3, label="mean")
             ax.set_xscale("log")
+            from matplotlib.ticker import NullFormatter, ScalarFormatter
+            ax.xaxis.set_major_formatter(ScalarFormatter())
+            ax.xaxis.set_minor_formatter(NullFormatter())
             ax.legend(fontsize=7)
         ax.set_title(o, fontsize=8)
         ax.set_xlabel("samples", fontsize=8)
