@@ -73,7 +73,7 @@ def overhead(n: int) -> dict:
             for inp in samples[:3]:
                 fn(inp)   # warm: the kernel and the caches
             per, inside = [], []
-            for rnd in range(3):
+            for rnd in range(5):
                 spent[0] = 0.0
                 t0 = time.perf_counter()
                 for inp in samples:
@@ -157,7 +157,7 @@ def main(argv=None):
     rep = {"load_before": load0}
     rep["overhead"] = overhead(40 if a.quick else 200)
     rep["machine"] = machine_ratio(100 if a.quick else 300)
-    rep["udds"] = throughput("udds", 100 if a.quick else 400, 1 if a.quick else 2)
+    rep["udds"] = throughput("udds", 100 if a.quick else 400, 1 if a.quick else 3)
     rep["eec"] = throughput("eec", 4 if a.quick else 8, 1)
     rep["load_after"] = os.getloadavg()
     lines = ["study benchmarks (bench/study_bench.py)",

@@ -229,3 +229,20 @@ def test_calibration_fits_within_bounds_and_writes_a_vehicle_the_cli_accepts(cli
     with pytest.raises(StudyError, match="presets are never rewritten"):
         run_study(d, client=client, out=_preset_dir())
     assert pd.read_parquet(out / "evaluations.parquet")["objective"].tolist() == r.table["objective"].tolist()
+
+
+def test_eec_and_four_cycle_events_equal_their_commands(client, tmp_path):  # noqa: F811
+    from phevsim.eec import four_cycle, run_eec
+    d = {"name": "events", "vehicle": "thesis",
+         "events": [{"type": "eec", "dt_s": 0.1}, {"type": "four_cycle", "dt_s": 0.1}],
+         "outputs": ["eec.cd_range_km", "eec.uf_total_wh_per_km", "eec.soc_used_pct[1]",
+                     "four_cycle.cs_fuel_lge_per_100km"],
+         "inputs": {"battery.cell_capacity_ah": {"values": [18.0, 22.0]}}, "sampling": {"method": "grid"}}
+    r = run_study(d, client=client, out=tmp_path / "o")
+    for _, row in r.table.iterrows():
+        ov = {"battery.cell_capacity_ah": row["battery.cell_capacity_ah"]}
+        m, _ = run_eec("thesis", ov, dt_s=0.1)
+        assert row["eec.cd_range_km"] == m["cd_range_km"] and row["eec.uf_total_wh_per_km"] == m["uf_total_wh_per_km"]
+        assert row["eec.soc_used_pct[1]"] == m["soc_used_pct"][1]
+        assert row["four_cycle.cs_fuel_lge_per_100km"] == four_cycle("thesis", ov, dt_s=0.1)["cs_fuel_lge_per_100km"]
+    assert r.table["eec.cd_range_km"].iloc[1] > r.table["eec.cd_range_km"].iloc[0]
