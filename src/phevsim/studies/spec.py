@@ -512,6 +512,8 @@ def check_input(inp: InputSpec, key: str, label: str, grid: bool):
         return
     if "levels" in given:
         fail("levels", "levels belong to a grid (sampling.method: grid)")
+    if "values" in given and inp.dist != "discrete":
+        fail("values", "values belong to a grid (sampling.method: grid) or a discrete distribution (dist: discrete)")
     need = set(DIST_PARAMS[inp.dist]) | ({"weights"} if inp.dist == "discrete" and inp.weights is not None else set())
     for k in DIST_PARAMS[inp.dist]:
         if k not in given:
