@@ -37,6 +37,8 @@ from .spec import Study, StudyError, load_study
 from .storage import Store
 
 _FINGERPRINT: str | None = None
+# the local scheduler's status server on a free loopback port, no dashboard (not the shared 8787)
+QUIET_SCHEDULER = {"dashboard": False, "dashboard_address": "127.0.0.1:0"}
 
 
 def version_fingerprint() -> str:
@@ -156,7 +158,7 @@ def open_client(workers: int | None = None, scheduler: str | None = None, proces
     if n < 1:
         raise StudyError(f"--workers {n}: at least 1")
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes, dashboard_address=None,
-                           silence_logs=logging.ERROR)
+                           scheduler_kwargs=QUIET_SCHEDULER, silence_logs=logging.ERROR)
     return Client(cluster), cluster, n
 
 
