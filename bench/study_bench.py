@@ -11,7 +11,9 @@
 2. Samples per second of a UDDS study (dt 0.1 s, a Latin hypercube of 4 inputs) and an E&EC study
    (dt 0.01 s, 2 inputs) on a LocalCluster of 1 and of 2 workers, rounds interleaved (1, 2, 1, 2, ...);
    the rate is over the samples' run (first batch sent to last part written), without the cluster's
-   start-up, and the best round of each is kept; the ratio is 2 workers over 1. Beside them, the same
+   start-up, and the best round of each is kept; the ratio is 2 workers over 1. "in samples": the
+   share of the workers' time spent running samples (the sum of the samples' own times over workers x
+   the run's time): what the pipeline (task dispatch, the part files) leaves idle. Beside them, the same
    UDDS loop in 1 plain process and in 2 at once: the share of a second core the machine gives at the
    time, the ceiling of the workers' ratio.
 
@@ -133,15 +135,20 @@ def throughput(kind: str, samples: int, rounds: int) -> dict:
                            "motor.efficiency_scale": {"low": 0.75, "high": 0.9}},
                 "sampling": {"method": "lhs", "samples": samples, "seed": 1}}
     rates = {1: [], 2: []}
+    busy = {1: [], 2: []}
     with tempfile.TemporaryDirectory(prefix="phevsim-study-bench-") as tmp:
         for r in range(rounds):
             for w in (1, 2):
                 res = run_study(spec, workers=w, out=Path(tmp) / f"{kind}-{w}-{r}", force=True)
                 assert res.computed == samples and res.failed == 0
                 rates[w].append(res.computed / res.compute_s)
+                # the share of the workers' time spent in samples: what the pipeline leaves idle
+                busy[w].append(float(res.table["run_time_s"].sum()) / (w * res.compute_s))
     best = {w: max(v) for w, v in rates.items()}
+    k = {w: rates[w].index(best[w]) for w in rates}
     return {"samples": samples, "rounds": rates, "best_1": best[1], "best_2": best[2],
-            "ratio": best[2] / best[1], "median_ratio": statistics.median(b / a for a, b in zip(rates[1], rates[2]))}
+            "ratio": best[2] / best[1], "median_ratio": statistics.median(b / a for a, b in zip(rates[1], rates[2])),
+            "busy_1": busy[1][k[1]], "busy_2": busy[2][k[2]]}
 
 
 def main(argv=None):
@@ -167,10 +174,12 @@ def main(argv=None):
         lines.append(f"{name:42s} {r['sample_ms']:9.2f} {r['kernel_ms']:12.2f} {r['outside_ms']:9.2f}")
     ov = rep["overhead"]["study sample (summary only, cached)"]["outside_ms"]
     lines.append(f"target: at most {TARGET_OVERHEAD_MS:g} ms outside the loop: {'PASS' if ov <= TARGET_OVERHEAD_MS else 'FAIL'}")
-    lines += ["", f"{'study':30s} {'samples':>8s} {'1 worker /s':>12s} {'2 workers /s':>13s} {'ratio':>6s}"]
+    lines += ["", f"{'study':30s} {'samples':>8s} {'1 worker /s':>12s} {'2 workers /s':>13s} {'ratio':>6s} "
+                  f"{'in samples (1 / 2)':>19s}"]
     for k, label in (("udds", "UDDS, dt 0.1 s, LHS of 4"), ("eec", "E&EC, dt 0.01 s, LHS of 2")):
         r = rep[k]
-        lines.append(f"{label:30s} {r['samples']:8d} {r['best_1']:12.2f} {r['best_2']:13.2f} {r['ratio']:6.2f}")
+        lines.append(f"{label:30s} {r['samples']:8d} {r['best_1']:12.2f} {r['best_2']:13.2f} {r['ratio']:6.2f} "
+                     f"{100 * r['busy_1']:8.1f} % {100 * r['busy_2']:6.1f} %")
     m = rep["machine"]
     lines.append(f"{'the machine now: 2 plain processes':30s} {'':8s} {m['one_per_s']:12.2f} {m['two_per_s']:13.2f} "
                  f"{m['ratio']:6.2f}")

@@ -180,11 +180,22 @@ def check_workers(client, compile_kernel: bool = True) -> dict:
     return infos
 
 
-def _batches(todo: list, n_workers: int, batch_size: int | None, cheap: bool) -> list:
-    if batch_size is None:
-        cap = 1024 if cheap else 64
-        batch_size = max(1, min(cap, math.ceil(len(todo) / (8 * max(n_workers, 1)))))
-    return [todo[i:i + batch_size] for i in range(0, len(todo), batch_size)]
+def batch_size_for(study: Study, n_todo: int, n_workers: int) -> int:
+    """Samples per worker task, unless the study file sets ``batch_size``. Samples of seconds (an E&EC,
+    a 4-cycle, a performance event) go in batches of at most 4, about 8 per worker, so that a stopped
+    study loses little and the workers finish together; samples of milliseconds (a cycle run, the
+    test function) in about 4 batches per worker, so that dispatching tasks and writing parts costs
+    little beside them."""
+    if study.spec.batch_size is not None:
+        return study.spec.batch_size
+    w = max(n_workers, 1)
+    if any(e.type in ("eec", "four_cycle", "performance") for e in study.events):
+        return max(1, min(4, math.ceil(n_todo / (8 * w))))
+    return max(1, min(2048 if study.is_ishigami else 256, math.ceil(n_todo / (4 * w))))
+
+
+def _batches(todo: list, size: int) -> list:
+    return [todo[i:i + size] for i in range(0, len(todo), size)]
 
 
 def run_study(source, samples: int | None = None, workers: int | None = None, scheduler: str | None = None,
@@ -260,7 +271,7 @@ def _run_batches(client, study: Study, des: pd.DataFrame, store: Store, todo: li
     mine = version_fingerprint()
     by_sample = des.set_index("sample")
     from .samplers import value_of
-    batches = _batches(todo, n_workers, study.spec.batch_size, study.is_ishigami)
+    batches = _batches(todo, batch_size_for(study, len(todo), n_workers))
     futures = []
     for b in batches:
         rows = [(s, {p: value_of(by_sample.at[s, p]) for p in study.input_paths}) for s in b]
