@@ -99,7 +99,14 @@ def test_charge_sustaining_run_has_the_charge_balance_thesis():
     s = phevsim.simulate("thesis", "udds", soc0=0.15).summary
     assert s["charge_sustaining"] is True and s["soc_end"] > s["soc_start"]
     nec = s["net_energy_pct_of_fuel"]
-    assert nec == pytest.approx(100 * s["battery_net_kwh"] / s["fuel_energy_kwh"])
+    # SAE J1711's net energy change: the charge the pack took (SOC) x its capacity x its nominal voltage
+    from phevsim.metrics import net_energy_change_kwh
+    v = phevsim.load_vehicle("thesis")
+    nec_kwh = net_energy_change_kwh(v, s["soc_start"], s["soc_end"])
+    assert nec == pytest.approx(100 * nec_kwh / s["fuel_energy_kwh"])
+    b = v.battery
+    assert nec_kwh == pytest.approx((s["soc_start"] - s["soc_end"]) * b.cells_parallel * b.cell_capacity_ah
+                                    * b.cells_series * b.ocv_plateau_v / 1000.0)
     assert nec < -plaus.NEC_LIMIT_PCT and s["charge_balanced"] is False
     corr = s["fuel_l_per_100km"] * (1 + nec / 100 / metrics.CHARGE_CORRECTION_EFFICIENCY)
     assert s["fuel_l_per_100km_corrected"] == pytest.approx(corr)
@@ -115,9 +122,14 @@ def test_charge_depleting_run_has_no_cs_figures_thesis():
 
 def test_eec_cs_figures_thesis():
     from phevsim.eec import run_eec
+    from phevsim.components import controller as ctl
+    from phevsim.metrics import net_energy_change_kwh
     m, res = run_eec("thesis")
     a = res.account
-    nec = 100 * a("cs_battery_net") / a("cs_fuel")
+    # the CS part's NEC (J1711): from the SOC at the switch to the end
+    soc_switch = float(res.controller_state[ctl.S_SWITCH_SOC])
+    assert soc_switch == pytest.approx(res.vehicle.controller.cs_switch_soc, abs=1e-4)
+    nec = 100 * net_energy_change_kwh(res.vehicle, soc_switch, res.summary["soc_end"]) * 3.6e6 / a("cs_fuel")
     assert m["cs_net_energy_pct_of_fuel"] == pytest.approx(nec)
     corr = m["cs_fuel_lge_per_100km"] * (1 + nec / 100 / metrics.CHARGE_CORRECTION_EFFICIENCY)
     assert m["cs_fuel_lge_per_100km_corrected"] == pytest.approx(corr)

@@ -81,8 +81,8 @@ def peaks(df, cfg) -> dict:
     """Peak figures of a full time series, for the checks (computed before any channel selection):
     peak acceleration and deceleration [g] while moving, the axles' largest force / grip ratio, and
     the largest wheel power [kW]."""
-    t = df["time_s"].to_numpy(float)
-    v = df["speed_mps"].to_numpy(float)
+    t = np.asarray(df["time_s"], float)   # (a DataFrame, or a mapping of the record's columns)
+    v = np.asarray(df["speed_mps"], float)
     out = {"peak_accel_g": None, "peak_decel_g": None, "front_grip_ratio": None, "rear_grip_ratio": None,
            "peak_wheel_power_kw": None}
     if len(t) < 2:
@@ -97,18 +97,18 @@ def peaks(df, cfg) -> dict:
     # the acceleration reached at each row, within the grip (beyond it the vehicle-level check speaks;
     # the weight transfer of an impossible deceleration would unload an axle to nothing)
     a_mid = np.clip(np.concatenate([[0.0], a]), -mu * g, mu * g)
-    gr = df["grade"].to_numpy(float) if "grade" in df else np.zeros_like(v)
+    gr = np.asarray(df["grade"], float) if "grade" in df else np.zeros_like(v)
     cos = 1.0 / np.sqrt(1.0 + gr * gr)
     transfer = m * a_mid * tr.cg_height_m / tr.wheelbase_m
     fz_f = np.maximum(m * cfg.chassis.gravity_mps2 * cos * tr.front_weight_fraction - transfer, 1e-6)
     fz_r = np.maximum(m * cfg.chassis.gravity_mps2 * cos * (1.0 - tr.front_weight_fraction) + transfer, 1e-6)
     moving = v > 0.1
     if "front_force_n" in df and moving.any():
-        ff = np.abs(df["front_force_n"].to_numpy(float))
-        fr = np.abs(df["rear_force_n"].to_numpy(float))
+        ff = np.abs(np.asarray(df["front_force_n"], float))
+        fr = np.abs(np.asarray(df["rear_force_n"], float))
         out["front_grip_ratio"] = float((ff[moving] / (mu * fz_f[moving])).max())
         out["rear_grip_ratio"] = float((fr[moving] / (mu * fz_r[moving])).max())
-        p = (df["front_force_n"].to_numpy(float) + df["rear_force_n"].to_numpy(float)) * v
+        p = (np.asarray(df["front_force_n"], float) + np.asarray(df["rear_force_n"], float)) * v
         out["peak_wheel_power_kw"] = float(max(p.max(), 0.0) / 1000.0)
     return out
 

@@ -26,7 +26,7 @@ from .audit import Audit
 from .components import controller, driver, thermal
 from .errors import InputError, SimulationError
 from .units import J_PER_KWH, J_PER_LGE, MPH_TO_MPS, j_to_wh, l_per_100km_to_mpg, m_to_km
-from .vehicle import build
+from .vehicle import PackCache, build
 
 DEFAULT_SOC0 = 0.90
 MIN_DISTANCE_FOR_PCT_M = 1.0   # below this cycle distance the distance error in % is null (a % of nothing)
@@ -90,6 +90,7 @@ class Result:
     thermal_state: np.ndarray
     soc0: float
     peaks: dict | None = None   # plausibility.peaks of the full time series
+    soc_end: float | None = None   # the state after the last step, whatever the output rate
     audit: Audit = field(init=False)
     summary: dict = field(init=False)
 
@@ -113,6 +114,24 @@ def _uniform_cycle(c: cyc.Cycle):
     idx = np.clip(np.searchsorted(t, tu, side="right") - 1, 0, len(t) - 1)
     return (step, np.interp(tu, t, c.speed_mps), np.interp(tu, t, c.grade), c.key[idx], c.shifter[idx],
             c.brake_hold[idx])
+
+
+class RunCache:
+    """What runs that share a vehicle's sections or a cycle need not rebuild (a study's samples, run one
+    after another in one process): the packed components (``vehicle.PackCache``) and the cycles
+    resampled to a uniform grid (kept while the cycle object is, by identity)."""
+
+    def __init__(self, max_packs: int = 512):
+        self.packs = PackCache(max_packs)
+        self._cycles: dict = {}
+
+    def uniform_cycle(self, c: cyc.Cycle):
+        hit = self._cycles.get(id(c))
+        if hit is None or hit[0] is not c:
+            if len(self._cycles) > 64:
+                self._cycles.clear()
+            hit = self._cycles[id(c)] = (c, _uniform_cycle(c))
+        return hit[1]
 
 
 MAX_CYCLE_S = 1.0e6
@@ -216,7 +235,8 @@ def check_arguments(c, dt_s, output_dt_s, soc0, fault, v0_mps, thermal_start_c, 
 
 def simulate(vehicle=cfgmod.DEFAULT_VEHICLE, cycle="udds", dt_s: float = 0.01, output_dt_s: float | None = None,
              soc0: float | None = None, fault: Fault | str | None = None, v0_mps: float = 0.0,
-             thermal_start_c: float | None = None, progress=None, channels=None) -> Result:
+             thermal_start_c: float | None = None, progress=None, channels=None, summary_only: bool = False,
+             cache: RunCache | None = None) -> Result:
     """Run the forward simulation of ``vehicle`` on ``cycle`` at a fixed step ``dt_s``.
 
     ``output_dt_s``: the time-series interval, a whole multiple of ``dt_s`` (default: the multiple nearest
@@ -224,6 +244,9 @@ def simulate(vehicle=cfgmod.DEFAULT_VEHICLE, cycle="udds", dt_s: float = 0.01, o
     ``progress``: optional callable ``progress(steps_done, steps_total)``, called between chunks.
     ``channels``: optional list of time-series columns to keep (``time_s`` always kept); the summary and
     audit do not depend on it.
+    ``summary_only``: skip the time-series DataFrame (``Result.timeseries`` is None); the summary and the
+    audit are the same. ``cache``: a :class:`RunCache` shared by the runs of a study, so that packed
+    components and resampled cycles are reused; the result is the same.
     Every argument is checked before the run starts (a Cycle object as a cycle file is); an error is an
     InputError naming the argument."""
     if not isinstance(vehicle, (str, cfgmod.VehicleConfig)) and not hasattr(vehicle, "__fspath__"):
@@ -236,9 +259,9 @@ def simulate(vehicle=cfgmod.DEFAULT_VEHICLE, cycle="udds", dt_s: float = 0.01, o
         raise InputError(f"progress {progress!r}: must be a callable progress(done, total)")
     dt_s, output_dt_s, soc0, fault = check_arguments(c, dt_s, output_dt_s, soc0, fault, v0_mps,
                                                      thermal_start_c, channels)
-    veh = build(veh_cfg)
+    veh = build(veh_cfg, None if cache is None else cache.packs)
     _check_rating_steps(veh_cfg, veh, dt_s)
-    cyc_dt, sp, gr, key, sh, hold = _uniform_cycle(c)
+    cyc_dt, sp, gr, key, sh, hold = _uniform_cycle(c) if cache is None else cache.uniform_cycle(c)
     n_steps = int(round(c.duration_s / dt_s))
     out_every = max(1, int(round(output_dt_s / dt_s)))
     n_rows = n_steps // out_every
@@ -288,6 +311,10 @@ def simulate(vehicle=cfgmod.DEFAULT_VEHICLE, cycle="udds", dt_s: float = 0.01, o
         k = off[0]
         raise SimulationError(f"the battery's SOC left 0-1 ({soc_out[k]:.4f}) at t = {rec[k, ac.C_TIME_S]:.2f} s "
                               "in the battery")
+    soc_end = float(ks[kernel.KS_SOC])
+    if summary_only:   # the peaks from the record's columns themselves, no DataFrame
+        pk = plaus.peaks({name: out[:n_out + 1, i] for i, name in enumerate(ac.CHANNELS)}, veh_cfg)
+        return Result(veh_cfg, c, dt_s, out_every * dt_s, acc, None, ct_s, th_s, soc0, pk, soc_end)
     df = pd.DataFrame(out[:n_out + 1], columns=ac.CHANNELS, copy=False)
     for col in ("mode", "gear", "key", "engine_on", "regen_enabled", "fan_state", "motor_available", "sport_mode",
                 "converter_locked", "engine_coupled"):
@@ -298,8 +325,8 @@ def simulate(vehicle=cfgmod.DEFAULT_VEHICLE, cycle="udds", dt_s: float = 0.01, o
     if channels is not None:
         keep = ["time_s"] + [x for x in channels if x != "time_s"]
         df = df[keep].copy()
-    df.attrs["soc_end"] = float(ks[kernel.KS_SOC])   # the state after the last step, whatever the output rate
-    return Result(veh_cfg, c, dt_s, out_every * dt_s, acc, df, ct_s, th_s, soc0, pk)
+    df.attrs["soc_end"] = soc_end   # the state after the last step, whatever the output rate
+    return Result(veh_cfg, c, dt_s, out_every * dt_s, acc, df, ct_s, th_s, soc0, pk, soc_end)
 
 
 _announced = False
@@ -361,7 +388,7 @@ def make_summary(r: Result) -> dict:
     mode_time = a("time_cd") + a("time_cs")
     ct = r.controller_state
     th = r.thermal_state
-    soc_end = float(r.timeseries.attrs["soc_end"])
+    soc_end = float(r.soc_end if r.soc_end is not None else r.timeseries.attrs["soc_end"])
     tractive_kwh = r.audit.road["required_pos_kwh"]
     electric = j_to_wh(out_j - in_j) / dist_km if per_km else None
     kind = metrics.EPA_CYCLE_TYPE.get(r.cycle.name)
