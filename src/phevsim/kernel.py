@@ -414,10 +414,13 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
         p_fuel = mdot * en.lhv_j_per_kg
         p_elec = motor.electrical_power(mo, w_m_a, t_m) if motor_ok else 0.0   # (off: the inverter draws nothing)
         p_dc = inverter.dc_power(inv, p_elec)
+        p_avail, _ = battery.power_limits(ba, soc, h_b)
+        if t_m == 0.0 and p_dc > 0.0 and p_dc > p_avail:
+            p_elec = 0.0   # an empty pack cannot pay the idle motor's no-load loss: the inverter idles off
+            p_dc = 0.0
         if al.enabled:
             p_acc = alternator.output_power(al, p_alt_in)   # what the alternator delivers
         p_dcdc = dcdc.input_power(dc, p_acc)
-        p_avail, _ = battery.power_limits(ba, soc, h_b)
         if dc.from_pack and p_dc + p_dcdc > p_avail:
             p_dcdc, p_acc = dcdc.brownout(dc, p_dcdc, p_avail, p_dc)
         i_b, clipped = battery.current(ba, soc, p_dc + p_dcdc, h_b)

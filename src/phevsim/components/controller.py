@@ -260,7 +260,7 @@ def motor_torque_limits(mo, inv, ba, dc, soc, w, p_aux_w, derate, battery_h=0.0)
 def _torque_paying_own_loss(mo, inv, w, t_max, p_dis):
     """The smallest generating torque in [0, t_max] at which the pack gives at most ``p_dis`` [W] (>= 0) to the
     motor, that is whose own generation pays the rest of its no-load loss; where none does (near standstill,
-    where torque costs more copper loss than it generates), the torque of the least draw. The draw is convex
+    where torque costs more copper loss than it generates), none. The draw is convex
     in the torque (generation linear, copper loss quadratic): a ternary search for its least, then bisection."""
     lo, hi = 0.0, t_max
     for _ in range(40):
@@ -274,7 +274,7 @@ def _torque_paying_own_loss(mo, inv, w, t_max, p_dis):
             break
     t_least = 0.5 * (lo + hi)
     if -_bus_power(mo, inv, w, t_least, -1.0) > p_dis:
-        return t_least
+        return 0.0   # no torque pays it (too slow): none, and the inverter idles off (the kernel)
     lo, hi = 0.0, t_least
     for _ in range(40):
         mid = 0.5 * (lo + hi)
