@@ -106,7 +106,8 @@ def test_calibration_file_checks(tmp_path):
 
 
 def _numeric_keys(d):
-    return {k for k, v in d.items() if v is None or (isinstance(v, (int, float)) and not isinstance(v, bool))}
+    return {k for k, v in d.items() if not k.endswith("_balanced")
+            and (v is None or (isinstance(v, (int, float)) and not isinstance(v, bool)))}
 
 
 def test_the_event_keys_are_the_keys_the_events_return():

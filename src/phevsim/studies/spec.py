@@ -58,7 +58,9 @@ CYCLE_KEYS = (
     "soc_start", "soc_end", "cd_cs_switch_time_s", "cd_cs_switch_distance_km", "engine_on_s",
     "positive_tractive_wh_per_km", "audit_residual_pct", "pedal_overlap_steps", "battery_limit_clipped_s",
     "motor_max_temp_c", "inverter_max_temp_c", "motor_derated_s", "motor_shutdowns", "motor_fault_s",
-    "motor_rating_limited_s", "battery_rating_limited_s")
+    "motor_rating_limited_s", "battery_rating_limited_s", "net_energy_pct_of_fuel", "fuel_l_per_100km_corrected",
+    "fuel_mpg_corrected", "fuel_lge_per_100km", "fuel_lge_per_100km_corrected", "fuel_mpg_label",
+    "electric_wh_per_km_label")
 PERFORMANCE_KEYS = (
     "launch_target_mph", "launch_hold_end_s", "accel_0_60_mph_s", "accel_0_60_start_s", "accel_0_60_end_s",
     "launch_peak_speed_mph", "launch_peak_accel_mps2", "launch_peak_accel_g", "launch_target_reached_s",
@@ -75,10 +77,11 @@ EEC_KEYS = (
     "tank_l", "tank_lge", "cs_range_km", "total_range_km", "utility_factor", "uf_fuel_lge_per_100km",
     "uf_fuel_wh_per_km", "uf_ac_electric_wh_per_km", "uf_total_wh_per_km", "uf_wtw_petroleum_wh_per_km",
     "uf_wtw_ghg_g_per_km", "fuel_total_l", "motor_max_temp_c", "inverter_max_temp_c", "motor_derated_s",
-    "motor_shutdowns", "motor_fault_s", "audit_residual_pct")
+    "motor_shutdowns", "motor_fault_s", "audit_residual_pct", "cs_net_energy_pct_of_fuel",
+    "cs_fuel_lge_per_100km_corrected")
 EEC_LIST_KEYS = ("soc_used_pct", "trace_miss_pct_per_period")
 FOUR_CYCLE_KEYS = ("cd_electric_wh_per_km", "cd_ac_electric_wh_per_km", "cs_fuel_lge_per_100km",
-                   "cs_electric_wh_per_km")
+                   "cs_electric_wh_per_km", "cs_fuel_lge_per_100km_corrected")
 EVENT_KEYS = {"cycle": (CYCLE_KEYS, ()), "performance": (PERFORMANCE_KEYS, ()), "eec": (EEC_KEYS, EEC_LIST_KEYS),
               "four_cycle": (FOUR_CYCLE_KEYS, ()), "ishigami": (("y",), ())}
 
