@@ -140,6 +140,15 @@ class Page:
                   or self.text("run-error") or self.text("val-msg"), timeout, "the job to finish")
         return self.text("status")
 
+    def run_summary(self, timeout=30) -> dict:
+        """Run, wait for the run's own summary (its title is the run's label) and return it."""
+        status = self.run_and_wait()
+        assert "done in" in status, (status, self.text("run-error"))
+        label = status.split(": done in")[0]
+        self.wait(lambda: any(h.text == label for h in self.css("#view h3")) and self.summary(), timeout,
+                  f"the summary of {label}")
+        return self.summary()
+
     def n_runs(self) -> int:
         m = re.match(r"(\d+) of at most", self.text("runs-info"))
         return int(m.group(1)) if m else 0

@@ -25,7 +25,7 @@ from . import jobs
 from . import views as V
 from .sessions import MAX_RUNS_PER_SESSION, MAX_UPLOAD_BYTES, SessionStore, UploadError
 
-POLL_MS = 150                      # how often a page asks for its job's progress while one runs
+POLL_MS = 200                      # how often a page asks for its job's progress while one runs
 DEFAULT_CHANNELS = ["speed_mph", "soc", "engine_power_kw", "motor_mech_power_kw"]
 EVENTS = [("cycle", "Drive cycle"), ("performance", "Performance events"), ("eec", "E&EC event"),
           ("four_cycle", "4-cycle")]
@@ -471,7 +471,7 @@ class Gui:
         ins = {"run": Input("run", "n_clicks"), "cancel": Input("cancel", "n_clicks"),
                "tick": Input("poll", "n_intervals"), "report": Input("report-build", "n_clicks"),
                "validate": Input("val-run", "n_clicks")}
-        states = {"sid": State("session", "data"), "event": State("event", "value"), "cycle": State("cycle-name", "value"),
+        states = {"sid": State("session", "data"), "job": State("job", "data"), "event": State("event", "value"), "cycle": State("cycle-name", "value"),
                   "speed_unit": State("speed-unit", "value"), "soc0": State("soc0", "value"), "dt": State("dt", "value"),
                   "output_dt": State("output-dt", "value"), "cycle_fault": State("cycle-fault", "value"),
                   "perf_mode": State("perf-mode", "value"), "perf_traction": State("perf-traction", "value"),
@@ -497,6 +497,7 @@ class Gui:
                     st_now = self.pool.status(s.job["id"])
                     if st_now is not None and st_now["state"] not in jobs.FINISHED:
                         out["run_error"] = "a job of this page is running: wait for it or cancel it"
+                        out.update(job=s.job["id"], poll=False)   # (in case the page missed that it started)
                         return out
                 for f in FIELD_ERRORS:
                     out[f"err:{f}"] = ""
@@ -522,16 +523,20 @@ class Gui:
                 out.update(job=job_id, poll=False, progress=0, run_disabled=True, cancel_disabled=False,
                            report_disabled=True, val_disabled=True, status=f"{spec['label']}: submitted")
                 return out
-            # a tick of the poll: report the job's progress, collect its result
-            if s.job is None:
+            # a tick of the poll: report the job's progress, collect its result. A tick's answer can be
+            # dropped by the page (a newer tick overtook it), so the answer that finished a job is kept and
+            # given again until the page has it (its job store is then cleared).
+            jid = st["job"]
+            if jid is None:
                 out["poll"] = True
                 return out
-            j = self.pool.status(s.job["id"])
-            if j is None:
-                s.job = None
-                out.update(poll=True, run_disabled=False, cancel_disabled=True, report_disabled=False,
-                           val_disabled=False, status="")
+            if s.final is not None and s.final[0] == jid:
+                return dict(s.final[1])
+            if s.job is None or s.job["id"] != jid or self.pool.status(jid) is None:
+                out.update(poll=True, job=None, run_disabled=False, cancel_disabled=True, report_disabled=False,
+                           val_disabled=False)
                 return out
+            j = self.pool.status(jid)
             label = s.job["label"]
             if j["state"] == jobs.QUEUED:
                 ready = j.get("workers_ready", 0)
@@ -546,50 +551,9 @@ class Gui:
                 out["status"] = f"{label}: running" + (f", {100 * p:.0f} %" if p is not None else "") + \
                     f" ({j['elapsed_s']:.1f} s)"
                 return out
-            # finished
             job, s.job = s.job, None
-            out.update(poll=True, run_disabled=False, cancel_disabled=True, report_disabled=False, val_disabled=False,
-                       job=None)
-            if j["state"] == jobs.CANCELLED:
-                out.update(progress=0, status=f"{label}: cancelled after {j['elapsed_s']:.1f} s")
-                if job["purpose"] == "report":
-                    out["report_msg"] = "the report was cancelled"
-                return out
-            if j["state"] == jobs.FAILED:
-                out["progress"] = 0
-                out["status"] = f"{label}: failed"
-                msg = _clean_msg(j["error"], s.folder)
-                target = self.error_target(msg, job)
-                if job["purpose"] == "validate":
-                    out["val_msg"] = msg
-                elif job["purpose"] == "report":
-                    out["report_msg"] = html.Span(msg, className="err")
-                elif target is not None:
-                    out[f"err:{target[0]}"] = target[1]
-                else:
-                    prefix = "simulation stopped: " if j["error_kind"] == "simulation" else ""
-                    out["run_error"] = prefix + msg
-                return out
-            payload = self.pool.take_result(job["id"])
-            out["progress"] = 1
-            out["status"] = f"{label}: done in {j['elapsed_s']:.2f} s"
-            if payload is None:
-                out["status"] = f"{label}: the result was already collected"
-                return out
-            if job["purpose"] == "run":
-                r = self.store.add_run(s.id, job["kind"], label, job["public"], payload)
-                out["status"] = f"{r.label}: done in {j['elapsed_s']:.2f} s"
-                out.update(runs_version=(st["runs_version"] or 0) + 1, run_options=self.run_options(s), run_value=r.id)
-                if st["tab"] in STATIC_TABS:
-                    out["tab"] = "summary"
-            elif job["purpose"] == "report":
-                name = re.sub(r"[^A-Za-z0-9_.-]", "_", str(payload["vehicle"]))
-                out["report"] = dcc.send_bytes(payload["html"], f"phevsim_report_{name}.html")
-                out["report_msg"] = (f"report of {payload['vehicle']} ready ({len(payload['html']) / 1e6:.1f} MB, "
-                                     f"{payload['figures']} figures): your browser saves it")
-            elif job["purpose"] == "validate":
-                s.validation = payload
-                out["val_version"] = (st["val_version"] or 0) + 1
+            out = self._finished(out, s, job, j, st)
+            s.final = (jid, dict(out))
             return out
 
         # ---- the result views
@@ -693,6 +657,53 @@ class Gui:
                 return no_update, _clean_msg(e, s.folder)
             name = re.sub(r"[^A-Za-z0-9_.-]", "_", cfg.name) or "vehicle"
             return dcc.send_string(cfgmod.dump_yaml(cfg), f"{name}.yaml"), ""
+
+    def _finished(self, out, s, job, j, st):
+        """The page's outputs for its job ``job`` that has finished with status ``j``."""
+        label = job["label"]
+        out.update(poll=True, run_disabled=False, cancel_disabled=True, report_disabled=False, val_disabled=False,
+                   job=None)
+        if j["state"] == jobs.CANCELLED:
+            out.update(progress=0, status=f"{label}: cancelled after {j['elapsed_s']:.1f} s")
+            if job["purpose"] == "report":
+                out["report_msg"] = "the report was cancelled"
+            return out
+        if j["state"] == jobs.FAILED:
+            out["progress"] = 0
+            out["status"] = f"{label}: failed"
+            msg = _clean_msg(j["error"], s.folder)
+            target = self.error_target(msg, job)
+            if job["purpose"] == "validate":
+                out["val_msg"] = msg
+            elif job["purpose"] == "report":
+                out["report_msg"] = html.Span(msg, className="err")
+            elif target is not None:
+                out[f"err:{target[0]}"] = target[1]
+            else:
+                prefix = "simulation stopped: " if j["error_kind"] == "simulation" else ""
+                out["run_error"] = prefix + msg
+            return out
+        payload = self.pool.take_result(job["id"])
+        out["progress"] = 1
+        out["status"] = f"{label}: done in {j['elapsed_s']:.2f} s"
+        if payload is None:
+            out["status"] = f"{label}: the result was already collected"
+            return out
+        if job["purpose"] == "run":
+            r = self.store.add_run(s.id, job["kind"], label, job["public"], payload)
+            out["status"] = f"{r.label}: done in {j['elapsed_s']:.2f} s"
+            out.update(runs_version=(st["runs_version"] or 0) + 1, run_options=self.run_options(s), run_value=r.id)
+            if st["tab"] in STATIC_TABS:
+                out["tab"] = "summary"
+        elif job["purpose"] == "report":
+            name = re.sub(r"[^A-Za-z0-9_.-]", "_", str(payload["vehicle"]))
+            out["report"] = dcc.send_bytes(payload["html"], f"phevsim_report_{name}.html")
+            out["report_msg"] = (f"report of {payload['vehicle']} ready ({len(payload['html']) / 1e6:.1f} MB, "
+                                 f"{payload['figures']} figures): your browser saves it")
+        elif job["purpose"] == "validate":
+            s.validation = payload
+            out["val_version"] = (st["val_version"] or 0) + 1
+        return out
 
     def _validation_upload(self, kind):
         app = self.app

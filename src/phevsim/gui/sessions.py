@@ -71,6 +71,7 @@ class Session:
     validation_files: dict = field(default_factory=dict)   # "log" | "map" | "dbc" -> upload token
     job: dict | None = None                        # the page's job: its id, kind, label, purpose
     validation: dict | None = None                 # the last comparison with a measured log
+    final: tuple | None = None                     # (job id, the page's outputs that finished it)
     seen: float = field(default_factory=time.monotonic)
     dropped: int = 0                               # runs dropped to stay within the limits
     _n: itertools.count = field(default_factory=lambda: itertools.count(1))
