@@ -102,7 +102,23 @@ class Page:
         self.type_into(self.by_id(id_), text)
 
     def param(self, path):
-        return self.css(f'[id*=\'"path":"{path}"\'][id*=\'"type":"param"\']')[0]
+        """The editor's field ``path`` (its section is opened first when it is not shown)."""
+        sel = f'[id*=\'"path":"{path}"\'][id*=\'"type":"param"\']'
+        if not self.css(sel):
+            section = path.split(".", 1)[0] if "." in path else "general"
+            opened = self.by_id("editor-section").text.split(" (")[0]
+            if opened != section:
+                label = [o for o in self.section_labels() if o.split(" (")[0] == section][0]
+                self.choose("editor-section", label)
+        return self.wait(lambda: self.css(sel), 20, f"the field {path}")[0]
+
+    def section_labels(self):
+        self.by_id("editor-section").click()
+        labels = [o.text.strip() for o in self.wait(lambda: self.css(".dash-dropdown-options [role=option]"), 10,
+                                                      "the sections")]
+        from selenium.webdriver.common.keys import Keys
+        self.d.find_element("css selector", "body").send_keys(Keys.ESCAPE)
+        return labels
 
     def param_error(self, path):
         return self.css(f'[id*=\'"path":"{path}"\'][id*=\'"type":"param-error"\']')[0]
@@ -110,9 +126,12 @@ class Page:
     def choose(self, id_, label):
         """Pick ``label`` in the dropdown ``id_``."""
         self.by_id(id_).click()
+        search = self.css(".dash-dropdown-search")
+        if search:
+            search[0].send_keys(label)
         opt = self.wait(lambda: [o for o in self.css(".dash-dropdown-options [role=option]")
                                  if o.text.strip() == label], 10, f"option {label!r} of #{id_}")[0]
-        opt.click()
+        self.d.execute_script("arguments[0].scrollIntoView({block: 'center'}); arguments[0].click();", opt)
         self.wait(lambda: label in self.by_id(id_).text, 10, f"#{id_} to show {label!r}")
 
     def radio(self, name, value):

@@ -20,6 +20,7 @@ import yaml
 
 import phevsim
 from phevsim.config import DEFAULT_VEHICLE
+from phevsim.gui import views as V
 
 from .conftest import phevsim_exe
 
@@ -100,6 +101,15 @@ def test_bad_inputs_get_a_message_beside_them(gui_url, browser_factory, tmp_path
     assert p.n_runs() == 0
     p.type_into(p.param("chassis.mass_kg"), "2250")
     p.wait(lambda: p.param_error("chassis.mass_kg").text == "", 10, "the error to clear")
+    # a field of a closed section, found with the filter
+    p.type_into(p.by_id("editor-filter"), "motor.peak")
+    p.wait_text("editor-note", r"field\(s\) match 'motor.peak'")
+    assert not p.css('[id*=\'"path":"chassis.mass_kg"\']')
+    p.type_into(p.param("motor.peak_torque_nm"), "-5")
+    p.wait(lambda: "greater than 0" in p.param_error("motor.peak_torque_nm").text, 10, "the field's error")
+    p.by_id("reset-edits").click()
+    p.wait(lambda: p.param_error("motor.peak_torque_nm").text == "" and
+           p.param("motor.peak_torque_nm").get_attribute("value") != "-5", 10, "the edits to be reset")
     # options checked by the simulation come back beside their input
     p.set("soc0", "1.5")
     p.run_and_wait()
@@ -169,3 +179,129 @@ def test_compare_two_vehicles_and_run_the_edited_one_with_the_cli(gui_url, brows
     assert cli["fuel_kg"] == 0 and cli["battery_energy_out_kwh"] > float(first["battery_energy_out_kwh"])
     pd.testing.assert_frame_equal(pd.read_csv(csv_file), pd.read_csv(cli_csv))
     p.shot("downloads")
+
+
+def shown_cells(p, table_id) -> dict:
+    return {c.get_attribute("data-key"): c.text for c in p.css(f"#{table_id} td[data-key]")}
+
+
+def synthetic_log(tmp_path, delay_s=7.5):
+    """The thesis on 505 seen by a logger started ``delay_s`` early, 10 Hz, mph and %, speed 1 % high."""
+    ts = phevsim.simulate("thesis", "505").timeseries
+    t = np.arange(0.0, ts.time_s.iloc[-1] + delay_s + 5.0, 0.1)
+    rng = np.random.default_rng(3)
+    v = np.interp(t - delay_s, ts.time_s, ts.speed_mph, left=0.0, right=0.0) * 1.01
+    v = np.maximum(v + rng.normal(0.0, 0.05, len(t)), 0.0)
+    soc = np.interp(t - delay_s, ts.time_s, ts.soc, left=ts.soc.iloc[0], right=ts.soc.iloc[-1]) * 100.0
+    log = tmp_path / "road_log.csv"
+    pd.DataFrame({"Time [s]": t, "Speed [mph]": v, "SOC [%]": soc}).to_csv(log, index=False)
+    cmap = tmp_path / "road_map.yaml"
+    cmap.write_text('time:\n  column: "Time [s]"\n  unit: s\nchannels:\n  speed_mps: "Speed [mph]"\n'
+                    '  soc: "SOC [%]"\n')
+    return log, cmap
+
+
+def test_events_views_report_and_measured_log(gui_url, browser_factory, tmp_path):
+    p = browser_factory(gui_url)
+    p.choose("vehicle-preset", "thesis")
+    # performance events
+    p.radio("event", "performance")
+    assert "done in" in p.run_and_wait()
+    p.tab("Event")
+    p.wait(lambda: shown_cells(p, "perf-table") and p.css("#perf-speed-graph .main-svg"), 30, "the performance view")
+    cli = cli_json("performance", "--vehicle", "thesis", "--mode", "hybrid")
+    keys = [k for k, _, _ in V.PERF_ROWS]
+    assert assert_same_to_shown_digits(shown_cells(p, "perf-table"), cli, keys) == len(keys)
+    legend = " ".join(e.text for e in p.css("#perf-speed-graph .legend .traces"))
+    assert "0-60 mph" in legend and "50-70 mph" in legend and "60-0 mph" in legend
+    p.shot("event_performance")
+    # the E&EC event
+    p.radio("event", "eec")
+    assert "done in" in p.run_and_wait()
+    p.tab("Event")
+    p.wait(lambda: shown_cells(p, "eec-table") and p.css("#eec-periods td"), 30, "the E&EC tables")
+    cli = cli_json("eec", "--vehicle", "thesis")
+    keys = [k for k, _, _ in V.EEC_ROWS]
+    assert assert_same_to_shown_digits(shown_cells(p, "eec-table"), cli, keys) == len(keys)
+    periods = [r.text for r in p.css("#eec-periods tbody tr")]
+    assert len(periods) == len(cli["periods"]) and periods[0].startswith(cli["periods"][0]["segment"])
+    p.shot("event_eec")
+    for tab, sel, name in (("Time series", "#ts-graph .main-svg", "timeseries"),
+                           ("Operating points", "#motor-map .main-svg", "maps"),
+                           ("SOC & mode", "#soc-graph .main-svg", "soc"),
+                           ("Energy audit", "#sankey .sankey", "audit")):
+        p.tab(tab)
+        p.wait(lambda: p.css(sel), 30, f"the {tab} view")
+        p.shot(name)
+    nodes = {e.text for e in p.css("#sankey .sankey .node-label")}
+    assert {"fuel", "battery: energy released", "wheels", "losses", "motor (generating)"} <= nodes
+    assert [r.find_elements("css selector", "td")[0].text for r in p.css("#audit-table tbody tr")][:4] == [
+        "engine", "clutch", "transmission", "front_differential"]
+    # the 4-cycle
+    p.radio("event", "four_cycle")
+    assert "done in" in p.run_and_wait()
+    p.tab("Event")
+    rows = p.wait(lambda: p.css("#four-cycle-table tbody tr"), 30, "the 4-cycle table")
+    cli = cli_json("four-cycle", "--vehicle", "thesis")
+    weighted = rows[-1].text.split()
+    assert weighted[0] == "weighted" and float(weighted[3]) == round(cli["cs_fuel_lge_per_100km"], 2)
+    assert float(weighted[2]) == round(cli["cd_electric_wh_per_km"], 1)
+    p.shot("event_four_cycle")
+    # the HTML report of the vehicle
+    p.tab("Downloads")
+    p.run_and_wait("report-build")
+    report = wait_download(p, "phevsim_report_thesis.html")
+    html = report.read_text(encoding="utf-8")
+    assert "Scoreboard" in html and "<script" not in html
+    # a measured log: aligned and compared, the same figures as the Python API gives
+    log, cmap = synthetic_log(tmp_path)
+    p.tab("Validation")
+    p.upload("val-log-upload", log)
+    p.wait_text("val-log-upload-msg", "road_log.csv: .* uploaded")
+    p.upload("val-map-upload", cmap)
+    p.wait_text("val-map-upload-msg", "road_map.yaml: .* uploaded")
+    p.choose("val-cycle", "505")
+    p.run_and_wait("val-run")
+    p.wait(lambda: shown_cells(p, "val-signals") and p.css("#val-graph .main-svg"), 30, "the comparison")
+    from phevsim.scoreboard import compare_log
+    ref = compare_log("thesis", None, log, cmap, cycle="505").as_dict()
+    assert abs(ref["alignment"]["global"]["offset_s"] - 7.5) < 0.2
+    shown = shown_cells(p, "val-source") | shown_cells(p, "val-signals")
+    want = {"offset_s": ref["alignment"]["global"]["offset_s"]}
+    for sig, m in ref["signals"].items():
+        want.update({f"{sig}.{k}": m[k] for k in ("mae", "rmse", "r2", "mean_error")})
+    assert assert_same_to_shown_digits(shown, want) == len(want) > 5
+    p.shot("validation")
+
+
+def test_cancel_a_long_run_and_a_100hz_eec_stays_light(gui_url, browser_factory):
+    p = browser_factory(gui_url)
+    p.choose("vehicle-preset", "thesis")
+    p.radio("event", "eec")
+    p.set("output-dt", "0.01")              # 100 Hz: 1 087 500 samples a channel
+    p.set("dt", "0.0005")                   # a long run (21.75 million steps) to cancel
+    p.by_id("run").click()
+    p.wait_text("status", r"running, [1-9]\d* %", timeout=120)
+    # the page answers while the worker simulates
+    p.type_into(p.param("chassis.mass_kg"), "50")
+    p.wait(lambda: "greater than 100" in p.param_error("chassis.mass_kg").text, 30, "the field's error")
+    assert "running" in p.text("status")
+    p.shot("running")
+    p.by_id("cancel").click()
+    p.wait_text("status", "cancelled after")
+    assert p.n_runs() == 0
+    p.type_into(p.param("chassis.mass_kg"), "2250")
+    p.wait(lambda: p.param_error("chassis.mass_kg").text == "", 10, "the error to clear")
+    p.set("dt", "0.01")
+    # the same run to the end: every view draws at most 2 x 1500 points a line, and a zoom refines
+    assert "done in" in p.run_and_wait()
+    p.tab("Time series")
+    p.wait(lambda: p.css("#ts-graph .main-svg"), 60, "the time series")
+    lengths = p.d.execute_script("return document.querySelector('#ts-graph .js-plotly-plot')._fullData"
+                                 ".map(t => t.x.length)")
+    assert len(lengths) == 4 and max(lengths) <= 3002
+    p.d.execute_script("Plotly.relayout(document.querySelector('#ts-graph .js-plotly-plot'), "
+                       "{'xaxis.range': [2000, 2010]})")
+    p.wait(lambda: p.d.execute_script("const d = document.querySelector('#ts-graph .js-plotly-plot')._fullData[0].x;"
+                                      "return d.length > 900 && d.length < 1100 && d[1] >= 2000;"), 30,
+           "the zoomed view at full resolution")

@@ -25,7 +25,8 @@ from . import jobs
 from . import views as V
 from .sessions import MAX_RUNS_PER_SESSION, MAX_UPLOAD_BYTES, SessionStore, UploadError
 
-POLL_MS = 200                      # how often a page asks for its job's progress while one runs
+POLL_FAST_MS, POLL_FAST_S = 100, 3.0  # how often a page asks for its job's progress: every 0.1 s for 3 s,
+POLL_MS = 400                         # then every 0.4 s
 DEFAULT_CHANNELS = ["speed_mph", "soc", "engine_power_kw", "motor_mech_power_kw"]
 EVENTS = [("cycle", "Drive cycle"), ("performance", "Performance events"), ("eec", "E&EC event"),
           ("four_cycle", "4-cycle")]
@@ -68,8 +69,6 @@ progress { width: 100%; height: 14px; }
 .tbl td.num { text-align: right; font-variant-numeric: tabular-nums; }
 .cols { display: flex; gap: 18px; flex-wrap: wrap; align-items: flex-start; }
 .col { flex: 1; min-width: 320px; }
-details.section { border: 1px solid #e1e3ea; border-radius: 4px; margin: 4px 0; padding: 2px 8px; }
-details.section summary { cursor: pointer; font-weight: 600; padding: 3px 0; }
 .param-row { display: grid; grid-template-columns: 250px 190px 70px 150px 1fr; gap: 6px; align-items: start;
              padding: 2px 0; border-bottom: 1px dotted #eee; }
 .param-row.edited code { background: #fff3c4; }
@@ -141,32 +140,56 @@ def _param_input(row: dict, text: str):
                      placeholder="null" if "None" in row["type"] else None)
 
 
-def editor_panel(cfg) -> html.Div:
-    rows = ed.catalogue(cfg)
-    by_section: dict[str, list] = {s: [] for s in ed.sections()}
+MAX_FILTERED_ROWS = 80   # a filter shows at most this many fields at once
+
+
+def editor_rows(rows: list[dict], shown: dict, edits: dict, errors: dict) -> list:
+    """The editor's rows for catalogue ``rows``: the text shown (the user's own where edited), unit,
+    range, description and the error beside it."""
+    out = []
     for r in rows:
-        by_section.setdefault(ed.section_of(r["path"]), []).append(r)
-    parts = [html.Div([html.Span("Every parameter of the vehicle, by section, with its unit, allowed range and "
-                                 "meaning. A field you change is marked; a value that is not allowed gets its error "
-                                 "beside it and the vehicle cannot run until it is fixed. Lists are written "
-                                 "[1, 2, 3]; an empty optional field is null.", className="note"),
-                       dcc.Input(id="editor-filter", type="text", placeholder="filter fields (e.g. mass, motor.)",
-                                 debounce=False, style={"marginLeft": "12px", "width": "240px"})])]
-    for sec, items in by_section.items():
-        if not items:
-            continue
-        body = []
-        for r in items:
-            text = ed.show(r.get("value"), r)
-            body.append(html.Div([
-                html.Code(r["path"], title=f"type {r['type']}; default {ed.show(r.get('default'), r) or 'null'}"),
-                _param_input(r, text), html.Span(r["unit"] if r["unit"] != "-" else ""),
-                html.Span(ed.range_text(r), className="note"), html.Span(r["description"], className="desc"),
-                html.Div(id={"type": "param-error", "path": r["path"]}, className="err")],
-                className="param-row", id={"type": "param-row", "path": r["path"]}))
-        parts.append(html.Details([html.Summary(f"{sec} ({len(items)})"), html.Div(body)], className="section",
-                                  open=sec in ("general", "chassis")))
-    return html.Div(parts)
+        p = r["path"]
+        text = edits.get(p, shown.get(p, ed.show(r.get("value"), r)))
+        cls = "param-row bad" if p in errors else "param-row edited" if p in edits else "param-row"
+        out.append(html.Div([
+            html.Code(p, title=f"type {r['type']}; default {ed.show(r.get('default'), r) or 'null'}"),
+            _param_input(r, text), html.Span(r["unit"] if r["unit"] != "-" else ""),
+            html.Span(ed.range_text(r), className="note"), html.Span(r["description"], className="desc"),
+            html.Div(errors.get(p, ""), id={"type": "param-error", "path": p}, className="err")],
+            className=cls, id={"type": "param-row", "path": p}))
+    return out
+
+
+def select_rows(rows: list[dict], section: str, query: str | None) -> tuple[list[dict], str]:
+    """The catalogue rows the editor shows: those whose path holds ``query`` (any section), else the
+    rows of ``section``; and a note on what is shown."""
+    q = (query or "").strip().lower()
+    if q:
+        hits = [r for r in rows if q in r["path"].lower() or q in (r["description"] or "").lower()]
+        note = f"{len(hits)} field(s) match {q!r}" + (f"; the first {MAX_FILTERED_ROWS} shown"
+                                                       if len(hits) > MAX_FILTERED_ROWS else "")
+        return hits[:MAX_FILTERED_ROWS], note
+    sel = [r for r in rows if ed.section_of(r["path"]) == section]
+    return sel, f"{section}: {len(sel)} field(s)"
+
+
+def editor_panel(cfg, section: str = "chassis") -> html.Div:
+    rows = ed.catalogue(cfg)
+    counts: dict[str, int] = {}
+    for r in rows:
+        counts[ed.section_of(r["path"])] = counts.get(ed.section_of(r["path"]), 0) + 1
+    opts = [{"label": f"{sec} ({counts[sec]})", "value": sec} for sec in ed.sections() if counts.get(sec)]
+    sel, note = select_rows(rows, section, None)
+    return html.Div([
+        html.P("Every parameter of the vehicle, by section, with its unit, allowed range and meaning. A field you "
+               "change is marked; a value that is not allowed gets its error beside it, and the vehicle cannot run "
+               "until it is fixed. Lists are written [1, 2, 3]; an empty optional field is null.", className="note"),
+        html.Div([dcc.Dropdown(id="editor-section", options=opts, value=section, clearable=False,
+                               style={"width": "260px", "display": "inline-block", "verticalAlign": "middle"}),
+                  dcc.Input(id="editor-filter", type="text", placeholder="or find fields (e.g. mass, motor.)",
+                            debounce=True, style={"marginLeft": "12px", "width": "260px"}),
+                  html.Span(note, id="editor-note", className="note", style={"marginLeft": "10px"})]),
+        html.Div(editor_rows(sel, {}, {}, {}), id="editor-rows")])
 
 
 class Gui:
@@ -303,7 +326,7 @@ class Gui:
             html.Div(id="view"),
         ], className="right")
         return html.Div([
-            dcc.Store(id="session", data=sid), dcc.Store(id="job", data=None), dcc.Store(id="runs-version", data=0),
+            dcc.Store(id="session", data=sid), dcc.Store(id="job", data=None), dcc.Store(id="finished", data=None), dcc.Store(id="runs-version", data=0),
             dcc.Store(id="validation-version", data=0), dcc.Store(id="ts-channels", data=DEFAULT_CHANNELS),
             dcc.Store(id="compare-sel", data=None), dcc.Store(id="upload-js", data=0),
             dcc.Interval(id="poll", interval=POLL_MS, disabled=True),
@@ -387,14 +410,18 @@ class Gui:
                       Input("vehicle-preset", "value"), Input(param_ids, "value"), Input("reset-edits", "n_clicks"),
                       State(param_ids, "id"), State("session", "data"))
         def edit_vehicle(preset, texts, _reset, ids, sid):
+            """Record what was typed into the fields shown, check the vehicle, show each field's error."""
             s = self.session(sid)
             trig = ctx.triggered_id
             paths = [i["path"] for i in ids]
-            if not s.vehicle or trig in ("vehicle-preset", "reset-edits") or s.vehicle.get("source") != preset:
-                s.vehicle = {"source": preset, "edits": {}}
-            elif isinstance(trig, dict) and trig.get("type") == "param":
-                i = paths.index(trig["path"])
-                s.vehicle["edits"][trig["path"]] = texts[i]
+            fresh = not s.vehicle or trig in ("vehicle-preset", "reset-edits") or s.vehicle.get("source") != preset
+            if fresh:
+                s.vehicle = {"source": preset, "edits": {}, "shown": {}, "errors": {}}
+            else:   # a field whose text differs from what the page was given is an edit
+                edits, shown = s.vehicle["edits"], s.vehicle["shown"]
+                for p, t in zip(paths, texts):
+                    if t != edits.get(p, shown.get(p, t)):
+                        edits[p] = t
             source, label = self.vehicle_source(s)
             edits = s.vehicle["edits"]
             try:
@@ -409,27 +436,36 @@ class Gui:
                 except InputError:
                     shown_cfg = out["base"]
             shown = ed.values(shown_cfg)
-            new_vals = []
-            for p, t in zip(paths, texts):
-                new_vals.append(no_update if p in edits else shown.get(p, t))
+            s.vehicle["shown"], s.vehicle["errors"] = shown, dict(out["errors"])
+            new_vals = [no_update if p in edits else shown.get(p, t) for p, t in zip(paths, texts)]
             errs = [out["errors"].get(p, "") for p in paths]
             cls = ["param-row bad" if p in out["errors"] else "param-row edited" if p in edits else "param-row"
                    for p in paths]
-            n_bad = len(out["errors"])
+            bad = sorted(out["errors"])
             if out["general"]:
                 status = html.Span(out["general"], className="err")
-            elif n_bad:
-                status = html.Span(f"{label}: {n_bad} field(s) in error (marked in the Vehicle tab)", className="err")
+            elif bad:
+                status = html.Span(f"{label}: {len(bad)} field(s) in error: {', '.join(bad[:4])}"
+                                   f"{', ...' if len(bad) > 4 else ''}", className="err")
             else:
                 status = f"{label}" + (f", {len(edits)} field(s) edited" if edits else ", as shipped" if
                                        not source.endswith((".yaml", ".yml", ".txt")) else "")
             return new_vals, errs, cls, status
 
-        @app.callback(Output({"type": "param-row", "path": ALL}, "style"), Input("editor-filter", "value"),
-                      State({"type": "param-row", "path": ALL}, "id"), prevent_initial_call=True)
-        def filter_fields(text, ids):
-            q = (text or "").strip().lower()
-            return [{} if not q or q in i["path"].lower() else {"display": "none"} for i in ids]
+        @app.callback(Output("editor-rows", "children"), Output("editor-note", "children"),
+                      Input("editor-section", "value"), Input("editor-filter", "value"), State("session", "data"),
+                      prevent_initial_call=True)
+        def editor_section(section, query, sid):
+            """The fields of one section, or those a filter finds, with the page's edits and errors."""
+            s = self.session(sid)
+            source, _ = self.vehicle_source(s)
+            v = s.vehicle or {}
+            try:
+                cfg = load_vehicle(source)
+            except InputError as e:
+                return html.Span(_clean_msg(e, s.folder), className="err"), ""
+            rows, note = select_rows(ed.catalogue(cfg), section, query)
+            return editor_rows(rows, v.get("shown", {}), v.get("edits", {}), v.get("errors", {})), note
 
         # ---- cycle upload
         @app.callback(Output("cycle-upload-msg", "children"), Output("cycle-upload-msg", "className"),
@@ -456,22 +492,29 @@ class Gui:
         for kind in ("log", "map", "dbc"):
             self._validation_upload(kind)
 
-        # ---- run, cancel, progress (one callback: the job of a page has one owner)
-        outs = {"job": Output("job", "data"), "poll": Output("poll", "disabled"),
-                "progress": Output("progress", "value"), "status": Output("status", "children"),
-                "run_disabled": Output("run", "disabled"), "cancel_disabled": Output("cancel", "disabled"),
-                "report_disabled": Output("report-build", "disabled"), "val_disabled": Output("val-run", "disabled"),
-                "runs_version": Output("runs-version", "data"), "run_options": Output("run-select", "options"),
-                "run_value": Output("run-select", "value"), "report": Output("dl-report", "data"),
-                "report_msg": Output("report-msg", "children"), "val_version": Output("validation-version", "data"),
-                "val_msg": Output("val-msg", "children"), "run_error": Output("run-error", "children"),
-                "tab": Output("tabs", "value")}
-        for f in FIELD_ERRORS:
-            outs[f"err:{f}"] = Output(f"{f}-error", "children")
-        ins = {"run": Input("run", "n_clicks"), "cancel": Input("cancel", "n_clicks"),
-               "tick": Input("poll", "n_intervals"), "report": Input("report-build", "n_clicks"),
-               "validate": Input("val-run", "n_clicks")}
-        states = {"sid": State("session", "data"), "job": State("job", "data"), "event": State("event", "value"), "cycle": State("cycle-name", "value"),
+        # ---- run, cancel, progress: "start" submits a job, "poll" shows its progress until it has
+        # finished, "finish" shows its result; "cancel" stops it. They are apart so that a poll's
+        # answer never stands in for a click's.
+        def O(id_, prop, dup=True):
+            return Output(id_, prop, allow_duplicate=dup)
+
+        def common(dup):
+            c = {"job": O("job", "data", dup), "poll": O("poll", "disabled", dup),
+                 "interval": O("poll", "interval", dup), "progress": O("progress", "value", dup),
+                 "status": O("status", "children", dup), "run_disabled": O("run", "disabled", dup),
+                 "cancel_disabled": O("cancel", "disabled", dup), "report_disabled": O("report-build", "disabled", dup),
+                 "val_disabled": O("val-run", "disabled", dup), "report_msg": O("report-msg", "children", dup),
+                 "val_msg": O("val-msg", "children", dup), "run_error": O("run-error", "children", dup)}
+            for f in FIELD_ERRORS:
+                c[f"err:{f}"] = O(f"{f}-error", "children", dup)
+            return c
+
+        start_outs = common(False)
+        finish_outs = {**common(True), "runs_version": O("runs-version", "data", False),
+                       "run_options": O("run-select", "options", False), "run_value": O("run-select", "value", False),
+                       "report": O("dl-report", "data", False), "val_version": O("validation-version", "data", False),
+                       "tab": O("tabs", "value", False)}
+        states = {"sid": State("session", "data"), "event": State("event", "value"), "cycle": State("cycle-name", "value"),
                   "speed_unit": State("speed-unit", "value"), "soc0": State("soc0", "value"), "dt": State("dt", "value"),
                   "output_dt": State("output-dt", "value"), "cycle_fault": State("cycle-fault", "value"),
                   "perf_mode": State("perf-mode", "value"), "perf_traction": State("perf-traction", "value"),
@@ -479,77 +522,91 @@ class Gui:
                   "eec_fault": State("eec-fault", "value"), "eec_uf": State("eec-uf", "value"),
                   "eec_factors": State("eec-factors", "value"), "val_cycle": State("val-cycle", "value"),
                   "val_segments": State("val-segments", "value"), "val_filter": State("val-filter", "value"),
-                  "val_offset": State("val-offset", "value"), "val_soc0": State("val-soc0", "value"),
-                  "runs_version": State("runs-version", "data"), "val_version": State("validation-version", "data"),
-                  "tab": State("tabs", "value")}
+                  "val_offset": State("val-offset", "value"), "val_soc0": State("val-soc0", "value")}
 
-        @app.callback(output=outs, inputs=ins, state=states, prevent_initial_call=True)
-        def control(run, cancel, tick, report, validate, **st):
-            out = {k: no_update for k in outs}
+        @app.callback(output=start_outs, inputs={"run": Input("run", "n_clicks"), "report": Input("report-build", "n_clicks"),
+                                                 "validate": Input("val-run", "n_clicks")},
+                      state=states, prevent_initial_call=True)
+        def start(run, report, validate, **st):
+            out = {k: no_update for k in start_outs}
             s = self.session(st["sid"])
             trig = ctx.triggered_id
-            if trig == "cancel":
-                if s.job and self.pool.cancel(s.job["id"]):
-                    out["status"] = "cancelling..."
-                return out
-            if trig in ("run", "report-build", "val-run"):
-                if s.job is not None:
-                    st_now = self.pool.status(s.job["id"])
-                    if st_now is not None and st_now["state"] not in jobs.FINISHED:
-                        out["run_error"] = "a job of this page is running: wait for it or cancel it"
-                        out.update(job=s.job["id"], poll=False)   # (in case the page missed that it started)
-                        return out
-                for f in FIELD_ERRORS:
-                    out[f"err:{f}"] = ""
-                out["run_error"] = ""
-                try:
-                    spec = self.job_spec({"run": "run", "report-build": "report", "val-run": "validate"}[trig], s, st)
-                except _FieldError as e:
-                    if e.field == "val":
-                        out["val_msg"] = e.message
-                    elif e.field == "report":
-                        out["report_msg"] = html.Span(e.message, className="err")
-                    elif e.field in FIELD_ERRORS:
-                        out[f"err:{e.field}"] = e.message
-                    else:
-                        out["run_error"] = e.message
+            if s.job is not None:
+                now = self.pool.status(s.job["id"])
+                if now is not None and now["state"] not in jobs.FINISHED:
+                    out["run_error"] = "a job of this page is running: wait for it or cancel it"
+                    out.update(job=s.job["id"], poll=False)   # (in case the page missed that it started)
                     return out
-                job_id = self.pool.submit(s.id, spec["kind"], spec["params"], spec["label"])
-                s.job = {**spec, "id": job_id, "params": None}
-                if spec["purpose"] == "validate":
-                    out["val_msg"] = ""
-                if spec["purpose"] == "report":
-                    out["report_msg"] = "building the report..."
-                out.update(job=job_id, poll=False, progress=0, run_disabled=True, cancel_disabled=False,
-                           report_disabled=True, val_disabled=True, status=f"{spec['label']}: submitted")
+            for f in FIELD_ERRORS:
+                out[f"err:{f}"] = ""
+            out["run_error"] = ""
+            purpose = {"run": "run", "report-build": "report", "val-run": "validate"}[trig]
+            try:
+                spec = self.job_spec(purpose, s, st)
+            except _FieldError as e:
+                if e.field == "val":
+                    out["val_msg"] = e.message
+                elif e.field == "report":
+                    out["report_msg"] = html.Span(e.message, className="err")
+                elif e.field in FIELD_ERRORS:
+                    out[f"err:{e.field}"] = e.message
+                else:
+                    out["run_error"] = e.message
                 return out
-            # a tick of the poll: report the job's progress, collect its result. A tick's answer can be
-            # dropped by the page (a newer tick overtook it), so the answer that finished a job is kept and
-            # given again until the page has it (its job store is then cleared).
-            jid = st["job"]
-            if jid is None:
-                out["poll"] = True
+            job_id = self.pool.submit(s.id, spec["kind"], spec["params"], spec["label"])
+            s.job = {**spec, "id": job_id, "params": None}
+            if purpose == "validate":
+                out["val_msg"] = ""
+            if purpose == "report":
+                out["report_msg"] = "building the report..."
+            out.update(job=job_id, poll=False, interval=POLL_FAST_MS, progress=0, run_disabled=True,
+                       cancel_disabled=False, report_disabled=True, val_disabled=True,
+                       status=f"{spec['label']}: submitted")
+            return out
+
+        @app.callback(O("status", "children"), Input("cancel", "n_clicks"), State("session", "data"),
+                      prevent_initial_call=True)
+        def cancel(_n, sid):
+            s = self.session(sid)
+            if s.job and self.pool.cancel(s.job["id"]):
+                return "cancelling..."
+            return no_update
+
+        @app.callback(O("progress", "value"), O("status", "children"), Output("finished", "data"),
+                      O("poll", "interval"), Input("poll", "n_intervals"), State("job", "data"),
+                      State("session", "data"), prevent_initial_call=True)
+        def poll(_n, jid, sid):
+            """The running job's progress; its id in ``finished`` once it has ended."""
+            s = self.session(sid)
+            j = self.pool.status(jid) if jid else None
+            if j is None or s.job is None or s.job["id"] != jid:
+                return no_update, no_update, jid if jid else no_update, no_update
+            label = s.job["label"]
+            slow = POLL_MS if j["elapsed_s"] > POLL_FAST_S else POLL_FAST_MS
+            if j["state"] == jobs.QUEUED:
+                ready = j.get("workers_ready", 0)
+                return 0, (f"{label}: waiting for a worker" + ("" if ready else
+                           " (starting; the very first start compiles the simulation, about 30 s)")), no_update, slow
+            if j["state"] == jobs.RUNNING:
+                p = j["progress"]
+                return (p, f"{label}: running" + (f", {100 * p:.0f} %" if p is not None else "")
+                        + f" ({j['elapsed_s']:.1f} s)", no_update, slow)
+            return no_update, no_update, jid, no_update
+
+        @app.callback(output=finish_outs, inputs={"jid": Input("finished", "data")},
+                      state={"sid": State("session", "data"), "runs_version": State("runs-version", "data"),
+                             "val_version": State("validation-version", "data"), "tab": State("tabs", "value")},
+                      prevent_initial_call=True)
+        def finish(jid, **st):
+            """The page's outputs for its job that has ended (given again if asked again)."""
+            out = {k: no_update for k in finish_outs}
+            s = self.session(st["sid"])
+            if not jid:
                 return out
             if s.final is not None and s.final[0] == jid:
                 return dict(s.final[1])
-            if s.job is None or s.job["id"] != jid or self.pool.status(jid) is None:
-                out.update(poll=True, job=None, run_disabled=False, cancel_disabled=True, report_disabled=False,
-                           val_disabled=False)
-                return out
             j = self.pool.status(jid)
-            label = s.job["label"]
-            if j["state"] == jobs.QUEUED:
-                ready = j.get("workers_ready", 0)
-                out["progress"] = 0
-                out["status"] = (f"{label}: waiting for a worker"
-                                 + ("" if ready else " (starting; the very first start compiles the simulation, "
-                                                     "about 30 s)"))
-                return out
-            if j["state"] == jobs.RUNNING:
-                p = j["progress"]
-                out["progress"] = p if p is not None else None
-                out["status"] = f"{label}: running" + (f", {100 * p:.0f} %" if p is not None else "") + \
-                    f" ({j['elapsed_s']:.1f} s)"
+            if s.job is None or s.job["id"] != jid or j is None or j["state"] not in jobs.FINISHED:
                 return out
             job, s.job = s.job, None
             out = self._finished(out, s, job, j, st)

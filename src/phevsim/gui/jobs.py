@@ -25,6 +25,7 @@ QUEUED, RUNNING, DONE, FAILED, CANCELLED = "queued", "running", "done", "failed"
 FINISHED = (DONE, FAILED, CANCELLED)
 KINDS = ("cycle", "performance", "eec", "four_cycle", "report", "validate")
 PROGRESS_EVERY_S = 0.1   # a worker sends at most one progress message per this interval
+MAX_BOOT_FAILURES = 3    # workers that die before they are ready this often in a row: the pool gives up
 
 
 class JobError(Exception):
@@ -127,8 +128,17 @@ def _execute(kind, p, progress):
     raise JobError(f"unknown job kind {kind!r}")
 
 
+WORKER_NICENESS = 5   # workers yield the CPU to the server and the browser: the page stays responsive
+
+
 def _worker_main(conn):
     """A worker process: warm up, then run the jobs the server sends until the pipe closes."""
+    import os
+    if hasattr(os, "nice"):
+        try:
+            os.nice(WORKER_NICENESS)
+        except OSError:
+            pass
     try:
         _warm_up()
         conn.send(("ready",))
@@ -191,6 +201,7 @@ class _Worker:
     def __init__(self, pool, n):
         self.pool, self.n = pool, n
         self.ready = False
+        self.booted = False
         self.job: Job | None = None
         parent, child = pool.ctx.Pipe()
         self.conn = parent
@@ -241,6 +252,7 @@ class WorkerPool:
         self._n = itertools.count(1)
         self.workers = [_Worker(self, next(self._n)) for _ in range(n_workers)]
         self.broken: str | None = None
+        self.boot_failures = 0
 
     # -- queries
     def n_ready(self) -> int:
@@ -350,6 +362,8 @@ class WorkerPool:
             tag = msg[0]
             if tag == "ready":
                 w.ready = True
+                w.booted = True
+                self.boot_failures = 0
             elif tag == "broken":
                 self.broken = msg[1]
             elif tag in ("progress", "result", "error"):
@@ -375,6 +389,11 @@ class WorkerPool:
                 j.state, j.error_kind, j.finished = FAILED, "internal", time.monotonic()
                 j.error = (f"the worker process stopped unexpectedly (exit code {code}); "
                            "it has been restarted")
+            if not w.booted and not self.closed:   # it died before it was ready: do not restart it for ever
+                self.boot_failures += 1
+                if self.boot_failures >= MAX_BOOT_FAILURES and not self.broken:
+                    self.broken = (f"the worker processes stop before they are ready (exit code {w.proc.exitcode}); "
+                                   "see the server's console")
             if w in self.workers:
                 i = self.workers.index(w)
                 if self.closed or self.broken:
