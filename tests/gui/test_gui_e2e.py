@@ -305,3 +305,23 @@ def test_cancel_a_long_run_and_a_100hz_eec_stays_light(gui_url, browser_factory)
     p.wait(lambda: p.d.execute_script("const d = document.querySelector('#ts-graph .js-plotly-plot')._fullData[0].x;"
                                       "return d.length > 900 && d.length < 1100 && d[1] >= 2000;"), 30,
            "the zoomed view at full resolution")
+
+
+def test_two_pages_at_once_keep_their_own_runs(gui_url, browser_factory):
+    a, b = browser_factory(gui_url), browser_factory(gui_url)
+    a.choose("vehicle-preset", "thesis")
+    b.choose("vehicle-preset", "original")
+    a.set("soc0", "0.8")
+    b.set("soc0", "0.5")
+    old_a, old_b = a.text("status"), b.text("status")
+    a.by_id("run").click()
+    b.by_id("run").click()          # both pages' runs are on the server at the same time
+    for p, old in ((a, old_a), (b, old_b)):
+        p.wait(lambda: p.text("status") != old and "done in" in p.text("status"), 120, "the run")
+    sa = a.wait(lambda: a.summary().get("soc_start") and a.summary(), 30, "page a's summary")
+    sb = b.wait(lambda: b.summary().get("soc_start") and b.summary(), 30, "page b's summary")
+    assert (sa["vehicle"], sa["soc_start"]) == ("thesis", "0.8")
+    assert (sb["vehicle"], sb["soc_start"]) == ("original", "0.5")
+    for p in (a, b):
+        p.wait(lambda: p.n_runs() == 1, 10, "one run on each page")
+        assert p.text("status").startswith("#1 ")
