@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 import re
+import shutil
 import signal
 import subprocess
 import sys
@@ -189,10 +190,11 @@ def browser_factory():
     """make() -> a fresh headless Chromium Page (each with its own profile and download folder)."""
     from selenium import webdriver
     from selenium.webdriver.chrome.service import Service
-    drivers = []
+    drivers, profiles = [], []
 
     def make(url):
         prof = Path(tempfile.mkdtemp(prefix="phevsim-gui-chrome-"))
+        profiles.append(prof)
         downloads = prof / "downloads"
         downloads.mkdir()
         opts = webdriver.ChromeOptions()
@@ -213,3 +215,5 @@ def browser_factory():
     yield make
     for d in drivers:
         d.quit()
+    for prof in profiles:
+        shutil.rmtree(prof, ignore_errors=True)

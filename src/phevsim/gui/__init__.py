@@ -11,8 +11,10 @@ simulations), :mod:`.sessions` (each page's runs and uploads, kept on the server
 from __future__ import annotations
 
 import ipaddress
+import signal
 import socket
 import sys
+import threading
 
 from .sessions import MAX_KEPT_BYTES, MAX_RUNS_PER_SESSION, MAX_SESSIONS, MAX_UPLOAD_BYTES
 
@@ -71,10 +73,15 @@ def serve(host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, workers: int = DEF
     out.write(f"phevsim gui: {url} (Ctrl+C to stop; {workers} worker process(es); each page keeps its last "
               f"{MAX_RUNS_PER_SESSION} runs)\n")
     out.flush()
+    def stop(signum, frame):   # a terminate signal stops the server as Ctrl+C does, with the same clean-up
+        raise KeyboardInterrupt
+    previous = signal.signal(signal.SIGTERM, stop) if threading.current_thread() is threading.main_thread() else None
     try:
         server.run()
     except KeyboardInterrupt:
         pass
     finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
         server.close()
         gui.close()

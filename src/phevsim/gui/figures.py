@@ -21,6 +21,7 @@ from ..units import MPH_TO_MPS, RPM_TO_RADPS
 VIEW_BUCKETS = 1500          # min-max buckets per line for the visible range (3000 points at most)
 TRACE_MISS_MPH = 2.0         # the summary's trace-miss band
 COLORS = ("#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf")
+EVENT_COLORS = ("rgba(44,160,44,0.25)", "rgba(255,127,14,0.25)", "rgba(148,103,189,0.28)")
 FONT = dict(family="Helvetica, Arial, sans-serif", size=12)
 
 # channel -> (label, unit) for the axes; the rest show their column name
@@ -132,7 +133,8 @@ def timeseries(runs, channels, x_range=None, title=None) -> go.Figure:
         for j, (lab, df) in enumerate(runs):
             if col not in df.columns:
                 continue
-            fig.add_trace(_line(df, col, x_range, lab if len(runs) > 1 else col, COLORS[j % len(COLORS)],
+            color = COLORS[j % len(COLORS)] if len(runs) > 1 else COLORS[(i - 1) % len(COLORS)]
+            fig.add_trace(_line(df, col, x_range, lab if len(runs) > 1 else col, color,
                                 showlegend=(i == 1) or len(runs) == 1, legendgroup=lab), row=i, col=1)
         fig.update_yaxes(title_text=axis_title(col), row=i, col=1)
     fig.update_xaxes(title_text="time [s]", row=len(channels), col=1)
@@ -178,7 +180,7 @@ def speed(df, x_range=None, title=None, events=None) -> go.Figure:
     for k, (a, b, name) in enumerate(events or []):
         if a is None or b is None:
             continue
-        fig.add_trace(_spans_trace([(a, b)], top, name, f"rgba({60 + 60 * k},{160 - 30 * k},90,0.22)"), row=1, col=1)
+        fig.add_trace(_spans_trace([(a, b)], top, name, EVENT_COLORS[k % len(EVENT_COLORS)]), row=1, col=1)
     fig.add_trace(_line(df, "target_speed_mph", x_range, "target", "#222", dash="dash"), row=1, col=1)
     fig.add_trace(_line(df, "speed_mph", x_range, "simulated", COLORS[0], width=1.5), row=1, col=1)
     fig.add_trace(_line(df, "accel_pedal", x_range, "accelerator", COLORS[2]), row=2, col=1)

@@ -140,8 +140,17 @@ def _worker_main(conn):
         except OSError:
             pass
     try:
+        _serve_jobs(conn)
+    except (BrokenPipeError, EOFError, ConnectionResetError):   # the server has gone: so does the worker
+        return
+
+
+def _serve_jobs(conn):
+    try:
         _warm_up()
         conn.send(("ready",))
+    except (BrokenPipeError, EOFError, ConnectionResetError):
+        raise
     except Exception as e:   # noqa: BLE001 - reported to the server, which carries on without this worker
         conn.send(("broken", f"{type(e).__name__}: {e}"))
         return
@@ -164,6 +173,8 @@ def _worker_main(conn):
             conn.send(("result", job_id, out))
         except JobError as e:
             conn.send(("error", job_id, e.kind, str(e)))
+        except (BrokenPipeError, ConnectionResetError):
+            raise
         except MemoryError:
             conn.send(("error", job_id, "internal", "out of memory: choose a longer output interval"))
         except Exception as e:   # noqa: BLE001 - a bug: one line to the page, the traceback to the console

@@ -135,9 +135,8 @@ def eec_view(run, m: dict):
     tp = table(["segment", "start [s]", "end [s]", "SOC used [points]", "trace miss [%]", "distance [km]",
                 "fuel [L]", "motor max [°C]", "mode at end"], per, id="eec-periods")
     opts = f"trailer {'on' if m.get('trailer') else 'off'}, UF curve {m.get('uf_curve')}, factors {m.get('energy_factors')}"
-    return html.Div([html.H3(f"E&EC event: {m.get('vehicle')}"), html.P(opts, className="note"),
-                     html.Div([html.Div(t, className="col"), html.Div([html.H4("per period"), tp], className="col")],
-                              className="cols")])
+    return html.Div([html.H3(f"E&EC event: {m.get('vehicle')}"), html.P(opts, className="note"), t,
+                     html.H4("per period"), tp])
 
 
 def four_cycle_view(r: dict):
