@@ -173,10 +173,17 @@ class Page:
         m = re.match(r"(\d+) of at most", self.text("runs-info"))
         return int(m.group(1)) if m else 0
 
+    def cells(self, table_id) -> list[tuple]:
+        """[(data-run, data-key, text)] of the cells of a table that carry a key, read in one go (a
+        table the page redraws meanwhile cannot leave stale elements)."""
+        return [tuple(c) for c in self.d.execute_script(
+            "return [...document.querySelectorAll(arguments[0])].map("
+            "c => [c.getAttribute('data-run'), c.getAttribute('data-key'), c.innerText.trim()]);",
+            f"#{table_id} td[data-key]")]
+
     def summary(self) -> dict:
         """{key: text shown} of the summary table."""
-        cells = self.css("#summary-table td[data-key]")
-        return {c.get_attribute("data-key"): c.text for c in cells}
+        return {k: t for _, k, t in self.cells("summary-table")}
 
     def shot(self, name):
         if SCREENSHOTS:

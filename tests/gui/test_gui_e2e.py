@@ -146,10 +146,10 @@ def test_compare_two_vehicles_and_run_the_edited_one_with_the_cli(gui_url, brows
     p.tab("Compare")
     p.wait(lambda: p.css("#compare-table td[data-key]") and p.css("#compare-graph .legend .traces"), 30,
            "the comparison")
-    cells = p.css("#compare-table td[data-key]")
-    runs = sorted({c.get_attribute("data-run") for c in cells})
+    cells = p.cells("compare-table")
+    runs = sorted({r for r, _, _ in cells})
     assert len(runs) == 2
-    table = {(c.get_attribute("data-run"), c.get_attribute("data-key")): c.text for c in cells}
+    table = {(r, k): t for r, k, t in cells}
     by_vehicle = {table[(r, "vehicle")]: r for r in runs}
     for key in ("fuel_kg", "distance_km", "battery_energy_out_kwh", "soc_end", "trace_miss_pct"):
         assert table[(by_vehicle[DEFAULT_VEHICLE], key)] == first[key]
@@ -179,10 +179,16 @@ def test_compare_two_vehicles_and_run_the_edited_one_with_the_cli(gui_url, brows
     assert cli["fuel_kg"] == 0 and cli["battery_energy_out_kwh"] > float(first["battery_energy_out_kwh"])
     pd.testing.assert_frame_equal(pd.read_csv(csv_file), pd.read_csv(cli_csv))
     p.shot("downloads")
+    # the downloaded file, uploaded as a vehicle, runs the same
+    p.upload("vehicle-upload", yaml_file)
+    p.wait_text("vehicle-upload-msg", r"heavier\.yaml: loaded")
+    p.wait(lambda: "file: heavier.yaml" in p.by_id("vehicle-preset").text, 10, "the uploaded vehicle chosen")
+    again = p.run_summary()
+    assert {k: v for k, v in again.items()} == edited
 
 
 def shown_cells(p, table_id) -> dict:
-    return {c.get_attribute("data-key"): c.text for c in p.css(f"#{table_id} td[data-key]")}
+    return {k: t for _, k, t in p.cells(table_id)}
 
 
 def synthetic_log(tmp_path, delay_s=7.5):
@@ -272,6 +278,21 @@ def test_events_views_report_and_measured_log(gui_url, browser_factory, tmp_path
         want.update({f"{sig}.{k}": m[k] for k in ("mae", "rmse", "r2", "mean_error")})
     assert assert_same_to_shown_digits(shown, want) == len(want) > 5
     p.shot("validation")
+    # a CAN log with its DBC: the channel map names the DBC, uploaded beside it
+    import test_validation_synth as synth
+    can_log = synth.write_can(synth.truth(), tmp_path / "bus.asc")
+    p.upload("val-log-upload", can_log)
+    p.wait_text("val-log-upload-msg", r"bus\.asc: .* uploaded")
+    p.upload("val-dbc-upload", synth.DBC)
+    p.wait_text("val-dbc-upload-msg", r"phevsim_test\.dbc: .* uploaded")
+    p.upload("val-map-upload", synth.DATA / "can_map.yaml")
+    p.wait_text("val-map-upload-msg", r"can_map\.yaml: .* uploaded")
+    p.run_and_wait("val-run")
+    p.wait(lambda: shown_cells(p, "val-source").get("offset_s") and "bus.asc" in p.text("val-source"), 60,
+           "the CAN comparison")
+    shown = shown_cells(p, "val-source") | shown_cells(p, "val-signals")
+    assert abs(float(shown["offset_s"]) - synth.DELAY_S) < 0.2
+    assert float(shown["speed_mps.r2"]) > 0.99 and "battery_current_a.mae" in shown
 
 
 def test_cancel_a_long_run_and_a_100hz_eec_stays_light(gui_url, browser_factory):
@@ -302,9 +323,10 @@ def test_cancel_a_long_run_and_a_100hz_eec_stays_light(gui_url, browser_factory)
     assert len(lengths) == 4 and max(lengths) <= 3002
     p.d.execute_script("Plotly.relayout(document.querySelector('#ts-graph .js-plotly-plot'), "
                        "{'xaxis.range': [2000, 2010]})")
-    p.wait(lambda: p.d.execute_script("const d = document.querySelector('#ts-graph .js-plotly-plot')._fullData[0].x;"
-                                      "return d.length > 900 && d.length < 1100 && d[1] >= 2000;"), 30,
-           "the zoomed view at full resolution")
+    first = "const d = document.querySelector('#ts-graph .js-plotly-plot')._fullData[0].x; "
+    p.wait(lambda: p.d.execute_script(first + "return d.length > 900 && d.length < 1100 && d[1] >= 2000;"), 60,
+           "the zoomed view at full resolution: "
+           + str(p.d.execute_script(first + "return [d.length, d[0], d[1], d[d.length - 1]];")))
 
 
 def test_two_pages_at_once_keep_their_own_runs(gui_url, browser_factory):

@@ -109,6 +109,29 @@ function(sid) {
 """ % MAX_UPLOAD_BYTES
 
 
+# Plots whose view is refined on the server when zoomed. Their relayout events pass through this filter
+# first: only a change of the time range (or back to the whole range) asks the server, so that the
+# resize events plotly sends after a new figure cannot overtake (and so cancel) a zoom's answer.
+ZOOMABLE = ("ts-graph", "speed-graph", "soc-graph", "compare-graph", "val-graph")
+ZOOM_FILTER_JS = """
+function(r) {
+    if (r) {
+        for (const k of Object.keys(r)) {
+            if (k.startsWith('xaxis') && (k.endsWith('.range') || k.endsWith('.range[0]') || k.endsWith('.autorange'))) {
+                return r;
+            }
+        }
+    }
+    return window.dash_clientside.no_update;
+}
+"""
+
+
+def zoomable(gid: str, figure) -> html.Div:
+    """A plot whose view the server refines on zoom (see :data:`ZOOMABLE`)."""
+    return html.Div([dcc.Graph(id=gid, figure=figure, config={"displaylogo": False}), dcc.Store(id=f"{gid}-zoom")])
+
+
 def _clean_msg(msg: str, folder: Path) -> str:
     """A message without the server's temporary folder in the file names it gives."""
     msg = " ".join(str(msg).split())
@@ -311,7 +334,7 @@ class Gui:
             html.Button("vehicle (YAML)", id="dl-vehicle-btn", n_clicks=0),
             html.Div(id="dl-vehicle-msg", className="err"),
             html.P("The HTML validation report of the vehicle as edited (scoreboard, performance, E&EC, energy audit; "
-                   "it runs those events, about half a minute):", className="note"),
+                   "it runs those events first, some seconds):", className="note"),
             html.Button("build the HTML report", id="report-build", n_clicks=0),
             html.Div(id="report-msg", className="note"),
             dcc.Download(id="dl-ts"), dcc.Download(id="dl-vehicle"), dcc.Download(id="dl-report")])
@@ -371,6 +394,9 @@ class Gui:
     def _register(self):
         app = self.app
         app.clientside_callback(UPLOAD_LIMIT_JS, Output("upload-js", "data"), Input("session", "data"))
+        for gid in ZOOMABLE:
+            app.clientside_callback(ZOOM_FILTER_JS, Output(f"{gid}-zoom", "data"), Input(gid, "relayoutData"),
+                                    prevent_initial_call=True)
 
         @app.callback(Output("panel-cycle", "style"), Output("panel-performance", "style"), Output("panel-eec", "style"),
                       Output("panel-four_cycle", "style"), Output("row-soc0", "style"), Output("row-output-dt", "style"),
@@ -631,7 +657,7 @@ class Gui:
             return self.render(tab, s, run, channels, compare_sel), *styles, info
 
         @app.callback(Output("ts-graph", "figure"), Output("ts-channels", "data"),
-                      Input("ts-channels-dd", "value"), Input("ts-graph", "relayoutData"),
+                      Input("ts-channels-dd", "value"), Input("ts-graph-zoom", "data"),
                       State("session", "data"), State("run-select", "value"), prevent_initial_call=True)
         def ts_update(channels, relayout, sid, run_id):
             s = self.session(sid)
@@ -639,7 +665,7 @@ class Gui:
             if run is None or run.timeseries is None:
                 return no_update, no_update
             rng = F.x_range_from_relayout(relayout)
-            if ctx.triggered_id == "ts-graph" and rng is None and not _autorange(relayout):
+            if ctx.triggered_id == "ts-graph-zoom" and rng is None and not _autorange(relayout):
                 return no_update, no_update
             return F.timeseries([(run.label, run.timeseries)], channels, x_range=rng), channels
 
@@ -649,12 +675,12 @@ class Gui:
         @app.callback(Output("compare-graph", "figure"), Output("compare-table", "children"),
                       Output("compare-sel", "data"),
                       Input("compare-runs", "value"), Input("compare-channels", "value"),
-                      Input("compare-graph", "relayoutData"), State("session", "data"), prevent_initial_call=True)
+                      Input("compare-graph-zoom", "data"), State("session", "data"), prevent_initial_call=True)
         def compare_update(run_ids, channels, relayout, sid):
             s = self.session(sid)
             runs = [s.runs[i] for i in (run_ids or []) if i in s.runs]
             rng = F.x_range_from_relayout(relayout)
-            if ctx.triggered_id == "compare-graph":
+            if ctx.triggered_id == "compare-graph-zoom":
                 if rng is None and not _autorange(relayout):
                     return no_update, no_update, no_update
                 return self._compare_fig(runs, channels, rng), no_update, no_update
@@ -674,17 +700,17 @@ class Gui:
                 html.H3(f"{c['vehicle']} against the measured log"), V.validation_tables(c["comparison"]),
                 _field("signal", dcc.Dropdown(id="val-signal", options=sigs, value=first, clearable=False,
                                               style={"width": "260px"})),
-                dcc.Graph(id="val-graph", figure=F.measured_vs_simulated(c["simulated"], c["measured"], first)
-                          if first else F.empty("no signal in common"), config={"displaylogo": False})])
+                zoomable("val-graph", F.measured_vs_simulated(c["simulated"], c["measured"], first)
+                         if first else F.empty("no signal in common"))])
 
-        @app.callback(Output("val-graph", "figure"), Input("val-signal", "value"), Input("val-graph", "relayoutData"),
+        @app.callback(Output("val-graph", "figure"), Input("val-signal", "value"), Input("val-graph-zoom", "data"),
                       State("session", "data"), prevent_initial_call=True)
         def validation_graph(signal, relayout, sid):
             c = self.session(sid).validation
             if not c or not signal:
                 return no_update
             rng = F.x_range_from_relayout(relayout)
-            if ctx.triggered_id == "val-graph" and rng is None and not _autorange(relayout):
+            if ctx.triggered_id == "val-graph-zoom" and rng is None and not _autorange(relayout):
                 return no_update
             return F.measured_vs_simulated(c["simulated"], c["measured"], signal, x_range=rng)
 
@@ -787,7 +813,7 @@ class Gui:
             return f"{filename}: {path.stat().st_size / 1e6:.2f} MB uploaded", "ok", None
 
     def _zoomable(self, gid, builder):
-        @self.app.callback(Output(gid, "figure"), Input(gid, "relayoutData"), State("session", "data"),
+        @self.app.callback(Output(gid, "figure"), Input(f"{gid}-zoom", "data"), State("session", "data"),
                            State("run-select", "value"), prevent_initial_call=True)
         def zoom(relayout, sid, run_id):
             s = self.session(sid)
@@ -925,7 +951,7 @@ class Gui:
             if df is None:
                 return V.summary_view(run)
             return html.Div([html.Div(V.summary_view(run), className="col", style={"flex": "0 0 430px"}),
-                             html.Div(dcc.Graph(id="speed-graph", figure=self._speed_fig(run), config=cfg),
+                             html.Div(zoomable("speed-graph", self._speed_fig(run)),
                                       className="col")], className="cols")
         if df is None:
             return html.P("This run has no time series (the 4-cycle gives its table only: see Event).",
@@ -938,7 +964,7 @@ class Gui:
                              placeholder="pick channels"),
                 html.P(f"{len(df)} samples per channel; the view is reduced to at most {2 * F.VIEW_BUCKETS} points "
                        "a line (min-max per bucket) and refined when you zoom.", className="note"),
-                dcc.Graph(id="ts-graph", figure=F.timeseries([(run.label, df)], chosen), config=cfg)])
+                zoomable("ts-graph", F.timeseries([(run.label, df)], chosen))])
         if tab == "maps":
             veh = run.payload["vehicle"]
             dt = run.payload.get("output_dt_s") or 0.1
@@ -946,7 +972,7 @@ class Gui:
                              dcc.Graph(id="motor-map", figure=F.motor_map(df, veh, dt), config=cfg)],
                             className="maps")
         if tab == "soc":
-            return dcc.Graph(id="soc-graph", figure=self._soc_fig(run), config=cfg)
+            return zoomable("soc-graph", self._soc_fig(run))
         if tab == "audit":
             a = run.payload.get("audit")
             return html.Div([dcc.Graph(id="sankey", figure=F.sankey(a, title=f"{run.label}: energy flow [kWh]"),
@@ -966,7 +992,7 @@ class Gui:
                    "gives every figure of each run with its difference from the first.", className="note"),
             dcc.Checklist(id="compare-runs", options=opts, value=chosen, labelStyle={"display": "block"}),
             dcc.Dropdown(id="compare-channels", options=cols, value=channels, multi=True),
-            dcc.Graph(id="compare-graph", figure=self._compare_fig(picked, channels, None), config={"displaylogo": False}),
+            zoomable("compare-graph", self._compare_fig(picked, channels, None)),
             html.Div(id="compare-table", children=V.differences_table(picked) if len(picked) >= 2
                      else html.P("pick two or more runs", className="note"))])
 
