@@ -148,7 +148,7 @@ class Page:
 
     def upload(self, box_id, path):
         """Give a file to the dcc.Upload ``box_id`` (its hidden file input)."""
-        inp = self.css(f"#{box_id} input[type=file]")[0]
+        inp = self.wait(lambda: self.css(f"#{box_id} input[type=file]"), 30, f"the upload box {box_id}")[0]
         inp.send_keys(str(path))
 
     def run_and_wait(self, button="run", timeout=RUN_TIMEOUT_S):
