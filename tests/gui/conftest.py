@@ -63,9 +63,11 @@ class Page:
         self.download_dir = download_dir
 
     # ---- finding and waiting
-    def by_id(self, id_):
+    def by_id(self, id_, timeout=20):
+        """The element ``id_`` (waiting for it: some components load on demand)."""
         from selenium.webdriver.common.by import By
-        return self.d.find_element(By.ID, id_)
+        hits = self.d.find_elements(By.ID, id_)
+        return hits[0] if hits else self.wait(lambda: self.d.find_elements(By.ID, id_), timeout, f"#{id_}")[0]
 
     def css(self, sel):
         from selenium.webdriver.common.by import By

@@ -113,7 +113,9 @@ def _execute(kind, p, progress):
         with tempfile.TemporaryDirectory(prefix="phevsim-report-", dir=p.get("tmp_dir")) as d:
             out = build_report(p["vehicle_file"], None, Path(d) / "report", dt_s=p["dt_s"],
                                eec_progress=_steps_progress(progress))
-            html = Path(out["report"]).read_bytes()
+            # the page names the vehicle file by its own name, not the server's temporary folder
+            html = Path(out["report"]).read_bytes().replace(str(p["vehicle_file"]).encode(),
+                                                            Path(p["vehicle_file"]).name.encode())
         return {"kind": kind, "html": html, "vehicle": out["vehicle"], "figures": out["figures"]}
     if kind == "validate":
         from phevsim.scoreboard import compare_log
