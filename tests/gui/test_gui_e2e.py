@@ -9,13 +9,11 @@ from __future__ import annotations
 
 import json
 import subprocess
-import time
 from decimal import Decimal
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import pytest
 import yaml
 
 import phevsim
@@ -258,7 +256,7 @@ def test_events_views_report_and_measured_log(gui_url, browser_factory, tmp_path
     p.run_and_wait("report-build")
     report = wait_download(p, "phevsim_report_thesis.html")
     html = report.read_text(encoding="utf-8")
-    assert "Scoreboard" in html and "<script" not in html
+    assert "Scoreboard" in html and "<script" not in html and "phevsim-gui-" not in html
     # a measured log: aligned and compared, the same figures as the Python API gives
     log, cmap = synthetic_log(tmp_path)
     p.tab("Validation")

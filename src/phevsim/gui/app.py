@@ -5,11 +5,10 @@ the simulations (:mod:`.jobs`) and the sessions with their runs and uploads (:mo
 """
 from __future__ import annotations
 
+import functools
 import io
 import math
 import re
-import threading
-import time
 from pathlib import Path
 
 import yaml
@@ -130,6 +129,11 @@ function(r) {
 def zoomable(gid: str, figure) -> html.Div:
     """A plot whose view the server refines on zoom (see :data:`ZOOMABLE`)."""
     return html.Div([dcc.Graph(id=gid, figure=figure, config={"displaylogo": False}), dcc.Store(id=f"{gid}-zoom")])
+
+
+@functools.lru_cache(maxsize=1)
+def _eec_duration_s() -> float:
+    return cycmod.load_cycle("eec").duration_s
 
 
 def _clean_msg(msg: str, folder: Path) -> str:
@@ -286,7 +290,8 @@ class Gui:
                                                             clearable=False), "eec-uf-error"),
                 _field("well-to-wheel factors", dcc.Dropdown(id="eec-factors", options=factors,
                                                              value="ecocar_reference", clearable=False)),
-                html.Div("from 100 % SOC, 10 875 s at the time step below", className="note"),
+                html.Div(f"from 100 % SOC, {_eec_duration_s():,.0f} s at the time step below".replace(",", " "),
+                         className="note"),
             ]),
             html.Div(id="panel-four_cycle", style={"display": "none"}, children=[
                 html.Div("505, HWFET, US06 city and highway, CD from 90 % SOC and CS", className="note")]),
