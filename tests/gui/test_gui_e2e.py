@@ -297,7 +297,7 @@ def test_cancel_a_long_run_and_a_100hz_eec_stays_light(gui_url, browser_factory)
     p = browser_factory(gui_url)
     p.choose("vehicle-preset", "thesis")
     p.radio("event", "eec")
-    p.set("output-dt", "0.01")              # 100 Hz: 1 087 500 samples a channel
+    p.set("output-dt", "0.01")              # 100 Hz: 1 087 501 samples a channel
     p.set("dt", "0.0005")                   # a long run (21.75 million steps) to cancel
     p.by_id("run").click()
     p.wait_text("status", r"running, [1-9]\d* %", timeout=120)
