@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import json
 import re
+import shutil
 import statistics
 import subprocess
 import sys
@@ -56,14 +57,15 @@ def main(argv=None) -> int:
     from selenium.webdriver.common.by import By
     exe = str(Path(sys.executable).with_name("phevsim"))
     server = subprocess.Popen([exe, "gui", "--port", "0"], stdout=subprocess.PIPE, text=True)
-    driver = None
+    driver = profile = None
     try:
         url = re.search(r"(http://\S+/)", server.stdout.readline()).group(1)
         opts = webdriver.ChromeOptions()
         opts.binary_location = "/usr/bin/chromium"
         for a in CHROME_FLAGS:
             opts.add_argument(a)
-        opts.add_argument(f"--user-data-dir={tempfile.mkdtemp(prefix='phevsim-bench-chrome-')}")
+        profile = tempfile.mkdtemp(prefix="phevsim-bench-chrome-")
+        opts.add_argument(f"--user-data-dir={profile}")
         driver = webdriver.Chrome(service=Service("/usr/bin/chromedriver"), options=opts)
         driver.set_script_timeout(300)
         driver.get(url)
@@ -96,6 +98,8 @@ def main(argv=None) -> int:
             driver.quit()
         server.terminate()
         server.wait(timeout=20)
+        if profile is not None:
+            shutil.rmtree(profile, ignore_errors=True)
 
 
 if __name__ == "__main__":
