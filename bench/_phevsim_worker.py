@@ -12,6 +12,7 @@ prints one JSON object on its last stdout line. Modes:
   DataFrame, summary + audit, the rest); the process's peak RSS.
 - ``memory``: one call in a fresh process; RSS after import, peak RSS, the output array size.
 - ``chassis``: the resolved chassis of a vehicle (for the FASTSim cross-check).
+- ``presets``: the complete model (pttr) and the reference model (thesis) on the warm E&EC, interleaved.
 - ``crosscheck``: positive tractive energy per km on the same chassis as FASTSim, with a reference
   integration of FASTSim's road-load formula on the schedule and on phevsim's driven trace.
 """
@@ -237,7 +238,28 @@ def mode_crosscheck(args):
     emit({"dt": dt, "m_eff_reference": m_eff, "cycles": out})
 
 
-MODES = {"first": mode_first, "warm": mode_warm, "memory": mode_memory, "chassis": mode_chassis,
+def mode_presets(args):
+    """The complete model against the reference model on the same event, interleaved in one process: the
+    warm E&EC (with its trailer, 100 % SOC) of each preset in turn, ``repeats`` times after a warm-up; wall
+    and CPU time of each call."""
+    import phevsim
+    from phevsim.eec import eec_vehicle
+    names = args.get("presets", ["pttr", "thesis"])
+    cyc = phevsim.load_cycle(args.get("cycle", "eec"))
+    vehs = {n: eec_vehicle(n) for n in names}
+    for n in names:
+        phevsim.simulate(vehs[n], cyc, dt_s=args.get("dt", 0.01), soc0=1.0)
+    out = {n: {"wall_s": [], "cpu_s": []} for n in names}
+    for _ in range(args.get("repeats", 5)):
+        for n in names:
+            t0, c0 = time.perf_counter(), time.process_time()
+            phevsim.simulate(vehs[n], cyc, dt_s=args.get("dt", 0.01), soc0=1.0)
+            out[n]["wall_s"].append(time.perf_counter() - t0)
+            out[n]["cpu_s"].append(time.process_time() - c0)
+    emit({"presets": out})
+
+
+MODES = {"presets": mode_presets, "first": mode_first, "warm": mode_warm, "memory": mode_memory, "chassis": mode_chassis,
          "crosscheck": mode_crosscheck}
 
 if __name__ == "__main__":

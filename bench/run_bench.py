@@ -41,6 +41,7 @@ TARGET_RATIO = 1.0
 TARGET_COLD_S = 30.0
 TARGET_CACHED_S = 3.0
 TARGET_RSS_MB = 500.0
+TARGET_PTTR_RATIO = 1.2   # the complete model's E&EC against the reference model's, interleaved
 CROSSCHECK_TOL_PCT = 2.0
 DISTURBED_CPUS = 0.25     # other processes busier than this (CPUs, averaged) disturb the timings
 
@@ -303,6 +304,12 @@ def main():
                                                 lambda: phev("warm", args, cache), attempts=3)
         report["warm"] = {f"{c}@{dt}": r for (c, dt), r in warm.items()}
 
+        # ---- the complete model beside the reference model ---------------------------------------
+        pr = quiet.measure("warm", f"pttr and thesis E&EC 100 Hz interleaved ({reps} runs each)",
+                           lambda: phev("presets", {"presets": ["pttr", "thesis"], "dt": 0.01, "repeats": reps},
+                                        cache), attempts=3)
+        report["presets"] = pr
+
         # ---- memory -----------------------------------------------------------------------------
         mem = []
         for out_dt in (0.1, 0.01, 1.0):
@@ -553,6 +560,12 @@ def main():
         P("SKIP  cold start (--skip-cold)")
     cm = statistics.median(c["to_first_result_s"] for c in cached)
     target(cm <= TARGET_CACHED_S, f"second process with the cache to first result ≤ {TARGET_CACHED_S:.0f} s: {cm:.2f} s")
+    pp = report["presets"]["presets"]
+    p_cpu, t_cpu = statistics.median(pp["pttr"]["cpu_s"]), statistics.median(pp["thesis"]["cpu_s"])
+    target(p_cpu / t_cpu <= TARGET_PTTR_RATIO,
+           f"pttr's E&EC at 100 Hz ≤ {TARGET_PTTR_RATIO} × thesis's (interleaved, CPU time, median of {len(pp['pttr']['cpu_s'])}): "
+           f"{p_cpu:.3f} s / {t_cpu:.3f} s = {p_cpu / t_cpu:.2f} (wall {statistics.median(pp['pttr']['wall_s']):.3f} / "
+           f"{statistics.median(pp['thesis']['wall_s']):.3f} s)")
     m01 = next(r for r in mem if r["output_dt"] == 0.1)
     target(m01["rss_peak_mb"] <= TARGET_RSS_MB,
            f"E&EC 100 Hz with 10 Hz output ≤ {TARGET_RSS_MB:.0f} MB peak RSS: {m01['rss_peak_mb']:.0f} MB")

@@ -149,7 +149,7 @@ def test_fuzz_shard_b():
 
 
 @_settings(6)
-@given(preset=st.sampled_from(["thesis", "original", "stock", "thesis_dyno"]),
+@given(preset=st.sampled_from(["thesis", "original", "stock", "pttr"]),
        force=st.floats(45000.0, 90000.0, allow_nan=False), mu=st.floats(0.5, 1.0, allow_nan=False),
        dt=st.sampled_from([0.005, 0.01, 0.02]))
 def test_fuzz_broken_brakes_fire_the_grip_warning(preset, force, mu, dt):

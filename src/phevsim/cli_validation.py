@@ -73,18 +73,31 @@ def _console(need: int):
     return out if out.is_terminal or out.width >= need else Console(file=sys.stdout, width=need)
 
 
-def print_scoreboard(rows, title: str):
+def print_scoreboard(rows, title: str, beside: dict | None = None):
+    """The scoreboard of a vehicle; ``beside``: {preset: its rows}, printed as its simulated value and % error
+    beside the vehicle's."""
     from .scoreboard import fmt_error, fmt_pct, fmt_value
+    beside = beside or {}
     t = Table(title=title)
     for c in ("figure", "unit", "measured", "simulated", "error", "% error"):
         t.add_column(c, justify="left" if c in ("figure", "unit") else "right", no_wrap=c == "figure")
-    for r in rows:
+    for name in beside:
+        t.add_column(name, justify="right")
+        t.add_column("% err", justify="right")
+
+    def pct_cell(r):
         a = r["abs_error_pct"]
         style = None if a is None else ("green" if a <= 5 else "red" if a > 10 else "yellow")
         pct = fmt_pct(r["error_pct"])
+        return f"[{style}]{pct}[/{style}]" if style else pct
+    for i, r in enumerate(rows):
+        cells = []
+        for name, other in beside.items():
+            o = other[i]
+            cells += [fmt_value(o["simulated"]), pct_cell(o)]
         t.add_row(r["label"], r["unit"] or "", fmt_value(r["measured"]), fmt_value(r["simulated"]), fmt_error(r),
-                  f"[{style}]{pct}[/{style}]" if style else pct)
-    _console(100).print(t)
+                  pct_cell(r), *cells)
+    _console(100 + 18 * len(beside)).print(t)
 
 
 def print_log_comparison(cmp):
@@ -137,9 +150,12 @@ def validate(vehicle: str = VehicleOpt, set_: Optional[List[str]] = SetOpt,
              signals: Optional[str] = typer.Option(None, "--signals", help="compare only these columns (a,b,c)"),
              soc0: Optional[float] = typer.Option(None, "--soc0", help="initial SOC of the simulated --cycle run"),
              dt: float = typer.Option(0.01, "--dt", help="simulation time step, in s"),
+             beside: str = typer.Option("pttr,thesis,original", "--beside",
+                                        help="presets whose scoreboard is shown beside the vehicle's (a,b; '' none)"),
              as_json: bool = JsonOpt):
-    """Scoreboard of every measured figure of SPEC §12 (measured, simulated, error); with --data, the
-    comparison of a measured log with the simulated cycle (alignment offsets, per-signal metrics)."""
+    """Scoreboard of every measured figure of the calibration set (measured, simulated, error), with the
+    presets of --beside alongside; with --data, the comparison of a measured log with the simulated cycle
+    (alignment offsets, per-signal metrics)."""
     if data is None:
         given = [n for n, v in (("--map", map_), ("--cycle", cycle), ("--filter", filter_), ("--offset", offset),
                                 ("--segment-offset", segment_offset or None), ("--signals", signals),
@@ -147,7 +163,12 @@ def validate(vehicle: str = VehicleOpt, set_: Optional[List[str]] = SetOpt,
                  if v is not None]
         if given:
             raise InputError(f"{given[0]}: only with a measured log (--data FILE)")
+        from .config import preset_names
         from .scoreboard import run_scoreboard
+        names = [b.strip() for b in (beside or "").split(",") if b.strip()]
+        bad = [b for b in names if b not in preset_names()]
+        if bad:
+            raise InputError(f"--beside {bad[0]!r}: no such preset (choose from {', '.join(preset_names())})")
         if as_json:
             rows, run = run_scoreboard(vehicle, set_, dt_s=dt)
         else:
@@ -155,13 +176,16 @@ def validate(vehicle: str = VehicleOpt, set_: Optional[List[str]] = SetOpt,
                 task = prog.add_task(f"E&EC {vehicle}", total=1.0)
                 rows, run = run_scoreboard(vehicle, set_, dt_s=dt,
                                            eec_progress=lambda d, n: prog.update(task, completed=d / n))
+        others = {b: run_scoreboard(b, dt_s=dt)[0] for b in names if b != run.vehicle or set_}
         from .scoreboard import dyno_check
         dyno = dyno_check(vehicle, run.overrides)
         if as_json:
             emit_json({"scoreboard": rows, "vehicle": run.vehicle, "overrides": run.overrides,
-                       "motor_dyno": dyno, "elapsed_s": run.elapsed_s})
+                       "motor_dyno": dyno, "elapsed_s": run.elapsed_s,
+                       "beside": {b: {"scoreboard": r, "motor_dyno": dyno_check(b)} for b, r in others.items()}})
             return
-        print_scoreboard(rows, f"SPEC §12 scoreboard: {run.vehicle}")
+        print_scoreboard(rows, f"calibration-set scoreboard: {run.vehicle}"
+                         + (f" (beside: {', '.join(others)})" if others else ""), others)
         out.print("error = simulated - measured (SOC used: points); % error = (sim - meas) / meas x 100")
         if dyno is not None:
             lo, hi = dyno["measured_range"]

@@ -140,16 +140,25 @@ def comparison_png(sim, aligned, signals, title: str, max_signals: int = 8) -> b
     return _fig_png(fig)
 
 
-def _scoreboard_html(rows) -> str:
+def _scoreboard_html(rows, beside: dict | None = None) -> str:
+    """The scoreboard table; ``beside``: {preset: its rows}, their simulated values and % errors alongside."""
     from .scoreboard import fmt_error, fmt_pct, fmt_value
-    body = [[r["label"], r["unit"] or "", fmt_value(r["measured"]), fmt_value(r["simulated"]), fmt_error(r),
-             fmt_pct(r["error_pct"]), r["source"]] for r in rows]
+    beside = beside or {}
+    body = []
+    for i, r in enumerate(rows):
+        extra = []
+        for other in beside.values():
+            extra += [fmt_value(other[i]["simulated"]), fmt_pct(other[i]["error_pct"])]
+        body.append([r["label"], r["unit"] or "", fmt_value(r["measured"]), fmt_value(r["simulated"]), fmt_error(r),
+                     fmt_pct(r["error_pct"]), *extra, r["source"]])
 
     def cls(i):
         a = rows[i]["abs_error_pct"]
         return None if a is None else ("good" if a <= 5 else "bad" if a > 10 else None)
-    return table(["figure", "unit", "measured", "simulated", "error", "% error", "simulated by"], body,
-                 numeric={2, 3, 4, 5}, row_class=cls)
+    head = ["figure", "unit", "measured", "simulated", "error", "% error"]
+    for name in beside:
+        head += [name, f"{name} % error"]
+    return table(head + ["simulated by"], body, numeric=set(range(2, len(head))), row_class=cls)
 
 
 def _perf_html(perf: dict) -> str:
@@ -280,9 +289,12 @@ def _validation_html(cmp) -> tuple[str, int]:
     return "\n".join(out), n
 
 
+BESIDE = ("pttr", "thesis", "original")   # the presets whose scoreboard the report shows beside the vehicle's
+
+
 def build_report(vehicle=DEFAULT_VEHICLE, overrides=None, out_dir=".", force: bool = False, data=None, channel_map=None,
                  cycle: str | None = None, segments: str = "auto", filter: str | None = None,
-                 offset_s: float | None = None, dt_s: float = 0.01, eec_progress=None) -> dict:
+                 offset_s: float | None = None, dt_s: float = 0.01, eec_progress=None, beside=BESIDE) -> dict:
     """Simulate, then write ``out_dir/index.html``. Returns {"report": path, "figures": n,
     "bytes": size, "vehicle": name, "scoreboard": rows}."""
     from . import __version__
@@ -297,6 +309,7 @@ def build_report(vehicle=DEFAULT_VEHICLE, overrides=None, out_dir=".", force: bo
     if channel_map is not None and data is None:
         raise InputError("--map: give the measured log with --data")
     rows, run = run_scoreboard(vehicle, overrides, dt_s=dt_s, keep_results=True, eec_progress=eec_progress)
+    others = {b: run_scoreboard(b, dt_s=dt_s)[0] for b in beside if b != run.vehicle or overrides}
     cmp = None
     if data is not None:
         reuse = run.results["eec"] if (cycle or "eec") == "eec" else None
@@ -316,10 +329,12 @@ def build_report(vehicle=DEFAULT_VEHICLE, overrides=None, out_dir=".", force: bo
         toc.append(("log", "Comparison with the measured log"))
     parts.append('<nav><h2>Contents</h2><ol>' + "".join(f'<li><a href="#{a}">{_e(t)}</a></li>' for a, t in toc)
                  + "</ol></nav>")
-    parts.append('<h2 id="scoreboard">Scoreboard: the measured figures of SPEC §12</h2>')
+    parts.append('<h2 id="scoreboard">Scoreboard: the measured figures of the calibration set</h2>')
     parts.append("<p>error = simulated − measured (SOC used: percentage points); "
-                 "% error = (simulated − measured) / measured × 100. Rows within 5 % are green, beyond 10 % red.</p>")
-    parts.append(_scoreboard_html(rows))
+                 "% error = (simulated − measured) / measured × 100. Rows within 5 % are green, beyond 10 % red."
+                 + (f" Beside the vehicle: {', '.join(_e(b) for b in others)}, simulated and % error." if others else "")
+                 + "</p>")
+    parts.append(_scoreboard_html(rows, others))
     parts.append('<h2 id="warnings">Plausibility warnings</h2>')
     parts.append("<p>Each run's figures checked against the physics the model knows (tyre grip, the sources' "
                  "power, trace miss, time step, charge balance; README, \"Plausibility warnings\").</p>")

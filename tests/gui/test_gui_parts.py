@@ -124,7 +124,7 @@ COMPONENT_NODES = {"engine": ("engine", "engine (dragged)"), "clutch": ("clutch"
                    "inverter": ("inverter", "inverter (back-driven)"), "motor": ("motor", "motor (generating)"),
                    "reducer": ("reducer", "reducer (back-driven)"),
                    "rear_differential": ("rear differential", "rear differential (back-driven)"),
-                   "dcdc": ("DC-DC",), "alternator": ("alternator",)}
+                   "dcdc": ("DC-DC",), "alternator": ("alternator",), "tyres": ("tyres",)}
 
 
 @pytest.mark.parametrize("vehicle,soc0", [("thesis", 0.25), ("stock", None)])
@@ -193,7 +193,7 @@ def test_the_edited_vehicle_as_yaml_loads_back_identical(tmp_path):
 
 def test_execute_turns_library_errors_into_one_line():
     veh = phevsim.load_vehicle("thesis")
-    with pytest.raises(jobs.JobError, match=r"^--soc0 1.5: SOC must be between 0 and 1$") as e:
+    with pytest.raises(jobs.JobError, match=r"^soc0 1.5: SOC must be between 0 and 1$") as e:
         jobs.execute("cycle", {"vehicle": veh, "cycle": "udds", "dt_s": 0.01, "soc0": 1.5})
     assert e.value.kind == "input"
     with pytest.raises(jobs.JobError, match="--mode motor"):

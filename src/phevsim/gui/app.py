@@ -36,7 +36,10 @@ STATIC_TABS = ("editor", "validation", "downloads")
 # inputs whose errors are shown beside them, and the option names the library's messages start with
 FIELD_ERRORS = ("soc0", "dt", "output-dt", "cycle", "cycle-fault", "perf-launch", "eec-fault", "eec-uf")
 OPTION_FIELDS = {"--soc0": "soc0", "--dt": "dt", "--output-dt": "output-dt", "--launch-target-mph": "perf-launch",
-                 "--speed-unit": "cycle", "--uf": "eec-uf", "--factors": "eec-uf"}
+                 "--speed-unit": "cycle", "--uf": "eec-uf", "--factors": "eec-uf",
+                 # the Python API's messages name its arguments
+                 "soc0": "soc0", "dt_s": "dt", "output_dt_s": "output-dt", "launch_target_mph": "perf-launch",
+                 "speed_unit": "cycle"}
 
 CSS = """
 body { font-family: -apple-system, "Segoe UI", Helvetica, Arial, sans-serif; margin: 0; color: #222;
@@ -919,7 +922,7 @@ class Gui:
         for opt, field in OPTION_FIELDS.items():
             if msg.startswith(opt + " ") or msg.startswith(opt + ":"):
                 return field, _strip_option(msg)
-        if msg.startswith("--fault"):
+        if msg.startswith("--fault") or msg.startswith("fault "):
             return ("eec-fault" if job["kind"] == "eec" else "cycle-fault"), _strip_option(msg)
         if msg.startswith("cycle ") or msg.startswith("--mode"):
             return ("cycle", msg) if msg.startswith("cycle ") else None
@@ -1010,7 +1013,8 @@ class _FieldError(Exception):
 
 def _strip_option(msg: str) -> str:
     """``--soc0 1.5: SOC must be ...`` -> ``1.5: SOC must be ...`` (the option is the input beside it)."""
-    m = re.match(r"--[a-z0-9-]+\s*", msg)
+    m = re.match(r"--[a-z0-9-]+\s*", msg) or re.match(r"(soc0|dt_s|output_dt_s|launch_target_mph|speed_unit|fault)\s+",
+                                                        msg)
     return msg[m.end():] if m else msg
 
 

@@ -350,6 +350,11 @@ def sankey_links(audit: dict, floor_kwh: float = 1e-6) -> list[tuple[str, str, f
     add("DC-DC", "accessories", dc["out_pos_kwh"], "sink")
     add("alternator", "losses", alt["in_pos_kwh"] - alt["out_pos_kwh"], "loss")
     add("alternator", "accessories", alt["out_pos_kwh"], "sink")
+    # the driven tyres' slip (with the traction limit): from the wheels' driving work
+    ty = rows.get("tyres")
+    if ty is not None:
+        add("wheels", "tyres", ty["in_pos_kwh"] - ty["out_pos_kwh"], "driving")
+        add("tyres", "losses", ty["in_pos_kwh"] - ty["out_pos_kwh"], "loss")
     # road load at the wheels
     for key, name in (("aero_kwh", "aerodynamic drag"), ("rolling_kwh", "rolling resistance"),
                       ("parasitic_kwh", "parasitic drag")):

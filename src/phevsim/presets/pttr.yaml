@@ -19,9 +19,9 @@ engine:
 chassis:
   parasitic_drag_n: 80.0        # assumed: brake pads, wheel bearings, the idle front transmission, the rear gears' churning
 controller:
-  regen_torque_fraction: 0.0900 # tuned: 523.1 Wh/mi over the CD driving with the trailer (the rear axle's regeneration)
+  regen_torque_fraction: 0.0905 # tuned: 523.1 Wh/mi over the CD driving with the trailer (the rear axle's regeneration)
 trailer:
-  delta_cda_m2: 0.2911          # tuned: with/without-trailer energy ratio 523.1 / 434.7
+  delta_cda_m2: 0.2909          # tuned: with/without-trailer energy ratio 523.1 / 434.7
 battery:
   cell_capacity_ah: 20.30       # tuned: 15.85 kWh over the event's CD phase
 traction:
