@@ -14,9 +14,9 @@ $(STAMP): pyproject.toml
 
 venv: $(STAMP)
 
-## make run: set up, then run the thesis vehicle on UDDS and write a plot
+## make run: set up, then run the default vehicle (pttr) on UDDS and write a plot
 run: $(STAMP)
-	$(BIN)/phevsim run --vehicle thesis --cycle udds --out results/udds_thesis.csv --plot results/udds_thesis.png --force
+	$(BIN)/phevsim run --vehicle pttr --cycle udds --out results/udds_pttr.csv --plot results/udds_pttr.png --force
 
 ## make test: set up, then run the whole test suite
 test: $(STAMP)

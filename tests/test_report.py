@@ -92,7 +92,7 @@ def test_report_is_self_contained(report_dir):
 def test_report_sections_and_tables(report_dir):
     out, info = report_dir
     text = " ".join(parse(out / "index.html").text)
-    for s in ("Scoreboard: the measured figures of SPEC §12", "Performance events", "Emissions & Energy Consumption event",
+    for s in ("Scoreboard: the measured figures of the calibration set", "Performance events", "Emissions & Energy Consumption event",
               "Energy audit of the E&EC event", "Comparison with the measured log", "trace following: performance, hybrid",
               "trace following: E&EC", "alignment (offset = t_measured - t_simulated)", "per signal", "per segment"):
         assert s in text, s

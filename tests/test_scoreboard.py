@@ -152,14 +152,14 @@ def test_the_dyno_check_reports_the_maps_against_the_measured_range():
 def test_validate_table_output():
     r = runner.invoke(app, ["validate", "--vehicle", "original", "--set", "accessories.load_w=1150"])
     assert r.exit_code == 0, r.output
-    assert "SPEC §12 scoreboard: original" in r.stdout
+    assert "calibration-set scoreboard: original" in r.stdout
     for label in ("0-60 mph, hybrid", "motor speed at 60 mph", "CD -> CS switch", "SOC used, period 2",
                   "AC charging efficiency"):
         assert label in r.stdout
     assert "points" in r.stdout
     line = next(ln for ln in r.stdout.splitlines() if "accessory load" in ln)
     assert "+0.0 %" in line          # the override reached the parameter row
-    assert "motor dyno (SPEC §12)" in r.stdout and "6 of 8 points inside" in r.stdout
+    assert "motor dyno" in r.stdout and "6 of 8 points inside" in r.stdout
 
 
 @pytest.mark.parametrize("args, message", [

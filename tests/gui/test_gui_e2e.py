@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import yaml
+import selenium.webdriver  # noqa: F401  (these tests drive Chromium through selenium: conftest.browser_factory)
 
 import phevsim
 from phevsim.config import DEFAULT_VEHICLE

@@ -245,6 +245,7 @@ class _Worker:
             self.proc.join(timeout=3)
             if self.proc.is_alive():
                 self.proc.kill()
+                self.proc.join(timeout=10)   # reaped, so that is_alive() is False on return
         self.conn.close()
 
 
