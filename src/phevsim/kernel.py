@@ -227,7 +227,8 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
                     w_e, locked = transmission.launch_clutch(tr, gear, w_tr_out, en.idle_radps, en.launch_radps,
                                                              accel)
             # the engine's speed at the step's start: the old gear's, if the rotor was coupled until now
-            w_sync0 = w_pump if conv_prev else w_tr_out * transmission.ratio(tr, shift_from)
+            # (at least idle: a coupled rotor a coarse step took below idle has its clutch opened there)
+            w_sync0 = w_pump if conv_prev else max(w_tr_out * transmission.ratio(tr, shift_from), en.idle_radps)
             if locked and sync_ok and transmission.syncing(tr, shifting, shift_up, t_in_gear, w_sync0, w_e):
                 sync, locked = True, False
                 w_coupled = w_e
@@ -340,6 +341,12 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
                     # takes what the engine's own torque leaves (the converter's law is then not met within
                     # this step; its books are)
                     w_e = engine.rotor_speed_after(en, w_e0, t_e_own, t_e * k_f, dt)
+                    for _ in range(3):   # the full load at the step's new mean speed bounds the engine's own torque
+                        t_cap = engine.max_torque(en, 0.5 * (w_e0 + w_e)) - t_alt
+                        if t_e_own <= t_cap:
+                            break
+                        t_e_own = t_cap
+                        w_e = engine.rotor_speed_after(en, w_e0, t_e_own, t_e * k_f, dt)
                     w_pump = w_e
                 elif slipping and t_e_own >= t_e:   # the drive is cut, not what spins the rotor up
                     t_e_own -= (1.0 - k_f) * t_e
