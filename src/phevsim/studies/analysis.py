@@ -13,7 +13,8 @@
 * ``pareto``: the samples no other sample beats in both objectives (``pareto.objectives``, each
   minimised or maximised: ``pareto.sense``).
 
-Each writes CSV and JSON beside the table, a PNG in ``plots/``, and a section of ``report.html``.
+Each writes CSV and JSON in the study's ``_analysis/`` folder (beside the table, out of its parquet
+dataset), a PNG in ``_analysis/plots/``, and a section of ``_analysis/report.html``.
 """
 from __future__ import annotations
 
@@ -149,11 +150,12 @@ def pareto(table: pd.DataFrame, study: Study) -> dict:
 
 
 def run_analyses(study: Study, table: pd.DataFrame, unit, out_dir) -> tuple[dict, list]:
-    """Every analysis the study asks for, on its table; writes analysis.json, CSVs, plots and report.html.
-    Returns (analyses, files written)."""
+    """Every analysis the study asks for, on its table; writes analysis.json, CSVs, plots/ and report.html
+    in ``out_dir`` (the study's ``_analysis/`` folder). Returns (analyses, files written)."""
     from . import plots
     from .report import write_report
     out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
     res: dict = {}
     files: list = []
     complete = len(table) > 0

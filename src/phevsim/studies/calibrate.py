@@ -23,11 +23,16 @@ cut to fit: popsize x parameters candidates each, at least 5); ``time_s`` stops 
 which the time ran out. The best candidate and the base vehicle are then evaluated once more, on the
 cluster, for the figure table (fitted and held-out errors, before and after).
 
-Written to the results folder: ``vehicle.yaml`` (``base:`` the study's vehicle plus the fitted values;
-the CLI accepts it as ``--vehicle DIR/vehicle.yaml``; an existing file is kept unless ``--force``,
-and a shipped preset is never written), ``calibration.json`` and ``calibration.csv`` (the fitted
-values against their bounds), ``figures.csv``, ``evaluations.parquet`` (every candidate and its
-objective, rewritten atomically after every generation), a plot of the objective and ``report.html``.
+Written to the results folder, which ``pandas.read_parquet(DIR)`` reads as the evaluations (every
+name but one starts with ``_``, which pyarrow's dataset discovery skips):
+``evaluations.parquet`` (every candidate and its objective, rewritten atomically after every
+generation), ``_vehicle.yaml`` (``base:`` the study's vehicle plus the fitted values; the CLI accepts
+it as ``--vehicle DIR/_vehicle.yaml``; a shipped preset is never written) and ``_analysis/``:
+``calibration.json`` and ``calibration.csv`` (the fitted values against their bounds),
+``figures.csv``, ``plots/calibration.png`` (the objective) and ``report.html``. A folder that holds
+results already (a calibration's or a study's, of this layout or the earlier one with
+``vehicle.yaml`` and ``calibration.json`` beside the evaluations) is kept unless ``--force``, which
+deletes them first.
 """
 from __future__ import annotations
 
@@ -123,7 +128,7 @@ def run_calibration(study: Study, workers=None, scheduler=None, out=None, force:
 
     from ..scoreboard import FIGURE
     from .runner import StudyResult, _clean, check_workers, default_out, open_client, version_fingerprint
-    from .storage import atomic_parquet, atomic_text
+    from .storage import ANALYSIS, CAL_EVALUATIONS, CAL_VEHICLE, atomic_parquet, atomic_text, clear_folder, holds_results
     c = study.spec.calibrate
     paths = list(c.parameters)
     d = len(paths)
@@ -133,12 +138,15 @@ def run_calibration(study: Study, workers=None, scheduler=None, out=None, force:
                          f"generation (popsize {c.popsize} x {d} parameters, at least 5: {pop} candidates)")
     maxiter = (c.budget.evaluations // pop - 1) if c.budget.evaluations is not None else 100000
     out_dir = Path(out) if out is not None else default_out(study)
-    veh_path = out_dir / "vehicle.yaml"
-    if veh_path.resolve().parent == _preset_dir():
+    veh_path = out_dir / CAL_VEHICLE
+    ana_dir = out_dir / ANALYSIS
+    if out_dir.resolve() == _preset_dir() or _preset_dir() in out_dir.resolve().parents:
         raise StudyError(f"--out {out_dir}: the shipped presets are never rewritten; choose another folder")
-    for p in (veh_path, out_dir / "calibration.json"):
-        if p.exists() and not force:
-            raise StudyError(f"--out {out_dir}: {p} exists; pass --force to overwrite it, or choose another folder")
+    if out_dir.exists() and not out_dir.is_dir():
+        raise StudyError(f"--out {out_dir}: is a file, not a folder")
+    found = holds_results(out_dir)
+    if found and not force:
+        raise StudyError(f"--out {out_dir}: {found[0]} exists; pass --force to overwrite it, or choose another folder")
     base = cfgmod.load_vehicle_config(study.vehicle)
     base_values = {}
     for p in paths:
@@ -149,6 +157,8 @@ def run_calibration(study: Study, workers=None, scheduler=None, out=None, force:
     keys = list(c.fit) + list(c.held_out)
     payload = {"vehicle": study.vehicle, "groups": _groups(keys), "dt_s": c.dt_s, "figures": keys, "params": paths}
     mine = version_fingerprint()
+    if found:
+        clear_folder(out_dir)   # --force: what the folder held goes, so that it reads as these evaluations
     out_dir.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     evals: list[dict] = []
@@ -190,7 +200,7 @@ def run_calibration(study: Study, workers=None, scheduler=None, out=None, force:
                                   **{f"fig.{k}": r["figures"][k] for k in keys}, "error": r["error"],
                                   "run_time_s": r["run_time_s"], "worker": r["worker"]})
                     objs.append(obj if math.isfinite(obj) else 1e12)
-                atomic_parquet(pd.DataFrame(evals), out_dir / "evaluations.parquet")
+                atomic_parquet(pd.DataFrame(evals), out_dir / CAL_EVALUATIONS)
                 prog.update(task, advance=len(xs))
                 return objs
 
@@ -242,13 +252,14 @@ def run_calibration(study: Study, workers=None, scheduler=None, out=None, force:
                "vehicle_file": str(veh_path)}
     atomic_text(veh_path, vehicle_yaml(study, fitted, veh_path))
     cfgmod.load_vehicle_config(str(veh_path))   # the file the CLI will read: checked now
-    atomic_text(out_dir / "calibration.json", json.dumps(_clean(summary), indent=2) + "\n")
-    pd.DataFrame(par_rows).to_csv(out_dir / "calibration.csv", index=False)
-    pd.DataFrame(fig_rows).to_csv(out_dir / "figures.csv", index=False)
+    ana_dir.mkdir(exist_ok=True)
+    atomic_text(ana_dir / "calibration.json", json.dumps(_clean(summary), indent=2) + "\n")
+    pd.DataFrame(par_rows).to_csv(ana_dir / "calibration.csv", index=False)
+    pd.DataFrame(fig_rows).to_csv(ana_dir / "figures.csv", index=False)
     table = pd.DataFrame(evals)
-    files = [veh_path, out_dir / "calibration.json", out_dir / "calibration.csv", out_dir / "figures.csv",
-             out_dir / "evaluations.parquet"]
-    files += _calibration_report(study, summary, table, out_dir)
+    files = [out_dir / CAL_EVALUATIONS, veh_path, ana_dir / "calibration.json", ana_dir / "calibration.csv",
+             ana_dir / "figures.csv"]
+    files += _calibration_report(study, summary, table, ana_dir)
     res = StudyResult(study, table, out_dir, computed=len(evals) + 2, elapsed_s=summary["elapsed_s"],
                       workers=n_workers, analyses={"calibration": summary}, files=files)
     res.failed = int(table["error"].notna().sum()) if len(table) else 0
@@ -298,7 +309,8 @@ def _calibration_report(study: Study, s: dict, table: pd.DataFrame, out_dir: Pat
     from ..report import img
     body = (f"<h2>Calibration {study.spec.name}</h2><p class=\"meta\">vehicle <code>{s['vehicle']}</code>; "
             f"{s['evaluations']} evaluations in {s['generations']} generations, {s['elapsed_s']:.1f} s on "
-            f"{s['workers']} workers; stopped: {s['stopped']}; fitted vehicle <code>vehicle.yaml</code>.</p>"
+            f"{s['workers']} workers; stopped: {s['stopped']}; fitted vehicle <code>_vehicle.yaml</code> in the "
+            "results folder.</p>"
             f"<h3>fitted values against their bounds</h3>{par}<h3>figures (fit and held out)</h3>{figs}"
             + "".join(img(Path(f).read_bytes(), "objective") for f in files))
     path = out_dir / "report.html"

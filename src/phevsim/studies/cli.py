@@ -27,8 +27,8 @@ def run(path, samples, workers, scheduler, out_dir, resume, force, as_json, out,
         return
     if "calibration" in res.analyses:
         print_calibration(res.analyses["calibration"], out)
-        out.print(f"wrote {res.out_dir}/vehicle.yaml, calibration.json, calibration.csv, figures.csv, "
-                  "evaluations.parquet, report.html")
+        out.print(f"wrote {res.out_dir}: _vehicle.yaml, evaluations.parquet (pandas.read_parquet reads the folder "
+                  "as the evaluations); _analysis/ (report.html, calibration.json, calibration.csv, figures.csv, plots/)")
         return
     rate = (f" ({d['compute_s']:.1f} s running samples, {d['samples_per_s']:.1f} samples/s)"
             if d["samples_per_s"] else "")
@@ -79,8 +79,9 @@ def run(path, samples, workers, scheduler, out_dir, resume, force, as_json, out,
     if "pareto" in a:
         p = a["pareto"]
         out.print(f"Pareto front of {p['objectives'][0]} ({p['sense'][0]}) and {p['objectives'][1]} "
-                  f"({p['sense'][1]}): {len(p['front'])} of {p['n']} samples (pareto_front.csv)")
-    out.print(f"wrote {res.out_dir}/results.parquet, analysis.json, report.html, plots/")
+                  f"({p['sense'][1]}): {len(p['front'])} of {p['n']} samples (_analysis/pareto_front.csv)")
+    out.print(f"wrote {res.out_dir}: results.parquet (pandas.read_parquet reads the folder as the table); "
+              "the analyses in _analysis/ (report.html, analysis.json, CSVs, plots/)")
 
 
 def print_calibration(s: dict, out):

@@ -3,8 +3,9 @@
 ``run_study(STUDY.yaml, samples=None, workers=None, scheduler=None, out=None, resume=False)``:
 
 1. the study file is checked and its design drawn (``samplers.design``);
-2. the results folder is opened (``storage.Store``): a new study writes its design first; ``resume``
-   reads the finished samples from the part files and runs only the others;
+2. the results folder is opened (``storage.Store``, which describes the folder's layout): a new study
+   writes its description and design first; ``resume`` reads the finished samples from the folder and
+   runs only the others;
 3. a ``LocalCluster`` of ``workers`` single-threaded worker processes (default: the machine's cores) is
    started, or the client connects to an existing scheduler (``scheduler="tcp://HOST:PORT"``);
    every worker must run the same phevsim as the client (its version and a hash of its source files,
@@ -13,7 +14,8 @@
 4. the samples go out in batches (many samples per task: a worker keeps the study's fixed parts
    between them, ``events.Context``); each finished batch is written as a part file at once, with a
    progress bar and ETA;
-5. the parts are merged into ``results.parquet`` and the study's analyses run (``analysis``).
+5. the parts are merged into ``results.parquet`` (``pandas.read_parquet(DIR)`` reads the folder as the
+   table) and the study's analyses run (``analysis``), written to ``DIR/_analysis/``.
 """
 from __future__ import annotations
 
@@ -34,7 +36,7 @@ from ..errors import InputError
 from .samplers import design as make_design
 from .samplers import sample_count
 from .spec import Study, StudyError, load_study
-from .storage import Store
+from .storage import SUMMARY, Store
 
 _FINGERPRINT: str | None = None
 # the local scheduler's status server on a free loopback port, no dashboard (not the shared 8787)
@@ -257,8 +259,8 @@ def run_study(source, samples: int | None = None, workers: int | None = None, sc
                       failed=int((table["status"] == "failed").sum()), elapsed_s=time.perf_counter() - t0,
                       compute_s=compute_s, workers=n_workers)
     from .analysis import run_analyses
-    res.analyses, res.files = run_analyses(study, table, unit, out_dir)
-    (out_dir / "summary.json").write_text(json.dumps(_clean(res.as_dict()), indent=2) + "\n", encoding="utf-8")
+    res.analyses, res.files = run_analyses(study, table, unit, store.analysis_dir)
+    (out_dir / SUMMARY).write_text(json.dumps(_clean(res.as_dict()), indent=2) + "\n", encoding="utf-8")
     return res
 
 
