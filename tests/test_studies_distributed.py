@@ -76,7 +76,10 @@ def test_a_study_killed_halfway_resumes_without_recomputing_a_finished_sample(cl
     finally:
         _stop([ps, *family])
     kept = pd.concat([pd.read_parquet(p) for p in parts.glob("part-*.parquet")], ignore_index=True)
-    assert 8 <= len(kept) < 36 and not (out / "results.parquet").exists()
+    assert 8 <= len(kept) < 36 and len(pd.read_parquet(out / "results.parquet")) == 0   # not merged
+    # the killed study's folder reads (as a parquet dataset) as its finished samples, each once
+    folder = pd.read_parquet(out)
+    assert folder["sample"].is_unique and sorted(folder["sample"]) == sorted(kept["sample"])
     resumed = run_study(str(path), out=out, resume=True, client=client)
     assert resumed.reused == len(kept) and resumed.computed == 36 - len(kept)
     t = resumed.table
@@ -88,6 +91,11 @@ def test_a_study_killed_halfway_resumes_without_recomputing_a_finished_sample(cl
     assert not after["worker"].str.startswith("inproc://").any()
     whole = run_study(str(path), out=tmp_path / "whole", client=client)
     assert t[COMPARED].equals(whole.table[COMPARED])
+    # and so do the folders: the resumed one reads as the uninterrupted one (but for run times and workers)
+    a, b = (pd.read_parquet(d).sort_values("sample", ignore_index=True).drop(columns=["run_time_s", "worker"])
+            for d in (out, tmp_path / "whole"))
+    assert len(a) == 36 and a["sample"].is_unique and a.equals(b)
+    assert not parts.exists()
 
 
 def _free_port() -> int:
@@ -123,7 +131,7 @@ def test_the_same_study_on_a_scheduler_and_two_workers_started_by_hand(client, t
         r = subprocess.run(_entry_point() + ["study", str(path), "--scheduler", addr, "--out", str(tmp_path / "remote"),
                                              "--json"], capture_output=True, text=True, timeout=600, env=_env())
         assert r.returncode == 0, r.stderr
-        remote = pd.read_parquet(tmp_path / "remote" / "results.parquet")
+        remote = pd.read_parquet(tmp_path / "remote")
         assert len(set(remote["worker"])) == 2 and remote["worker"].str.startswith("tcp://127.0.0.1:").all()
         local = run_study(str(path), out=tmp_path / "local", client=client)
         assert remote[COMPARED].equals(local.table[COMPARED])

@@ -32,7 +32,7 @@ def test_the_table_has_one_row_per_sample_with_every_column(udds):
     assert (t["run_time_s"] > 0).all() and t["worker"].str.startswith("inproc://").all()
     assert len(set(t["worker"])) == 2
     assert load_results(udds.out_dir)[COMPARED].equals(t[COMPARED])
-    assert (udds.out_dir / "results.parquet").exists() and (udds.out_dir / "report.html").exists()
+    assert (udds.out_dir / "results.parquet").exists() and (udds.out_dir / "_analysis" / "report.html").exists()
 
 
 def test_samples_equal_phevsim_simulate_and_phevsim_run(udds):
@@ -95,8 +95,10 @@ def test_monte_carlo_statistics_and_convergence(client, tmp_path):  # noqa: F811
     assert [c["n"] for c in mc["convergence"]] == [10, 20, 30]
     assert mc["convergence"][0]["mean"] == pytest.approx(x[:10].mean())
     assert mc["std"] > 0
-    assert (r.out_dir / "plots" / "monte_carlo_convergence.png").exists()
-    assert "Monte Carlo" in (r.out_dir / "report.html").read_text()
+    assert (r.out_dir / "_analysis" / "plots" / "monte_carlo_convergence.png").exists()
+    assert "Monte Carlo" in (r.out_dir / "_analysis" / "report.html").read_text()
+    assert (r.out_dir / "_analysis" / "monte_carlo.csv").exists() and (r.out_dir / "_analysis" / "analysis.json").exists()
+    assert len(pd.read_parquet(r.out_dir)) == 30
 
 
 def test_pareto_mask_against_brute_force():
@@ -172,7 +174,8 @@ def test_grid_and_pareto_on_two_events(client, tmp_path):  # noqa: F811
     front = r.analyses["pareto"]["front_samples"]
     f1, f2 = t["performance.accel_0_60_mph_s"].to_numpy(), t["city.electric_wh_per_km"].to_numpy()
     assert set(front) == set(t["sample"][pareto_mask(f1, f2)])
-    assert (r.out_dir / "pareto_front.csv").exists() and (r.out_dir / "plots" / "pareto.png").exists()
+    assert (r.out_dir / "_analysis" / "pareto_front.csv").exists()
+    assert (r.out_dir / "_analysis" / "plots" / "pareto.png").exists()
 
 
 def test_an_existing_study_folder_is_kept_unless_resume_or_force(client, tmp_path, udds):  # noqa: F811
@@ -209,19 +212,19 @@ def test_calibration_fits_within_bounds_and_writes_a_vehicle_the_cli_accepts(cli
     assert s["evaluations"] == 15 and len(r.table) == 15   # whole generations of 5 within 17
     p = s["parameters"][0]
     assert 300 <= p["fitted"] <= 400 and p["base"] == phevsim.load_vehicle("thesis").motor.peak_torque_nm
-    text = (out / "vehicle.yaml").read_text()
+    text = (out / "_vehicle.yaml").read_text()
     assert yaml.safe_load(text)["base"] == "thesis"
-    veh = phevsim.load_vehicle(str(out / "vehicle.yaml"))
+    veh = phevsim.load_vehicle(str(out / "_vehicle.yaml"))
     assert veh.motor.peak_torque_nm == p["fitted"]
     # the figure table is that vehicle's own figures, fit and held out
     from phevsim.scoreboard import simulate_figures
-    run = simulate_figures(str(out / "vehicle.yaml"), None, ("performance", "parameter"), dt_s=0.05)
+    run = simulate_figures(str(out / "_vehicle.yaml"), None, ("performance", "parameter"), dt_s=0.05)
     rows = {f["figure"]: f for f in s["figures"]}
     assert rows["accel_0_60_motor_s"]["split"] == "fit" and rows["accel_0_60_hybrid_s"]["split"] == "held_out"
     assert rows["accel_0_60_motor_s"]["fitted"] == run.values["accel_0_60_motor_s"]
     assert rows["accel_0_60_hybrid_s"]["fitted"] == run.values["accel_0_60_hybrid_s"]
     assert s["objective_fitted"] == min(r.table["objective"]) == abs(rows["accel_0_60_motor_s"]["fitted_error_pct"])
-    rc, o, e = cli("run", "--vehicle", out / "vehicle.yaml", "--cycle", "505", "--dt", "0.1", "--json")
+    rc, o, e = cli("run", "--vehicle", out / "_vehicle.yaml", "--cycle", "505", "--dt", "0.1", "--json")
     assert rc == 0, e
     with pytest.raises(StudyError, match="exists; pass --force"):
         run_study(d, client=client, out=out)
@@ -229,6 +232,11 @@ def test_calibration_fits_within_bounds_and_writes_a_vehicle_the_cli_accepts(cli
     with pytest.raises(StudyError, match="presets are never rewritten"):
         run_study(d, client=client, out=_preset_dir())
     assert pd.read_parquet(out / "evaluations.parquet")["objective"].tolist() == r.table["objective"].tolist()
+    # the folder reads as the evaluations; the rest is under _ names
+    assert pd.read_parquet(out)["objective"].tolist() == r.table["objective"].tolist()
+    assert sorted(p.name for p in out.iterdir()) == ["_analysis", "_vehicle.yaml", "evaluations.parquet"]
+    assert {p.name for p in (out / "_analysis").iterdir()} == {"calibration.json", "calibration.csv", "figures.csv",
+                                                              "plots", "report.html"}
 
 
 def test_eec_and_four_cycle_events_equal_their_commands(client, tmp_path):  # noqa: F811

@@ -135,12 +135,10 @@ def _read(path: Path) -> pd.DataFrame:
 def read_samples(out_dir) -> pd.DataFrame | None:
     """The finished samples of a folder, each once, sorted by sample: ``results.parquet`` and the part
     files, a sample found in both (a merge interrupted after writing results.parquet) taken from
-    results.parquet. None when the folder holds neither."""
+    results.parquet. None when the folder holds neither. It only reads (a study writing into the folder
+    meanwhile is not disturbed)."""
     d = Path(out_dir)
     parts = d / PARTS
-    if parts.is_dir():
-        for tmp in parts.glob(".*.tmp"):
-            tmp.unlink(missing_ok=True)   # a part that was being written when the study stopped
     files = ([d / RESULTS] if (d / RESULTS).is_file() else []) + (sorted(parts.glob("part-*.parquet"))
                                                                   if parts.is_dir() else [])
     if not files:
@@ -211,7 +209,7 @@ class Store:
         if self.dir.exists() and not self.dir.is_dir():
             raise StudyError(f"--out {self.dir}: is a file, not a folder")
         if resume:
-            for tmp in self.dir.glob(".*.tmp"):
+            for tmp in [*self.dir.glob(".*.tmp"), *self.parts.glob(".*.tmp")]:
                 tmp.unlink(missing_ok=True)   # a file that was being written when the study stopped
             old = old_layout(self.dir)
             meta_path = self.dir / (OLD_META if old else META)
