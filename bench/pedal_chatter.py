@@ -3,7 +3,7 @@
     .venv/bin/python bench/pedal_chatter.py [--vehicle thesis] [--cycles udds,hwfet,us06] [--dt 0.01]
 
 A flicker is an episode in which a pedal is pressed for less than ``--max-s`` (1 s) and never beyond
-``--max-pedal`` (3 %): the chatter the driver's dead zone is there to prevent (SPEC §7, fix 6).
+``--max-pedal`` (3 %): the chatter the driver's dead zone is there to prevent (docs/spec.md, 10, change 6).
 Counted per minute of driving (target speed above zero), recorded at every step. Accelerator <->
 brake changes of a normal drive are not flickers. Prints one line per cycle.
 """

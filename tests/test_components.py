@@ -1,6 +1,6 @@
-"""Property tests of the component models (SPEC §1-§7), called one by one through their kernel functions.
+"""Property tests of the component models (docs/spec.md, 4-10), called one by one through their kernel functions.
 
-Every test asserts a physical invariant over many inputs (hypothesis) or a figure the SPEC gives;
+Every test asserts a physical invariant over many inputs (hypothesis) or a figure the specification gives (docs/spec.md);
 the component functions are the numba-compiled ones the simulation loop calls.
 """
 import math
@@ -47,7 +47,7 @@ speeds_in = st.floats(1.0, 1500.0, **finite)
 @PROPS
 @given(ratio=ratios, eff=effs, t_in=torques, w_in=speeds_in)
 def test_gear_stage_losses_never_negative(ratio, eff, t_in, w_in):
-    """With reverse_flow_loss the stage removes energy both ways (SPEC §3)."""
+    """With reverse_flow_loss the stage removes energy both ways (docs/spec.md, 6)."""
     t_out = gearing.output_torque(ratio, eff, True, t_in)
     p_in = t_in * w_in                 # source side
     p_out = t_out * (w_in / ratio)     # wheel side
@@ -95,7 +95,7 @@ def test_gear_stage_kernel_wrappers_match_the_rule(thesis):
 
 
 def test_rear_driveline_ratio_and_efficiency_spec(thesis):
-    """SPEC §4: reducer 2.474 x rear diff 2.77 = 6.853 at 94.1 %."""
+    """docs/spec.md, 7: reducer 2.474 x rear diff 2.77 = 6.853 at 94.1 %."""
     red, rd = thesis.reducer, thesis.rear_differential
     assert red.ratio * rd.ratio == pytest.approx(6.853, abs=0.002)
     assert red.efficiency * rd.efficiency == pytest.approx(0.941, abs=0.001)
@@ -190,7 +190,7 @@ def test_shift_maps_on_the_stock_car():
 
 
 def test_light_throttle_upshift_speeds_match_spec():
-    """SPEC §3: light-throttle upshifts at about 12 / 20 / 28 / 37 / 45 mph."""
+    """docs/spec.md, 6: light-throttle upshifts at about 12 / 20 / 28 / 37 / 45 mph."""
     spec = [12.0, 20.0, 28.0, 37.0, 45.0]
     for g, mph in enumerate(spec, start=1):
         assert transmission.upshift_speed(TR, g, 0.1) / MPH_TO_MPS == pytest.approx(mph, abs=1.5)
@@ -200,7 +200,7 @@ def test_light_throttle_upshift_speeds_match_spec():
 
 
 def test_full_pedal_upshifts_near_red_line():
-    """SPEC §3: at full pedal each upshift happens near the 6500 rpm limit."""
+    """docs/spec.md, 6: at full pedal each upshift happens near the 6500 rpm limit."""
     for g in range(1, TR.n_gears):
         v_up = transmission.upshift_speed(TR, g, 1.0)
         rpm = _w_out(v_up) * TR.ratios[g - 1] / RPM_TO_RADPS
@@ -346,7 +346,7 @@ def test_the_guard_holds_an_upshift_the_schedule_would_undo():
 @given(v=st.floats(0.0, 60.0, **finite), pedal=st.floats(0.0, 1.0, **finite), g=st.integers(1, 5))
 def test_the_downshift_line_lies_below_the_upshift_line_in_speed_and_pedal(v, pedal, g):
     """The schedule's hysteresis: at any pedal the downshift line is at least ``downshift_offset_mph``
-    below the upshift line, and at light pedal exactly that far (SPEC §3: 3-5 mph); above it the
+    below the upshift line, and at light pedal exactly that far (docs/spec.md, 6: 3-5 mph); above it the
     downshift line is the upshift line of ``downshift_pedal_offset`` less pedal."""
     up = transmission.upshift_speed(TR, g, pedal)
     down = transmission.downshift_speed(TR, g, pedal)
@@ -481,7 +481,7 @@ def test_fuel_map_model_matches_kernel(thesis_cfg):
 
 
 def test_wot_curve_spec():
-    """SPEC §3: about 165 N m at 1000 rpm, about 230 at 4900, about 185 at 6700; about 130 kW."""
+    """docs/spec.md, 6: about 165 N m at 1000 rpm, about 230 at 4900, about 185 at 6700; about 130 kW."""
     assert engine.max_torque(EN, 1000 * RPM_TO_RADPS) == pytest.approx(165, rel=0.05)
     assert engine.max_torque(EN, 4900 * RPM_TO_RADPS) == pytest.approx(230, rel=0.05)
     assert engine.max_torque(EN, 6690 * RPM_TO_RADPS) == pytest.approx(185, rel=0.05)
@@ -551,7 +551,7 @@ def test_motor_efficiency_map_shipped_bounds(thesis_cfg):
     for veh in (_THESIS, _ORIGINAL):
         assert np.all(veh.motor.eff > 0.0)
     assert _THESIS.motor.eff.max() <= thesis_cfg.motor.efficiency_scale + 1e-12
-    assert thesis_cfg.motor.efficiency_scale < 1.0  # the thesis scaled the map down (SPEC §4)
+    assert thesis_cfg.motor.efficiency_scale < 1.0  # the thesis scaled the map down (docs/spec.md, 7)
     assert _ORIGINAL.motor.eff.max() <= 1.0
 
 
@@ -572,7 +572,7 @@ def test_motor_losses_always_positive(w, t, which):
 
 
 def test_motor_speed_at_60_mph_kinematics(thesis):
-    """SPEC §4: 5439 rpm at 60 mph (90.7 rpm per mph) through the rear driveline."""
+    """docs/spec.md, 7: 5439 rpm at 60 mph (90.7 rpm per mph) through the rear driveline."""
     v = 60 * MPH_TO_MPS
     w = v / thesis.wheels.rear_radius_m * thesis.reducer.ratio * thesis.rear_differential.ratio
     assert w / RPM_TO_RADPS == pytest.approx(5439, rel=0.02)
@@ -744,11 +744,11 @@ def test_ocv_increasing_in_soc(thesis_cfg):
 
 
 def test_battery_pack_spec(thesis_cfg):
-    """SPEC §5: nominal 340 V, 19-20 kWh, 60 Ah."""
+    """docs/spec.md, 8: nominal 340 V, 19-20 kWh, 60 Ah."""
     c = thesis_cfg.battery
     assert battery.ocv(BA, 0.5) == pytest.approx(340.0, rel=0.02)
     assert BA.capacity_c / 3600.0 == pytest.approx(c.cells_parallel * c.cell_capacity_ah)
-    assert 55.0 <= BA.capacity_c / 3600.0 <= 66.0  # about 60 Ah (the SPEC lets the capacity absorb the +4 %)
+    assert 55.0 <= BA.capacity_c / 3600.0 <= 66.0  # about 60 Ah (the specification lets the capacity absorb the +4 %)
     kwh = np.trapezoid(BA.ocv_v, np.linspace(0.0, 1.0, len(BA.ocv_v))) * BA.capacity_c / 3.6e6
     assert 18.5 <= kwh <= 22.0
     assert BA.coulombic_efficiency == pytest.approx(0.99)
@@ -931,7 +931,7 @@ def test_driver_integral_never_grows_at_saturation(steps, which, dt):
 
 
 def test_driver_gains_spec():
-    """SPEC §7: 50 + 100 + 1.1 v (thesis) vs 65 (original); ki 0.3 vs 1."""
+    """docs/spec.md, 10: 50 + 100 + 1.1 v (thesis) vs 65 (original); ki 0.3 vs 1."""
     assert (DR.kp, DR.kla, DR.kff, DR.ki) == pytest.approx((50.0, 100.0, 1.1, 0.3))
     assert (DR_ORIG.kp, DR_ORIG.kla, DR_ORIG.kff, DR_ORIG.ki) == pytest.approx((65.0, 0.0, 0.0, 1.0))
     assert DR.lookahead_s == pytest.approx(0.35)
@@ -1015,7 +1015,7 @@ def _m_eff(veh, gear, locked=True):
 
 @pytest.mark.parametrize("gear, spec_pct", [(1, 16.8), (0, 3.6), (6, 3.9)])
 def test_effective_mass_spec(gear, spec_pct):
-    """SPEC §1: with the trailer, 1st gear adds about +16.8 % over static mass, neutral +3.6 %, 6th +3.9 %."""
+    """docs/spec.md, 4: with the trailer, 1st gear adds about +16.8 % over static mass, neutral +3.6 %, 6th +3.9 %."""
     cfg = phevsim.load_vehicle("thesis", {"trailer.enabled": True})
     veh = build(cfg)
     static = cfg.chassis.mass_kg + cfg.trailer.mass_kg

@@ -160,7 +160,7 @@ def test_each_advancement_applies_alone_to_the_original(name, original):
         assert fv[path] == th, path
 
 
-SPEC_THESIS = {
+REFERENCE_THESIS = {
     "chassis.mass_kg": 2250.0, "trailer.mass_kg": 344.0, "chassis.rolling_coefficient": 0.010,
     "chassis.air_density_kgpm3": 1.225, "chassis.drag_coefficient": 0.295, "chassis.frontal_area_m2": 2.295,
     "wheels.front_radius_m": 0.3281, "wheels.rear_radius_m": 0.3262, "wheels.inertia_per_wheel_kgm2": 1.60,
@@ -172,7 +172,7 @@ SPEC_THESIS = {
     "driver.ki_pct_per_m": 0.3, "driver.pedal_full_travel_s": 0.3, "driver.integral_limit_pct": 15.0,
     "transmission.efficiency": 0.945, "dcdc.efficiency": 0.90,
 }
-SPEC_ORIGINAL = {
+REFERENCE_ORIGINAL = {
     "chassis.mass_kg": 2240.0, "trailer.mass_kg": 334.0, "wheels.front_radius_m": 0.343,
     "wheels.rear_radius_m": 0.343, "wheels.inertia_per_wheel_kgm2": 1.2, "brakes.max_force_n": 15600.0,
     "brakes.front_share": 1.0, "engine.inertia_kgm2": 0.10, "front_differential.efficiency": 0.99,
@@ -185,15 +185,15 @@ SPEC_ORIGINAL = {
 }
 
 
-@pytest.mark.parametrize("preset, table", [("thesis", SPEC_THESIS), ("original", SPEC_ORIGINAL)])
+@pytest.mark.parametrize("preset, table", [("thesis", REFERENCE_THESIS), ("original", REFERENCE_ORIGINAL)])
 def test_preset_values_match_the_spec(preset, table):
     f = flat(phevsim.load_vehicle(preset))
     wrong = {k: (f[k], v) for k, v in table.items() if f[k] != pytest.approx(v)}
-    assert not wrong, f"{preset}: (found, SPEC) {wrong}"
+    assert not wrong, f"{preset}: (found, docs/spec.md) {wrong}"
 
 
 def test_rear_total_ratio_spec(thesis, original):
-    """SPEC §4: total 6.853 (thesis) vs 7.12 (original)."""
+    """docs/spec.md, 7. Rear powertrain: total 6.853 (thesis) vs 7.12 (original)."""
     assert thesis.reducer.ratio * thesis.rear_differential.ratio == pytest.approx(6.853, abs=0.005)
     assert original.reducer.ratio * original.rear_differential.ratio == pytest.approx(7.12, abs=0.005)
 

@@ -1,4 +1,4 @@
-"""Issue #2's checks, through the Python API."""
+"""The core acceptance checks (simulate, its summary, time series and audit), through the Python API."""
 import numpy as np
 import pytest
 

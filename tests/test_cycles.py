@@ -1,4 +1,4 @@
-"""Drive cycles: shipped traces, the assembled E&EC, user CSV files and their validation (SPEC §9)."""
+"""Drive cycles: shipped traces, the assembled E&EC, user CSV files and their validation (docs/spec.md, 12)."""
 from pathlib import Path
 
 import numpy as np
@@ -9,7 +9,7 @@ from phevsim import InputError
 from phevsim import cycles as cycmod
 from phevsim.units import KMH_TO_MPS, MILE_M, MPH_TO_MPS
 
-# /work/shared/data/cycles/README.md: duration [s], distance [m], top speed [m/s]
+# each shipped trace's duration [s], distance [m] and top speed [m/s], as published with it
 TABLE = {
     "udds": (1369, 11.99e3, 56.7 * MPH_TO_MPS),
     "hwfet": (765, 16.51e3, 59.9 * MPH_TO_MPS),
@@ -88,14 +88,14 @@ def test_eec_has_ten_segments_in_order(eec):
 
 
 def test_eec_duration_and_distance(eec):
-    """SPEC §9: to-track + 3 x city/highway + 1083 s soak + 4 x city/highway + from-track: 10 875 s, 103.09 mi."""
+    """docs/spec.md, 12: to-track + 3 x city/highway + 1083 s soak + 4 x city/highway + from-track: 10 875 s, 103.09 mi."""
     assert eec.distance_m / MILE_M == pytest.approx(103.09, rel=0.005)
     assert eec.top_speed_mps == pytest.approx(70.5 * MPH_TO_MPS, rel=0.01)
     assert eec.duration_s == pytest.approx(10875.0, abs=0.5)
 
 
 def test_eec_key_off_soak(eec):
-    """SPEC §9: an 18 min (1083 s) soak: Park, key off, then accessory, run, crank, run, Drive."""
+    """docs/spec.md, 12: an 18 min (1083 s) soak: Park, key off, then accessory, run, crank, run, Drive."""
     name, t0, t1 = eec.segments[4]
     m = (eec.time_s >= t0) & (eec.time_s <= t1)
     key, shifter, v = eec.key[m], eec.shifter[m], eec.speed_mps[m]

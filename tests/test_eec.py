@@ -1,4 +1,4 @@
-"""Issue #4: the E&EC event, CD -> CS, thermal, faults, metrics, UF curves and unit conversions."""
+"""The E&EC event, CD -> CS, thermal, faults, metrics, UF curves and unit conversions."""
 import functools
 import json
 

@@ -97,7 +97,7 @@ def test_thesis_losses_are_real_on_both_axles(hill):
 
 
 def test_original_reverse_flow_reproduced_exactly(hill):
-    """The original's bugs give back-driven efficiencies of exactly 1/eff (SPEC §3, §4)."""
+    """The original's bugs give back-driven efficiencies of exactly 1/eff (docs/spec.md, 6 and 7)."""
     r = _sim("original", hill)
     rows = {x.component: x for x in r.audit.rows}
     cfg = r.vehicle

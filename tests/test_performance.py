@@ -1,4 +1,4 @@
-"""Issue #3: performance events, sport mode, traction limit, calibration bands, original faults."""
+"""Performance events, sport mode, traction limit, calibration bands, original faults."""
 import functools
 
 import pytest
@@ -108,7 +108,7 @@ def test_original_faults_are_visible():
     # the brake force passed as a torque: about three times the force, a much shorter stop
     assert o["braking_peak_decel_g"] > 1.3 * t["braking_peak_decel_g"]
     assert o["braking_60_1_mph_m"] < 0.7 * t["braking_60_1_mph_m"]
-    # SPEC §7: the original never reaches the target speed. Its integral is held while the pedal is
+    # docs/spec.md, 10: the original never reaches the target speed. Its integral is held while the pedal is
     # saturated, so after the wide-open launch its P 65 / I 1 (no feed-forward) approaches the launch
     # target from below and is still under it when the hold ends; the thesis reaches it and settles.
     assert t["launch_target_reached_s"] is not None and t["launch_target_reached_s"] < 15.0
@@ -120,7 +120,7 @@ def test_original_faults_are_visible():
 
 
 def test_original_never_reaches_60_mph_with_a_60_mph_launch_target():
-    """Issue #3: with a 60 mph launch target the original driver never reaches 60 mph in the launch
+    """With a 60 mph launch target the original driver never reaches 60 mph in the launch
     phase (no 0-60 figure); the thesis driver reaches it."""
     o, _ = run_performance("original", "hybrid", launch_target_mph=60.0)
     t, _ = run_performance("thesis", "hybrid", launch_target_mph=60.0)

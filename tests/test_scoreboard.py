@@ -1,4 +1,4 @@
-"""`phevsim validate`: the SPEC §12 scoreboard (figures, formulas, thesis vs original), and the
+"""`phevsim validate`: the scoreboard of the calibration set (figures, formulas, thesis vs original), and the
 comparison with a measured log of the E&EC event driven off schedule (per-segment delays recovered).
 
 ``eec_log`` (used by tests/test_report.py too) writes a synthetic measured log: the thesis E&EC run
@@ -25,8 +25,8 @@ from phevsim.performance import run_performance
 
 runner = CliRunner()
 
-# SPEC §12, "Measured reference figures for the PTTR vehicle (calibration set)"
-SPEC_12 = {"accel_0_60_hybrid_s": 6.4, "accel_0_60_motor_s": 11.3, "motor_speed_at_60_mph_rpm": 5439,
+# docs/spec.md, 16. Calibration set: the measured figures of the PTTR vehicle
+CALIBRATION_SET = {"accel_0_60_hybrid_s": 6.4, "accel_0_60_motor_s": 11.3, "motor_speed_at_60_mph_rpm": 5439,
            "cd_range_km": 48.7, "cd_range_mi": 30.3, "cd_cs_switch_time_s": 2986, "cd_battery_energy_kwh": 15.85,
            "cd_battery_wh_per_mi": 523.1, "soc_used_period_1_pct": 36.9, "soc_used_period_2_pct": 38.9,
            "distance_mi": 102.7, "accessory_load_w": 1150, "charger_efficiency_pct": 73}
@@ -74,8 +74,8 @@ def eec_log(directory) -> tuple[Path, Path]:
 
 
 def test_figures_are_the_spec_12_table():
-    assert {f.key: f.measured for f in sb.FIGURES} == SPEC_12
-    assert set(sb.figure_keys(sb.METRIC_SETS["all"])) == set(SPEC_12)
+    assert {f.key: f.measured for f in sb.FIGURES} == CALIBRATION_SET
+    assert set(sb.figure_keys(sb.METRIC_SETS["all"])) == set(CALIBRATION_SET)
     assert sb.FIGURE["accessory_load_w"].group == sb.FIGURE["charger_efficiency_pct"].group == "parameter"
 
 
@@ -112,9 +112,9 @@ def boards():
 
 def test_validate_json_has_every_figure_and_matches_the_simulations(boards):
     th = boards["thesis"]
-    assert list(th) == list(SPEC_12)
+    assert list(th) == list(CALIBRATION_SET)
     for k, row in th.items():
-        assert row["measured"] == SPEC_12[k]
+        assert row["measured"] == CALIBRATION_SET[k]
         assert row["simulated"] is not None, k
         assert row["error"] == pytest.approx(row["simulated"] - row["measured"])
         assert row["error_pct"] == pytest.approx((row["simulated"] - row["measured"]) / row["measured"] * 100)
@@ -132,7 +132,7 @@ def test_validate_json_has_every_figure_and_matches_the_simulations(boards):
 
 def test_thesis_is_no_worse_than_original(boards):
     # every figure, distance driven included (both presets drive the event with its on-road driver)
-    for k in SPEC_12:
+    for k in CALIBRATION_SET:
         assert boards["thesis"][k]["abs_error_pct"] <= boards["original"][k]["abs_error_pct"] + 1e-9, k
     mean = {v: np.mean([r["abs_error_pct"] for r in boards[v].values()]) for v in boards}
     assert mean["thesis"] < 0.2 * mean["original"]

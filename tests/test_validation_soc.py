@@ -1,4 +1,4 @@
-"""SOC reconstruction by coulomb counting (SPEC sign: current > 0 charging)."""
+"""SOC reconstruction by coulomb counting (the boundary's sign: current > 0 charging)."""
 from __future__ import annotations
 
 import numpy as np

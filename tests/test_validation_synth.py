@@ -77,7 +77,7 @@ def _truth(delay_s, rate_hz, noise, seed, gains):
 
 
 def truth(delay_s=DELAY_S, rate_hz=RATE_HZ, noise=True, seed=0, gains=True) -> pd.DataFrame:
-    """The measured signals in phevsim units and SPEC sign, before any logger encoding."""
+    """The measured signals in phevsim units and sign, before any logger encoding."""
     return _truth(delay_s, rate_hz, noise, seed, gains).copy()
 
 

@@ -388,7 +388,7 @@ def check_battery(r):
     r_dis, r_chg = np.interp(soc0, grid, ba.r_dis), np.interp(soc0, grid, ba.r_chg)
     i_dis = np.minimum(ba.i_dis_max * np.clip(soc0 / ba.taper, 0, 1), np.maximum((e - ba.v_min) / r_dis, 0.0))
     i_chg = np.minimum(ba.i_chg_max * np.clip((1 - soc0) / ba.taper, 0, 1), np.maximum((ba.v_max - e) / r_chg, 0.0))
-    i = ts.battery_current_a.to_numpy()             # SPEC sign: > 0 charging
+    i = ts.battery_current_a.to_numpy()             # the boundary's sign: > 0 charging
     tol = 1e-9 * ba.i_dis_max
     bad = (i > i_chg + tol) | (-i > i_dis + tol)
     assert not bad.any(), (f"battery current {i[bad][0]:.3f} A outside [-{i_dis[bad][0]:.3f}, {i_chg[bad][0]:.3f}] A "

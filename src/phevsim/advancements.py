@@ -33,7 +33,7 @@ class Advancement:
 
 
 ADVANCEMENTS: dict[str, Advancement] = {
-    # driver (SPEC §7)
+    # driver (docs/spec.md, 10. Driver model)
     "driver_integral_reset": Advancement(
         "Driver fix 1: reset the integral when the vehicle is stopped, not when the target is zero",
         {"driver.reset_integral_when_stopped": (False, True)}),
@@ -55,12 +55,12 @@ ADVANCEMENTS: dict[str, Advancement] = {
     "driver_speed_feedforward": Advancement(
         "Driver fix 7: speed feed-forward 1.1 %/(m/s), integral limit 100 % -> 15 %",
         {"driver.speed_feedforward_pct_per_mps": (0.0, 1.1), "driver.integral_limit_pct": (100.0, 15.0)}),
-    # chassis, trailer (SPEC §1)
+    # chassis, trailer (docs/spec.md, 4. Chassis and road load)
     "vehicle_mass": Advancement("Vehicle mass 2240 -> 2250 kg", {"chassis.mass_kg": (2240.0, 2250.0)}),
     "trailer_mass": Advancement("Emissions trailer mass 334 -> 344 kg", {"trailer.mass_kg": (334.0, 344.0)}),
     "trailer_inertia": Advancement("Trailer mass included in the inertia term",
                                    {"trailer.include_in_inertia": (False, True)}),
-    # wheels, brakes (SPEC §2)
+    # wheels, brakes (docs/spec.md, 5. Wheels, tyres and brakes)
     "wheel_radius": Advancement("Effective rolling radii 0.343 m -> 0.3281 m front / 0.3262 m rear",
                                 {"wheels.front_radius_m": (0.343, 0.3281), "wheels.rear_radius_m": (0.343, 0.3262)}),
     "wheel_inertia": Advancement("Wheel assembly inertia 1.2 -> 1.6 kg m^2",
@@ -69,7 +69,7 @@ ADVANCEMENTS: dict[str, Advancement] = {
                                          {"brakes.force_to_torque": (False, True)}),
     "brake_force": Advancement("Maximum brake force 15 600 -> 20 115 N", {"brakes.max_force_n": (15600.0, 20115.0)}),
     "brake_split": Advancement("Brake split 100/0 -> 60/40 front/rear", {"brakes.front_share": (1.0, 0.6)}),
-    # engine (SPEC §3)
+    # engine (docs/spec.md, 6. Front powertrain)
     "engine_efficiency_bound": Advancement("Reported engine efficiency bounded to [0, 1]",
                                            {"engine.efficiency_bound": (False, True)}),
     "engine_inertia": Advancement("Engine inertia 0.10 -> 0.25 kg m^2", {"engine.inertia_kgm2": (0.10, 0.25)}),
@@ -79,7 +79,7 @@ ADVANCEMENTS: dict[str, Advancement] = {
         "Gear-stage losses also when back-driven (T_out = ratio T_in / eff)",
         {"transmission.reverse_flow_loss": (False, True), "front_differential.reverse_flow_loss": (False, True),
          "reducer.reverse_flow_loss": (False, True), "rear_differential.reverse_flow_loss": (False, True)}),
-    # rear powertrain (SPEC §4)
+    # rear powertrain (docs/spec.md, 7. Rear powertrain)
     "motor_torque_curve": Advancement(
         "Motor peak torque curve: corrected base speed (tuned to the measured 11.3 s motor-only 0-60 mph, "
         "see docs/calibration.md)",
@@ -100,7 +100,7 @@ ADVANCEMENTS: dict[str, Advancement] = {
                                                 {"rear_differential.efficiency": (0.99, 0.97)}),
     "motor_cooling_feed_pump": Advancement("Motor cooled by the oil feed pump (the original used the scavenge pump)",
                                            {"thermal.motor_cooled_by": ("scavenge", "feed")}),
-    # electrical (SPEC §5)
+    # electrical (docs/spec.md, 8. Electrical system)
     "coulombic_efficiency": Advancement("Coulombic efficiency 100 % -> 99 %",
                                         {"battery.coulombic_efficiency": (1.0, 0.99)}),
     "accessory_load": Advancement("Accessory load 900 -> 1150 W (night, headlights)",

@@ -1,4 +1,4 @@
-"""Energy flow audit (SPEC §10): per component, energy in and out split into positive (driving,
+"""Energy flow audit (docs/spec.md, 14. Energy audit): per component, energy in and out split into positive (driving,
 source -> wheels) and negative (back-driven, wheels -> source) flow, losses, and efficiency each way;
 road load split into positive and negative energy; and the closure
 

@@ -1,4 +1,4 @@
-"""Calibration of uncertain parameters against the measured figures of SPEC §12.
+"""Calibration of uncertain parameters against the measured figures of the calibration set (docs/spec.md).
 
 Every tuned value in the presets comes from a function here, which prints the figure, the value
 found and the residual; ``phevsim calibrate performance|eec`` runs them. The tuned values are then
@@ -58,7 +58,7 @@ def calibrate_performance(vehicle="thesis"):
                                    "residual_pct": 100 * (t_h / MEASURED_0_60_HYBRID_S - 1)}}
 
 
-# ---- E&EC (issue #4) ------------------------------------------------------------------------------
+# ---- E&EC -------------------------------------------------------------------------------------
 MEASURED_CD_WH_PER_MI_TRAILER = 523.1
 PROJECTED_CD_WH_PER_MI_NO_TRAILER = 434.7
 MEASURED_CD_RANGE_KM = 48.7
@@ -107,14 +107,14 @@ def calibrate_motor_efficiency_scale(vehicle="thesis", overrides=None, lo=0.70, 
     return {"motor.efficiency_scale": sc, "cd_wh_per_mi": f(sc) + MEASURED_CD_WH_PER_MI_TRAILER}
 
 
-MEASURED_DYNO_COMBINED_EFFICIENCY = (0.80, 0.97)   # SPEC §12 motor dyno, motor + inverter
+MEASURED_DYNO_COMBINED_EFFICIENCY = (0.80, 0.97)   # the calibration set's motor dyno, motor + inverter
 DYNO_SPEEDS_RPM = (1000.0, 2000.0)
 DYNO_TORQUES_NM = (10.0, 30.0, 50.0, 70.0)
 
 
 def dyno_point_efficiencies(vehicle="thesis", overrides=None) -> dict:
     """Combined motor + inverter efficiency at the dyno's operating points (1000 and 2000 rpm, 10-70 N m,
-    motoring; the maps are the same both ways), against the measured 80-97 % (SPEC §12). It is the
+    motoring; the maps are the same both ways), against the measured 80-97 % (docs/spec.md, 16). It is the
     chain the simulation uses (motor.electrical_power, then inverter.dc_power: the interpolated map,
     or the loss model with ``motor.use_loss_map``)."""
     from .components import inverter, motor

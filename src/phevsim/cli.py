@@ -383,7 +383,7 @@ def performance(vehicle: str = VehicleOpt,
                 plot: Optional[Path] = typer.Option(None, "--plot", help="write the event plot (.png/.pdf/.svg)"),
                 force: bool = typer.Option(False, "--force", help="overwrite an existing --plot file"),
                 as_json: bool = JsonOpt):
-    """Dynamic performance events: 0-60 mph, 50-70 mph and 60-0 mph braking (SPEC §9-§10)."""
+    """Dynamic performance events: 0-60 mph, 50-70 mph and 60-0 mph braking (docs/spec.md, 12)."""
     from .performance import MODES, run_performance
     if mode not in MODES:
         raise InputError(f"--mode {mode!r}: choose {', '.join(MODES)}")
@@ -658,6 +658,6 @@ if __name__ == "__main__":
     main()
 
 
-# commands of the validation workflow (issue #5) live in their own module and register on `app`
+# commands of the validation workflow live in their own module and register on `app`
 from . import cli_validation  # noqa: E402,F401
 from . import cli_compare  # noqa: E402,F401

@@ -1,6 +1,6 @@
-"""CLI commands of the validation workflow (issue #5), registered on phevsim.cli.app:
+"""CLI commands of the validation workflow, registered on phevsim.cli.app:
 
-* ``phevsim validate``: the SPEC §12 scoreboard, or (``--data``) the comparison with a measured log;
+* ``phevsim validate``: the calibration set's scoreboard (docs/spec.md), or (``--data``) the comparison with a measured log;
 * ``phevsim advancements``: the advancement study (error reduced? yes/no/na per advancement/metric);
 * ``phevsim report``: a self-contained HTML validation report.
 """
@@ -189,7 +189,7 @@ def validate(vehicle: str = VehicleOpt, set_: Optional[List[str]] = SetOpt,
         out.print("error = simulated - measured (SOC used: points); % error = (sim - meas) / meas x 100")
         if dyno is not None:
             lo, hi = dyno["measured_range"]
-            out.print(f"motor dyno (SPEC §12): combined motor + inverter efficiency at 1000/2000 rpm, 10-70 N m: "
+            out.print(f"motor dyno (calibration set): combined motor + inverter efficiency at 1000/2000 rpm, 10-70 N m: "
                       f"simulated {100 * dyno['min']:.1f}-{100 * dyno['max']:.1f} %, measured {100 * lo:.0f}-"
                       f"{100 * hi:.0f} % ({dyno['inside']} of {dyno['n_points']} points inside; docs/calibration.md)")
         return

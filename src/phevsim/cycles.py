@@ -346,7 +346,7 @@ def _eec():
     to = _shipped("eec_to_track.csv", "to_track")
     ch = _shipped("eec_city_highway.csv", "city_highway")
     fr = _shipped("eec_from_track.csv", "from_track")
-    # key-off soak (SPEC §9): shift to Park, key off, then accessory, run, crank, run, Drive
+    # key-off soak (docs/spec.md, 12): shift to Park, key off, then accessory, run, crank, run, Drive
     n = 1084  # samples 0..1083: 1083 s
     soak_t = np.arange(n, dtype=float)
     key = np.zeros(n, dtype=np.int64)
@@ -401,7 +401,7 @@ BUILTIN = {
     "eec_city_highway": ("E&EC segment: one city/highway period",
                          lambda: _shipped("eec_city_highway.csv", "eec_city_highway")),
     "eec_from_track": ("E&EC segment: track to garage", lambda: _shipped("eec_from_track.csv", "eec_from_track")),
-    "eec": ("E&EC on-road energy event, assembled (SPEC §9)", _eec),
+    "eec": ("E&EC on-road energy event, assembled from its segments", _eec),
     "performance": ("Performance events: sport pulse, 0-60 launch, 50-70 pass, 60-0 stop", _performance),
 }
 

@@ -1,4 +1,4 @@
-"""The on-road Emissions & Energy Consumption event (SPEC §9-§10; issue #4) and its metrics.
+"""The on-road Emissions & Energy Consumption event (docs/spec.md, 12 and 13) and its metrics.
 
 The event (cycle ``eec``): to-track, 3 city/highway periods, an 1083 s key-off soak, 4 periods,
 from-track; 10 875 s; started at 100 % SOC with the emissions trailer, CD until the SOC reaches the
@@ -35,7 +35,7 @@ from .units import J_PER_KWH, J_PER_LGE, KWH_PER_LGE, MPH_TO_MPS, j_to_wh, km_to
 EEC_SOC0 = 1.0
 # The on-road driver's speed bias [%]: tuned (docs/calibration.md, `phevsim calibrate eec`) so that the
 # thesis drives the same share of its schedule as the measured vehicle drove of the event's:
-# 102.7 mi driven of 103.7 mi scheduled (SPEC §9, §12).
+# 102.7 mi driven of 103.7 mi scheduled (docs/spec.md, 16. Calibration set).
 EEC_DRIVER_SPEED_BIAS_PCT = -0.95
 MEASURED_DISTANCE_MI = 102.7
 EVENT_SCHEDULE_MI = 103.7

@@ -1,4 +1,4 @@
-"""Competition energy metrics (SPEC §10): utility factors and well-to-wheel factors, as data."""
+"""Competition energy metrics (docs/spec.md, 13. Metrics): utility factors and well-to-wheel factors, as data."""
 from __future__ import annotations
 
 import math

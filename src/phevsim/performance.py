@@ -1,4 +1,4 @@
-"""Dynamic performance events (SPEC §9, §10; issue #3): the performance cycle, its variants and the
+"""Dynamic performance events (docs/spec.md, 12. Drive cycles and events): the performance cycle, its variants and the
 0-60 mph, 50-70 mph and 60-0 mph figures, each with the rule that starts and stops it.
 
 Performance cycle (10 Hz target):
@@ -26,7 +26,7 @@ Rules (measured on the simulated trace, interpolated between 100 Hz samples):
   end of the hold); with ``launch_end_speed_error_mph`` and ``launch_overshoot_mph``. The original
   driver (P 65, I 1, no feed-forward, its integral held while the pedal is saturated) comes out of
   the wide-open launch with no integral and must build its whole cruise pedal at 1 % per metre of
-  error: it approaches the target from below and never reaches it in the hold (SPEC §7), whatever
+  error: it approaches the target from below and never reaches it in the hold (docs/spec.md, 10. Driver model), whatever
   the target (at 60 mph: it never reaches 60 mph).
 * 60-0 mph: from the first brake-pedal application at the stop (steady 60 mph) to the first time the
   speed falls below 0.1 mph; distance integrated over that interval, reported with the speed at brake
@@ -167,7 +167,7 @@ def measure(result) -> dict:
     out["launch_peak_speed_mph"] = float(v[w].max() / MPH_TO_MPS)
     out["launch_peak_accel_mps2"] = float(acc[w].max())
     out["launch_peak_accel_g"] = out["launch_peak_accel_mps2"] / STANDARD_GRAVITY_MPS2
-    # does the driver reach, and settle on, the launch target? (SPEC §7: the original does neither)
+    # does the driver reach, and settle on, the launch target? (the original does neither: docs/spec.md, 10)
     t_reach = _cross_up(t, v, v_l, launch - PRE_S)
     out["launch_target_reached_s"] = (t_reach - launch) if (t_reach is not None and t_reach < hold_end) else None
     wl = (t >= launch) & (t < hold_end - PRE_S)   # before the driver's look-ahead sees the target leave

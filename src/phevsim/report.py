@@ -1,9 +1,9 @@
-"""The validation report (issue #5): one self-contained HTML file.
+"""The validation report: one self-contained HTML file.
 
 ``build_report(vehicle, overrides, out_dir)`` runs the scoreboard's simulations (performance hybrid
 and motor-only, steady 60 mph, the E&EC event) and writes ``out_dir/index.html`` with
 
-* the SPEC §12 scoreboard (measured, simulated, error, % error),
+* the scoreboard of the calibration set (docs/spec.md) (measured, simulated, error, % error),
 * the performance figures (both modes) and the E&EC metrics and per-segment table,
 * the energy audit of the E&EC event (``Result.audit.as_dict()``),
 * trace-following plots: the performance events and the E&EC event (``phevsim.plotting``) and the

@@ -1,4 +1,4 @@
-"""The validation scoreboard (SPEC §12, issue #5): every measured figure of the PTTR vehicle against
+"""The validation scoreboard (docs/spec.md, 16. Calibration set): every measured figure of the PTTR vehicle against
 the simulation, and the comparison of a simulation with a user's measured log.
 
 Figures and the simulation that gives each one (``FIGURES``; group in brackets):
@@ -16,7 +16,7 @@ Figures and the simulation that gives each one (``FIGURES``; group in brackets):
   ``charger.efficiency``), compared as they are set [parameter]
 
 Beside the figures, :func:`dyno_check` compares the motor + inverter maps with the motor dyno's
-measured combined efficiency (SPEC §12 text: 80-97 % at 1000 and 2000 rpm, 10-70 N m).
+measured combined efficiency (the calibration set's motor dyno: 80-97 % at 1000 and 2000 rpm, 10-70 N m).
 
 Error = simulated - measured (in the figure's unit; for SOC used that is percentage points),
 % error = (simulated - measured) / measured * 100 (``validation.compare_scalars``, the reference
@@ -206,7 +206,7 @@ def scoreboard_rows(values: dict, keys=None) -> list[dict]:
 
 
 def dyno_check(vehicle=DEFAULT_VEHICLE, overrides=None) -> dict | None:
-    """The motor dyno of SPEC §12 (text, not the figure table): the combined motor + inverter efficiency
+    """The motor dyno of the calibration set (docs/spec.md, 16): the combined motor + inverter efficiency
     of the vehicle's maps at the dyno's points (1000 and 2000 rpm, 10-70 N m) against the measured
     80-97 %; ``inside``: how many of the points lie in that range. None without a motor."""
     from .calibration import dyno_point_efficiencies
@@ -224,7 +224,7 @@ def dyno_check(vehicle=DEFAULT_VEHICLE, overrides=None) -> dict | None:
 
 def run_scoreboard(vehicle=DEFAULT_VEHICLE, overrides=None, dt_s: float = 0.01, keep_results: bool = False,
                    eec_progress=None) -> tuple[list[dict], FigureRun]:
-    """Every SPEC §12 figure for one vehicle: (rows, FigureRun)."""
+    """Every figure of the calibration set for one vehicle: (rows, FigureRun)."""
     run = simulate_figures(vehicle, overrides, GROUPS, dt_s=dt_s, keep_results=keep_results,
                            eec_progress=eec_progress)
     return scoreboard_rows(run.values), run

@@ -1,4 +1,4 @@
-"""The advancement study (SPEC §1, issue #5): what each model advancement did to the error against
+"""The advancement study (docs/spec.md, 3): what each model advancement did to the error against
 the measured figures.
 
 For every named advancement (``phevsim.advancements.ADVANCEMENTS``) two pairs of runs are compared,

@@ -1,4 +1,4 @@
-# Well-to-wheel factors per unit of fuel energy (or of AC grid energy), SPEC §10.
+# Well-to-wheel factors per unit of fuel energy (or of AC grid energy), docs/spec.md, 13. Metrics.
 # petroleum_wh_per_wh: petroleum energy used upstream and on board per Wh delivered;
 # ghg_g_per_kwh: greenhouse gases (CO2 equivalent) per kWh delivered.
 ecocar_reference:     # defaults of the reference study's era

@@ -1,6 +1,6 @@
 """State of charge from a logged pack current (coulomb counting).
 
-Sign convention (SPEC §5): battery current > 0 is charging, < 0 discharging.
+Sign convention (docs/spec.md, 8. Electrical system): battery current > 0 is charging, < 0 discharging.
 """
 from __future__ import annotations
 

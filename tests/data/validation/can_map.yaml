@@ -6,7 +6,7 @@ options:
 channels:
   speed_mps: VehSpd                     # km/h from the DBC
   gear: GearPos
-  battery_current_a:                    # the BMS reports discharge as positive: flip to the SPEC sign
+  battery_current_a:                    # the BMS reports discharge as positive: flip to phevsim's sign (> 0 charging)
     signal: BMS_Status.PackCurrent
     scale: -1
   battery_voltage_v: PackVoltage
