@@ -1201,7 +1201,7 @@ CLUTCH_STOCK = {"advancements.complete_model": False}
 
 
 def test_a_launch_pays_for_its_rotor():
-    """docs/model.md, "Launch clutch slip": on a gentle launch to 10 mph (1st gear, the clutch slips,
+    """docs/model.md, "Launch clutch slip" (its figures: CHANGELOG.md, round 3): on a gentle launch to 10 mph (1st gear, the clutch slips,
     then locks) the inertia exchange is the idling rotor entering the books at the engagement and a
     few joules at the lock; the audit closes."""
     from phevsim.cycles import Cycle
@@ -1361,7 +1361,7 @@ def test_an_upshift_inertia_phase_slows_the_engine_to_the_new_gear(t_in, w_c, dw
 
 
 def test_an_upshift_inertia_phase_passes_the_rotor_energy_to_the_wheels():
-    """docs/model.md, "Upshift inertia phase" (``upshift_sync``, off in every preset): the stock car's
+    """docs/model.md, "Upshift inertia phase" (``upshift_sync``, off in every preset; figures: CHANGELOG.md): the stock car's
     engine-only performance event (with the launch clutch), whose upshifts booked over 100 kJ of rotor energy
     as a loss, books a few kJ (the launches' idling rotor and the input shaft's jumps); the engine slows over each shift
     instead of jumping; the clutch's slip loss grows; the launch is quicker; the audit closes."""

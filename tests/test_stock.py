@@ -269,7 +269,7 @@ def _hwfet_shifts(over):
 
 
 def test_each_remedy_calms_the_highway_cycle():
-    """docs/model.md, "Shift busyness": stock HWFET shifts with each remedy on its own, and with all."""
+    """CHANGELOG.md, round 3, shift busyness: stock HWFET shifts with each remedy on its own, and with all."""
     old = _hwfet_shifts(OLD_SHIFTING)
     guard_only = _hwfet_shifts({**OLD_SHIFTING, "transmission.anti_hunting": True})
     cut_only = _hwfet_shifts({**OLD_SHIFTING, "transmission.shift_torque_cut_light": 0.3})
@@ -288,7 +288,7 @@ def _shift_backs(ts, within_s=2.5):
 
 
 def test_the_thesis_in_cs_no_longer_shifts_back_on_the_highway():
-    """docs/model.md, "Shift busyness": the thesis in CS on HWFET, 42 shifts (11 undone within 2.5 s)
+    """CHANGELOG.md, round 3, shift busyness: the thesis in CS on HWFET, 42 shifts (11 undone within 2.5 s)
     with the earlier shift logic, 18 (none undone) now."""
     def hwfet(over):
         return phevsim.simulate(phevsim.load_vehicle("thesis", {"controller.mode": "cs", **over}), "hwfet").timeseries

@@ -211,7 +211,7 @@ def test_solve_within_cuts_the_request_to_fit_the_turbine_torque(w_t, w0, t_req,
 
 
 def test_the_grip_limit_keeps_the_converter_rotor_books():
-    """docs/model.md, Traction limit: the stock car's engine-only performance event with its converter
+    """CHANGELOG.md, round 3 (the traction limit with an unlocked engine): the stock car's engine-only performance event with its converter
     and the grip at mu 0.5 ends at rest in 1st with the pump idling; the rotor's stored energy is exactly
     the idling rotor's (23.7 kJ when the converter's torques were scaled after the solve)."""
     over = {"torque_converter.enabled": True, "traction.enabled": True, "traction.friction_coefficient": 0.5}
