@@ -1,10 +1,7 @@
 """phevsim command line: a thin layer over the Python API (see README for every command)."""
 from __future__ import annotations
 
-import functools
 import json
-import math
-import re
 import sys
 from pathlib import Path
 from typing import List, Optional
@@ -16,129 +13,19 @@ from rich.table import Table
 from . import advancements as adv
 from . import config as cfgmod
 from . import cycles as cycmod
-from .errors import InputError, SimulationError
+from .cli_common import (API_FLAGS, FaultOpt, JsonOpt, SetOpt, VehicleOpt, _clean, app, check_new_file,  # noqa: F401
+                         cli_message, emit_json, err, fmt, guarded, out, print_warnings, vehicle_app)
+from .errors import InputError
 from .performance import LAUNCH_TARGET_MPH, LAUNCH_TARGET_RANGE_MPH
+from .report import EEC_ROWS, PERF_ROWS, SUMMARY_ROWS  # noqa: F401  (the rows of the tables below)
 from .simulate import load_vehicle, simulate
 from .units import m_to_km, mps_to_mph
-
-app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False, rich_markup_mode=None,
-                  help="phevsim: forward-looking PHEV simulator (PTTR reference vehicle).")
-vehicle_app = typer.Typer(add_completion=False, no_args_is_help=True, help="Vehicle presets and files.")
-app.add_typer(vehicle_app, name="vehicle")
-# piped output (files, CI logs) gets 120 columns so that tables are not cut to rich's default 80
-out = Console() if sys.stdout.isatty() else Console(width=120)
-err = Console(stderr=True)
-
-
-def _clean(obj):
-    """JSON-safe: floats that are not finite become null."""
-    if isinstance(obj, dict):
-        return {k: _clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    if hasattr(obj, "item") and not isinstance(obj, (str, bytes)):
-        try:
-            return _clean(obj.item())
-        except (ValueError, AttributeError):
-            pass
-    return obj
-
-
-def emit_json(obj):
-    sys.stdout.write(json.dumps(_clean(obj), indent=2) + "\n")
-
-
-# the Python API's argument names and the flags the commands give them by (errors name the flag)
-API_FLAGS = {"dt_s": "--dt", "output_dt_s": "--output-dt", "soc0": "--soc0", "fault": "--fault",
-             "channels": "--channels", "launch_target_mph": "--launch-target-mph", "ignore_columns": "--ignore-columns"}
-_API_ARG = re.compile(r"(^|\(|, |; |\bthe time step \(|\blonger )(" + "|".join(sorted(API_FLAGS, key=len, reverse=True))
-                      + r")\b")
-
-
-def cli_message(msg: str) -> str:
-    """An API error in the command line's words: the argument names (``dt_s``) become flags (``--dt``)."""
-    return _API_ARG.sub(lambda m: m.group(1) + API_FLAGS[m.group(2)], msg)
-
-
-def guarded(fn):
-    """Bad input: one line on stderr and exit 2. A broken simulation: one line and exit 1."""
-    @functools.wraps(fn)
-    def wrapper(*a, **kw):
-        try:
-            return fn(*a, **kw)
-        except InputError as e:
-            sys.stderr.write(f"phevsim: error: {cli_message(' '.join(str(e).split()))}\n")
-            raise typer.Exit(2)
-        except SimulationError as e:
-            sys.stderr.write(f"phevsim: simulation stopped: {' '.join(str(e).split())}\n")
-            raise typer.Exit(1)
-        except OSError as e:  # a file the user named cannot be read or written
-            where = e.filename if e.filename is not None else ""
-            sys.stderr.write(f"phevsim: error: {where}: {e.strerror or e}\n")
-            raise typer.Exit(2)
-    return wrapper
-
-
-def check_new_file(path: Optional[Path], force: bool, what: str):
-    if path is None:
-        return
-    if path.exists() and not force:
-        raise InputError(f"{what} {path}: the file exists; pass --force to overwrite it")
-    suffix = path.suffix.lower()
-    if what == "--out" and suffix not in (".csv", ".parquet"):
-        raise InputError(f"--out {path}: write .csv or .parquet")
-    if what == "--plot" and suffix not in (".png", ".pdf", ".svg"):
-        raise InputError(f"--plot {path}: write .png, .pdf or .svg")
-
-
-VehicleOpt = typer.Option(cfgmod.DEFAULT_VEHICLE, "--vehicle", "-v",
-                          help=f"preset name ({', '.join(cfgmod.preset_names())}) or YAML file")
-SetOpt = typer.Option(None, "--set", "-s", help="override a parameter: section.field=value (repeatable)")
-JsonOpt = typer.Option(False, "--json", help="print the result as one JSON object")
-FaultOpt = typer.Option(None, "--fault", help="inverter@T (until the next key cycle), inverter@T1..T2, inverter@T!")
-
-
-def fmt(x, nd=3):
-    if x is None:
-        return "-"
-    if isinstance(x, float):
-        return f"{x:.{nd}f}"
-    return str(x)
-
-
-SUMMARY_ROWS = [
-    ("distance_km", "distance driven", "km"), ("cycle_distance_km", "cycle distance", "km"),
-    ("distance_error_pct", "distance error", "%"), ("trace_miss_pct", "trace miss (> 2 mph)", "% of driving"),
-    ("trace_miss_s", "trace miss", "s"), ("mean_abs_speed_error_mph", "mean |speed error|", "mph"),
-    ("stop_creep_mph", "creep at stops", "mph"), ("fuel_kg", "fuel", "kg"), ("fuel_l", "fuel", "L"),
-    ("fuel_lge", "fuel", "Lge"), ("fuel_l_per_100km", "fuel consumption", "L/100 km"),
-    ("fuel_mpg", "fuel economy (unadjusted)", "mpg (US)"),
-    ("net_energy_pct_of_fuel", "CS net battery energy", "% of fuel energy"),
-    ("fuel_l_per_100km_corrected", "fuel consumption, charge-corrected", "L/100 km"),
-    ("fuel_mpg_corrected", "fuel economy, charge-corrected", "mpg (US)"),
-    ("fuel_mpg_label", "fuel economy, EPA label-adjusted", "mpg (US)"),
-    ("battery_energy_out_kwh", "battery energy out", "kWh"),
-    ("battery_energy_in_kwh", "battery energy in", "kWh"), ("electric_wh_per_km", "electric energy", "Wh/km"),
-    ("electric_wh_per_km_label", "electric energy, EPA label-adjusted", "Wh/km"),
-    ("soc_start", "SOC start", "-"), ("soc_end", "SOC end", "-"),
-    ("cd_cs_switch_time_s", "CD -> CS switch", "s"), ("positive_tractive_wh_per_km", "positive tractive", "Wh/km"),
-    ("audit_residual_pct", "audit residual", "% of tractive"),
-]
 
 
 def write_timeseries(df, path: Path):
     """The time series as CSV or Parquet, written atomically (phevsim.atomic)."""
     from .atomic import write_frame
     write_frame(df, path)
-
-
-def print_warnings(ws):
-    """The plausibility warnings under a table, one line each (phevsim.plausibility)."""
-    from .plausibility import format_warning
-    for w in ws or ():
-        out.print(format_warning(w), style="yellow", markup=False, highlight=False)
 
 
 def print_summary(s: dict, title: str):
@@ -356,21 +243,6 @@ def list_advancements(as_json: bool = False):
     out.print(t)
 
 
-PERF_ROWS = [("accel_0_60_mph_s", "0-60 mph", "s"), ("accel_50_70_mph_s", "50-70 mph", "s"),
-             ("braking_60_0_mph_m", "60-0 mph braking distance", "m"),
-             ("braking_60_0_mph_ft", "60-0 mph braking distance", "ft"),
-             ("launch_peak_accel_g", "peak acceleration (launch)", "g"),
-             ("braking_peak_decel_g", "peak deceleration (braking)", "g"),
-             ("launch_peak_speed_mph", "top speed in the launch", "mph"),
-             ("launch_target_reached_s", "launch: reached its target after", "s"),
-             ("launch_settle_s", "launch: settled within 1 mph of its target after", "s"),
-             ("launch_end_speed_error_mph", "launch: speed - target at the end of its hold", "mph"),
-             ("braking_start_speed_mph", "speed at brake application", "mph"),
-             ("braking_60_1_mph_m", "60-1 mph braking distance", "m"),
-             ("after_stop_max_speed_mph", "speed after the stop (max)", "mph"),
-             ("after_stop_min_speed_mph", "lowest speed from 1 s after brake application", "mph")]
-
-
 @app.command()
 @guarded
 def performance(vehicle: str = VehicleOpt,
@@ -411,22 +283,6 @@ def performance(vehicle: str = VehicleOpt,
     print_warnings(figs["warnings"])
     if plot is not None:
         out.print(f"wrote {plot}")
-
-
-EEC_ROWS = [("distance_km", "distance driven", "km"), ("trace_miss_pct", "trace miss (> 2 mph)", "% of driving"),
-            ("cd_cs_switch_time_s", "CD -> CS switch", "s"), ("cd_range_km", "CD range", "km"),
-            ("cd_range_mi", "CD range", "mi"), ("cd_battery_energy_kwh", "battery energy over CD", "kWh"),
-            ("cd_battery_wh_per_mi", "battery energy over CD", "Wh/mi"), ("cd_fuel_l", "CD fuel", "L"),
-            ("cs_fuel_lge_per_100km", "CS fuel", "Lge/100 km"), ("cs_battery_net_kwh", "CS net battery energy", "kWh"),
-            ("cs_net_energy_pct_of_fuel", "CS net battery energy", "% of CS fuel energy"),
-            ("cs_fuel_lge_per_100km_corrected", "CS fuel, charge-corrected", "Lge/100 km"),
-            ("total_range_km", "total range (34.2 L tank)", "km"), ("utility_factor", "utility factor", "-"),
-            ("uf_fuel_lge_per_100km", "UF fuel", "Lge/100 km"), ("uf_fuel_wh_per_km", "UF fuel", "Wh/km"),
-            ("uf_ac_electric_wh_per_km", "UF AC electric", "Wh/km"), ("uf_total_wh_per_km", "UF total energy", "Wh/km"),
-            ("uf_wtw_petroleum_wh_per_km", "UF WTW petroleum", "Wh/km"), ("uf_wtw_ghg_g_per_km", "UF WTW GHG", "g/km"),
-            ("motor_max_temp_c", "motor max temperature", "°C"), ("motor_derated_s", "motor derated", "s"),
-            ("motor_shutdowns", "motor shutdowns", "-"), ("motor_fault_s", "motor off by fault", "s"),
-            ("audit_residual_pct", "audit residual", "% of tractive")]
 
 
 @app.command()
@@ -658,6 +514,6 @@ if __name__ == "__main__":
     main()
 
 
-# commands of the validation workflow (issue #5) live in their own module and register on `app`
+# the commands of the validation workflow and of compare live in their own modules and register on `app`
 from . import cli_validation  # noqa: E402,F401
 from . import cli_compare  # noqa: E402,F401

@@ -8,9 +8,10 @@ from typing import List, Optional
 import typer
 from rich.table import Table
 
-from .cli import EEC_ROWS, PERF_ROWS, SUMMARY_ROWS, JsonOpt, SetOpt, app, emit_json, fmt, guarded, print_warnings
+from .cli_common import JsonOpt, SetOpt, app, emit_json, fmt, guarded, print_warnings
 from .cli_validation import _console
 from .errors import InputError
+from .report import EEC_ROWS, PERF_ROWS, SUMMARY_ROWS
 
 EVENTS = ("run", "performance", "eec", "four-cycle")
 FOUR_CYCLE_ROWS = [("cd_electric_wh_per_km", "CD electric (weighted)", "Wh/km"),

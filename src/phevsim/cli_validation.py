@@ -13,7 +13,7 @@ from typing import List, Optional
 import typer
 from rich.table import Table
 
-from .cli import JsonOpt, SetOpt, VehicleOpt, app, emit_json, err, fmt, guarded, out
+from .cli_common import JsonOpt, SetOpt, VehicleOpt, app, emit_json, err, fmt, guarded, out, print_warnings
 from .errors import InputError
 
 SHORT = {"accel_0_60_hybrid_s": "0-60 hyb", "accel_0_60_motor_s": "0-60 mot", "motor_speed_at_60_mph_rpm": "rpm@60",
@@ -216,7 +216,6 @@ def validate(vehicle: str = VehicleOpt, set_: Optional[List[str]] = SetOpt,
         emit_json(cmp.as_dict())
     else:
         print_log_comparison(cmp)
-        from .cli import print_warnings
         print_warnings(cmp.warnings)
     if not cmp.meaningful:
         import sys

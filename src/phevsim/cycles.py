@@ -18,7 +18,7 @@ import numpy as np
 from .components.controller import (KEY_ACC, KEY_CRANK, KEY_OFF, KEY_RUN, SHIFT_DRIVE, SHIFT_NEUTRAL,
                                      SHIFT_PARK)
 from .errors import InputError, read_user_text
-from .units import SPEED_UNITS
+from .units import MPH_TO_MPS, SPEED_UNITS
 
 # the state columns' codes a cycle file may give: (allowed values, as the error message names them)
 STATE_CODES = {
@@ -381,8 +381,55 @@ def _wltc1():
                                            ("low1_again", end, float(t[-1]))])
 
 
+# the performance events' cycle (phevsim.performance measures its events)
+LAUNCH_T = 20.0
+LAUNCH_TARGET_MPH = 70.0
+LAUNCH_TARGET_RANGE_MPH = (50.0, 100.0)   # above the pass's steady 50 mph, so the hold ends by a fall
+
+
+def performance_cycle(launch_target_mph: float = LAUNCH_TARGET_MPH) -> Cycle:
+    """The performance events' target trace at 10 Hz (its phases: ``phevsim.performance``): rest, the
+    sport-mode pulse, the launch to ``launch_target_mph``, the 50-70 mph pass and the stop from 60 mph."""
+    lo, hi = LAUNCH_TARGET_RANGE_MPH
+    if not (lo < launch_target_mph <= hi):   # also refuses NaN
+        raise InputError(f"--launch-target-mph {launch_target_mph!r}: must be above {lo:g} and at most {hi:g} mph")
+    v_launch = launch_target_mph * MPH_TO_MPS
+    dt = 0.1
+    segs = []  # (duration_s, start speed, end speed) piecewise linear
+
+    def hold(dur, v):
+        segs.append((dur, v, v))
+
+    def ramp(v0, v1, a=1.0):
+        segs.append((abs(v1 - v0) / a, v0, v1))
+
+    hold(7.0, 0.0)
+    hold(1.0, 0.5)
+    hold(LAUNCH_T - 8.0, 0.0)
+    hold(25.0, v_launch)
+    ramp(v_launch, 50 * MPH_TO_MPS)
+    hold(20.0, 50 * MPH_TO_MPS)
+    hold(20.0, 75 * MPH_TO_MPS)
+    ramp(75 * MPH_TO_MPS, 60 * MPH_TO_MPS)
+    hold(20.0, 60 * MPH_TO_MPS)
+    hold(15.0, 0.0)
+    t_pts, v_pts = [0.0], [0.0]
+    t = 0.0
+    for dur, v0, v1 in segs:
+        if abs(v_pts[-1] - v0) > 1e-9:   # a step: jump within one sample
+            t_pts.append(t + dt)
+            v_pts.append(v0)
+            t += dt
+            dur -= dt
+        t += dur
+        t_pts.append(t)
+        v_pts.append(v1)
+    tt = np.arange(0.0, t_pts[-1] + 1e-9, dt)
+    vv = np.interp(tt, t_pts, v_pts)
+    return Cycle("performance", tt, vv, description="performance events: launch, 50-70 pass, 60-0 stop")
+
+
 def _performance():
-    from .performance import performance_cycle
     return performance_cycle()
 
 

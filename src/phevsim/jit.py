@@ -13,6 +13,7 @@ does not. The folder is under ``$NUMBA_CACHE_DIR`` if set, else ``~/.cache/phevs
 """
 import hashlib
 import os
+import sys
 from pathlib import Path
 
 import numba
@@ -20,6 +21,7 @@ from numba import njit
 
 
 KERNEL_ROOTS = ("kernel",)   # the compiled loop's modules; everything they import is hashed with them
+KERNEL_ENTRY = ("kernel", "run")   # the compiled loop's module and function: its cache index marks a warm cache
 
 
 def _module_file(root: Path, dotted: str) -> Path | None:
@@ -62,9 +64,11 @@ def kernel_sources(root: Path | None = None) -> list[Path]:
     return sorted(set(seen.values()))
 
 
-def _source_hash() -> str:
+def _source_hash(root: Path | None = None) -> str:
+    """The cache key: numba's version and the path and content of every file of :func:`kernel_sources`
+    (of the package at ``root``, default this one)."""
     h = hashlib.sha1(numba.__version__.encode())
-    root = Path(__file__).parent
+    root = root or Path(__file__).parent
     for p in kernel_sources(root):
         h.update(p.relative_to(root).as_posix().encode())
         h.update(p.read_bytes())
@@ -83,22 +87,26 @@ numba.config.CACHE_DIR = _cache_dir()
 def cache_is_cold(dispatcher=None) -> bool:
     """True when the compiled loop is not in the cache yet (no index file of ``kernel.run`` in the folder
     numba keeps it in, under the cache folder named after the sources' hash) and not compiled in this
-    process: the next run compiles. One directory listing, no loading of the compiled code."""
+    process: the next run compiles. One directory listing, no loading of the compiled code. Without
+    ``dispatcher``: :data:`KERNEL_ENTRY`'s (read by name: the kernel imports this module, not the other
+    way round)."""
     if os.environ.get("NUMBA_DISABLE_JIT") == "1":
         return False
-    if dispatcher is None:
-        from . import kernel as kernel_mod
-        dispatcher = kernel_mod.run
-    if getattr(dispatcher, "signatures", None):
-        return False
-    try:
-        from numba.core.caching import _UserProvidedCacheLocator
-        loc = _UserProvidedCacheLocator.from_function(dispatcher.py_func, dispatcher.py_func.__code__.co_filename)
-        folder = loc.get_cache_path()
-    except Exception:   # another numba layout: look anywhere under the cache folder
-        folder = numba.config.CACHE_DIR
-    name = dispatcher.py_func.__qualname__
-    stem = os.path.splitext(os.path.basename(dispatcher.py_func.__code__.co_filename))[0]
+    if dispatcher is None:   # the loaded kernel's, if it is loaded (this module does not import the kernel)
+        dispatcher = getattr(sys.modules.get(f"{__package__}.{KERNEL_ENTRY[0]}"), KERNEL_ENTRY[1], None)
+    if dispatcher is None:   # not loaded: its index file anywhere under the cache folder
+        folder, stem, name = numba.config.CACHE_DIR, *KERNEL_ENTRY
+    else:
+        if getattr(dispatcher, "signatures", None):
+            return False
+        try:
+            from numba.core.caching import _UserProvidedCacheLocator
+            loc = _UserProvidedCacheLocator.from_function(dispatcher.py_func, dispatcher.py_func.__code__.co_filename)
+            folder = loc.get_cache_path()
+        except Exception:   # another numba layout: look anywhere under the cache folder
+            folder = numba.config.CACHE_DIR
+        name = dispatcher.py_func.__qualname__
+        stem = os.path.splitext(os.path.basename(dispatcher.py_func.__code__.co_filename))[0]
     for _, _, files in os.walk(folder):
         if any(f.startswith(f"{stem}.{name}-") and f.endswith(".nbi") for f in files):
             return False

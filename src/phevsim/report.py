@@ -28,6 +28,56 @@ from pathlib import Path
 from .config import DEFAULT_VEHICLE
 from .errors import InputError
 
+# The rows of every table of results (key of the summary or event figures, label, unit): the command
+# line's tables, the GUI's and this report's show the same rows in the same order.
+SUMMARY_ROWS = [
+    ("distance_km", "distance driven", "km"), ("cycle_distance_km", "cycle distance", "km"),
+    ("distance_error_pct", "distance error", "%"), ("trace_miss_pct", "trace miss (> 2 mph)", "% of driving"),
+    ("trace_miss_s", "trace miss", "s"), ("mean_abs_speed_error_mph", "mean |speed error|", "mph"),
+    ("stop_creep_mph", "creep at stops", "mph"), ("fuel_kg", "fuel", "kg"), ("fuel_l", "fuel", "L"),
+    ("fuel_lge", "fuel", "Lge"), ("fuel_l_per_100km", "fuel consumption", "L/100 km"),
+    ("fuel_mpg", "fuel economy (unadjusted)", "mpg (US)"),
+    ("net_energy_pct_of_fuel", "CS net battery energy", "% of fuel energy"),
+    ("fuel_l_per_100km_corrected", "fuel consumption, charge-corrected", "L/100 km"),
+    ("fuel_mpg_corrected", "fuel economy, charge-corrected", "mpg (US)"),
+    ("fuel_mpg_label", "fuel economy, EPA label-adjusted", "mpg (US)"),
+    ("battery_energy_out_kwh", "battery energy out", "kWh"),
+    ("battery_energy_in_kwh", "battery energy in", "kWh"), ("electric_wh_per_km", "electric energy", "Wh/km"),
+    ("electric_wh_per_km_label", "electric energy, EPA label-adjusted", "Wh/km"),
+    ("soc_start", "SOC start", "-"), ("soc_end", "SOC end", "-"),
+    ("cd_cs_switch_time_s", "CD -> CS switch", "s"), ("positive_tractive_wh_per_km", "positive tractive", "Wh/km"),
+    ("audit_residual_pct", "audit residual", "% of tractive"),
+]
+
+PERF_ROWS = [("accel_0_60_mph_s", "0-60 mph", "s"), ("accel_50_70_mph_s", "50-70 mph", "s"),
+             ("braking_60_0_mph_m", "60-0 mph braking distance", "m"),
+             ("braking_60_0_mph_ft", "60-0 mph braking distance", "ft"),
+             ("launch_peak_accel_g", "peak acceleration (launch)", "g"),
+             ("braking_peak_decel_g", "peak deceleration (braking)", "g"),
+             ("launch_peak_speed_mph", "top speed in the launch", "mph"),
+             ("launch_target_reached_s", "launch: reached its target after", "s"),
+             ("launch_settle_s", "launch: settled within 1 mph of its target after", "s"),
+             ("launch_end_speed_error_mph", "launch: speed - target at the end of its hold", "mph"),
+             ("braking_start_speed_mph", "speed at brake application", "mph"),
+             ("braking_60_1_mph_m", "60-1 mph braking distance", "m"),
+             ("after_stop_max_speed_mph", "speed after the stop (max)", "mph"),
+             ("after_stop_min_speed_mph", "lowest speed from 1 s after brake application", "mph")]
+
+EEC_ROWS = [("distance_km", "distance driven", "km"), ("trace_miss_pct", "trace miss (> 2 mph)", "% of driving"),
+            ("cd_cs_switch_time_s", "CD -> CS switch", "s"), ("cd_range_km", "CD range", "km"),
+            ("cd_range_mi", "CD range", "mi"), ("cd_battery_energy_kwh", "battery energy over CD", "kWh"),
+            ("cd_battery_wh_per_mi", "battery energy over CD", "Wh/mi"), ("cd_fuel_l", "CD fuel", "L"),
+            ("cs_fuel_lge_per_100km", "CS fuel", "Lge/100 km"), ("cs_battery_net_kwh", "CS net battery energy", "kWh"),
+            ("cs_net_energy_pct_of_fuel", "CS net battery energy", "% of CS fuel energy"),
+            ("cs_fuel_lge_per_100km_corrected", "CS fuel, charge-corrected", "Lge/100 km"),
+            ("total_range_km", "total range (34.2 L tank)", "km"), ("utility_factor", "utility factor", "-"),
+            ("uf_fuel_lge_per_100km", "UF fuel", "Lge/100 km"), ("uf_fuel_wh_per_km", "UF fuel", "Wh/km"),
+            ("uf_ac_electric_wh_per_km", "UF AC electric", "Wh/km"), ("uf_total_wh_per_km", "UF total energy", "Wh/km"),
+            ("uf_wtw_petroleum_wh_per_km", "UF WTW petroleum", "Wh/km"), ("uf_wtw_ghg_g_per_km", "UF WTW GHG", "g/km"),
+            ("motor_max_temp_c", "motor max temperature", "°C"), ("motor_derated_s", "motor derated", "s"),
+            ("motor_shutdowns", "motor shutdowns", "-"), ("motor_fault_s", "motor off by fault", "s"),
+            ("audit_residual_pct", "audit residual", "% of tractive")]
+
 CSS = """
 body { font-family: -apple-system, "Segoe UI", Helvetica, Arial, sans-serif; margin: 24px auto;
        max-width: 1250px; color: #222; line-height: 1.35; padding: 0 12px; }
@@ -162,7 +212,6 @@ def _scoreboard_html(rows, beside: dict | None = None) -> str:
 
 
 def _perf_html(perf: dict) -> str:
-    from .cli import PERF_ROWS
     modes = list(perf)
     body = [[label, unit] + [("not reached" if perf[m].get(k) is None else _num(perf[m].get(k), 2)) for m in modes]
             for k, label, unit in PERF_ROWS]
@@ -170,7 +219,6 @@ def _perf_html(perf: dict) -> str:
 
 
 def _eec_html(m: dict) -> str:
-    from .cli import EEC_ROWS
     out = [table(["metric", "value", "unit"], [[label, _num(m.get(k)), unit] for k, label, unit in EEC_ROWS],
                  numeric={1})]
     out.append("<h3>per segment</h3>")

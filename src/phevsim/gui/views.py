@@ -5,7 +5,7 @@ import math
 
 from dash import dcc, html
 
-from ..cli import EEC_ROWS, PERF_ROWS, SUMMARY_ROWS
+from ..report import EEC_ROWS, PERF_ROWS, SUMMARY_ROWS
 from ..schema import unit_of
 from . import figures as F
 
