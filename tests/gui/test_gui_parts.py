@@ -1,6 +1,7 @@
 """The GUI's parts without a browser: sessions and uploads, decimation, the audit's Sankey flows, the
-parameter editor's checks, the worker pool (results, errors, cancel, a crashed worker) and the
-``phevsim gui`` command's address handling."""
+parameter editor's checks, the worker pool (results, errors, cancel, a crashed worker), the
+``phevsim gui`` command's address handling, the jobs built from the page's inputs (and where a wrong
+input's message goes), and the page's groups with their callbacks."""
 from __future__ import annotations
 
 import base64
@@ -291,3 +292,86 @@ def test_gui_command_refuses_a_bad_port():
     exe = str(Path(sys.executable).with_name("phevsim"))
     r = subprocess.run([exe, "gui", "--port", "70000"], capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and r.stderr.strip() == "phevsim: error: --port 70000: must be between 0 and 65535"
+
+
+# ------------------------------------------------------------------------------------- the page's jobs
+
+class _SpecGui:
+    """What the job specs ask of the GUI: the session's vehicle and its uploads."""
+
+    def __init__(self, store, vehicle="thesis"):
+        self.store, self.vehicle = store, vehicle
+
+    def current_vehicle(self, s):
+        return phevsim.load_vehicle(self.vehicle)
+
+
+def _inputs(**kw):
+    st = {"event": "cycle", "cycle": "udds", "speed_unit": None, "soc0": "0.9", "dt": "0.01", "output_dt": "",
+          "cycle_fault": "", "perf_mode": "hybrid", "perf_traction": [], "perf_launch": "70", "eec_trailer": ["on"],
+          "eec_fault": "", "eec_uf": "fleet", "eec_factors": "ecocar_reference", "val_cycle": "eec",
+          "val_segments": "auto", "val_filter": "", "val_offset": "", "val_soc0": ""}
+    return {**st, **kw}
+
+
+def test_job_specs_carry_the_inputs_and_name_the_input_that_is_wrong(tmp_path):
+    from phevsim.gui.page import FieldError
+    from phevsim.gui.specs import job_spec
+    store = SessionStore(root=tmp_path)
+    s = store.get(store.new_id())
+    gui = _SpecGui(store)
+    spec = job_spec(gui, "run", s, _inputs(soc0=" 0.5 ", cycle_fault="inverter@100"))
+    assert spec["label"] == "thesis · udds · SOC 0.5 · fault inverter@100" and spec["kind"] == "cycle"
+    assert spec["params"]["soc0"] == 0.5 and spec["params"]["fault"] == "inverter@100"
+    assert spec["public"] == {"dt_s": 0.01, "soc0": 0.5, "output_dt_s": None, "fault": "inverter@100", "cycle": "udds"}
+    perf = job_spec(gui, "run", s, _inputs(event="performance", perf_mode="motor", perf_traction=["on"]))
+    assert perf["label"] == "thesis · performance, motor, traction limit" and perf["params"]["launch_target_mph"] == 70
+    eec = job_spec(gui, "run", s, _inputs(event="eec", eec_trailer=[]))
+    assert eec["label"] == "thesis · E&EC (no trailer)" and eec["params"]["trailer"] is False
+    assert job_spec(gui, "run", s, _inputs(event="four_cycle"))["label"] == "thesis · 4-cycle"
+    report = job_spec(gui, "report", s, _inputs())
+    assert Path(report["params"]["vehicle_file"]).name == "thesis.yaml"
+    assert phevsim.load_vehicle(report["params"]["vehicle_file"]) == phevsim.load_vehicle("thesis")
+    for bad, where, msg in [({"soc0": "x"}, "soc0", "the initial SOC: 'x' is not a number"),
+                            ({"dt": ""}, "dt", "the time step: a number is needed"),
+                            ({"output_dt": "inf"}, "output-dt", "the output interval: 'inf' is not a finite number"),
+                            ({"cycle_fault": "brakes@3"}, "cycle-fault", None),
+                            ({"cycle": "upload:gone"}, "cycle", "the uploaded cycle is no longer kept: upload it again")]:
+        with pytest.raises(FieldError) as e:
+            job_spec(gui, "run", s, _inputs(**bad))
+        assert e.value.field == where and (msg is None or e.value.message == msg), (bad, e.value.message)
+    with pytest.raises(FieldError, match="upload the measured log first") as e:
+        job_spec(gui, "validate", s, _inputs())
+    assert e.value.field == "val"
+    store.cleanup()
+
+
+def test_a_library_message_goes_beside_the_input_it_names():
+    from phevsim.gui.run_panel import error_target
+    assert error_target("--soc0 1.5: SOC must be between 0 and 1", {"kind": "cycle"}) == (
+        "soc0", "1.5: SOC must be between 0 and 1")
+    assert error_target("dt_s 0.7: too long", {"kind": "cycle"}) == ("dt", "0.7: too long")
+    assert error_target("fault brakes@3: unknown", {"kind": "eec"})[0] == "eec-fault"
+    assert error_target("fault brakes@3: unknown", {"kind": "cycle"})[0] == "cycle-fault"
+    assert error_target("cycle x.csv row 3: speed is NaN", {"kind": "cycle"}) == (
+        "cycle", "cycle x.csv row 3: speed is NaN")
+    assert error_target("--mode warp: choose hybrid, motor or engine", {"kind": "performance"}) is None
+    assert error_target("the vehicle has 2 field(s) in error", {"kind": "cycle"}) is None
+
+
+def test_each_group_of_the_page_registers_its_callbacks_and_no_gui_function_is_long():
+    import ast
+
+    import phevsim.gui.app as A
+    gui = A.Gui(workers=1)
+    try:
+        outputs = " ".join(gui.app.callback_map)
+        for group_output in ("vehicle-status.children", "panel-eec.style", "finished.data", "view.children",
+                             "compare-table.children", "val-result.children", "dl-vehicle.data", "upload-js.data"):
+            assert group_output in outputs, group_output
+    finally:
+        gui.close()
+    for path in Path(A.__file__).parent.glob("*.py"):
+        for n in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                assert n.end_lineno - n.lineno + 1 <= 100, f"{path.name}: {n.name} is {n.end_lineno - n.lineno + 1} lines"

@@ -3,10 +3,15 @@
     from phevsim.gui import Gui, serve
     serve(host="127.0.0.1", port=8050)      # blocks; prints the address
 
-Parts: :mod:`.app` (layout and callbacks), :mod:`.jobs` (the worker processes that run the
-simulations), :mod:`.sessions` (each page's runs and uploads, kept on the server), :mod:`.editor`
-(the parameter editor's checks), :mod:`.figures` (plotly figures with decimation for long runs),
-:mod:`.views` (tables). docs/gui.md describes every view.
+Parts: :mod:`.app` (the server's parts and the page put together), one module per group of the
+page with its layout and callbacks (:mod:`.vehicle_panel`: the vehicle and the parameter editor;
+:mod:`.run_panel`: the event, Run / Cancel and the life of a job; :mod:`.results`: the run picker,
+the tabs and the result views; :mod:`.compare`; :mod:`.validation_panel`; :mod:`.downloads`),
+:mod:`.page` (their shared pieces), :mod:`.specs` (the jobs built from the page's inputs),
+:mod:`.jobs` (the worker processes that run the simulations), :mod:`.sessions` (each page's runs and
+uploads, kept on the server), :mod:`.editor` (the parameter editor's checks), :mod:`.figures`
+(plotly figures with decimation for long runs), :mod:`.views` (tables). docs/gui.md describes every
+view.
 """
 from __future__ import annotations
 

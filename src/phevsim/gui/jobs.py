@@ -269,10 +269,6 @@ class WorkerPool:
         self.boot_failures = 0
 
     # -- queries
-    def n_ready(self) -> int:
-        with self.lock:
-            return sum(w.ready for w in self.workers)
-
     def status(self, job_id: str) -> dict | None:
         with self.lock:
             j = self.jobs.get(job_id)
