@@ -192,6 +192,12 @@ def test_the_edited_vehicle_as_yaml_loads_back_identical(tmp_path):
 
 # ------------------------------------------------------------------------------------- jobs
 
+def test_every_job_kind_has_its_runner():
+    assert set(jobs.KINDS) == set(jobs._RUNNERS)
+    with pytest.raises(jobs.JobError, match="unknown job kind 'warp'"):
+        jobs.execute("warp", {})
+
+
 def test_execute_turns_library_errors_into_one_line():
     veh = phevsim.load_vehicle("thesis")
     with pytest.raises(jobs.JobError, match=r"^soc0 1.5: SOC must be between 0 and 1$") as e:

@@ -77,57 +77,79 @@ def _steps_progress(progress):
 
 
 def _execute(kind, p, progress):
+    run = _RUNNERS.get(kind)
+    if run is None:
+        raise JobError(f"unknown job kind {kind!r}")
+    return run(p, progress)
+
+
+def _run_cycle(p, progress):
+    import phevsim
+    from phevsim import cycles as cycmod
+    cyc = cycmod.load_cycle(p["cycle"], p.get("speed_unit"))
+    res = phevsim.simulate(p["vehicle"], cyc, dt_s=p["dt_s"], output_dt_s=p.get("output_dt_s"),
+                           soc0=p.get("soc0"), fault=p.get("fault"), progress=_steps_progress(progress))
+    return _payload("cycle", res)
+
+
+def _run_performance(p, progress):
+    from phevsim import performance as perfmod
+    overrides = ["traction.enabled=true"] if p.get("traction") else None
+    figs, res = perfmod.run_performance(p["vehicle"], p["mode"], overrides, dt_s=p["dt_s"],
+                                        soc0=p.get("soc0", 0.9), launch_target_mph=p["launch_target_mph"])
+    return _payload("performance", res, figs)
+
+
+def _run_eec(p, progress):
+    """eec.run_eec, with the output interval the GUI lets the user choose."""
     import phevsim
     from phevsim import cycles as cycmod
     from phevsim import eec as eecmod
-    from phevsim import performance as perfmod
-    if kind == "cycle":
-        cyc = cycmod.load_cycle(p["cycle"], p.get("speed_unit"))
-        res = phevsim.simulate(p["vehicle"], cyc, dt_s=p["dt_s"], output_dt_s=p.get("output_dt_s"),
-                               soc0=p.get("soc0"), fault=p.get("fault"), progress=_steps_progress(progress))
-        return _payload(kind, res)
-    if kind == "performance":
-        overrides = ["traction.enabled=true"] if p.get("traction") else None
-        figs, res = perfmod.run_performance(p["vehicle"], p["mode"], overrides, dt_s=p["dt_s"],
-                                            soc0=p.get("soc0", 0.9), launch_target_mph=p["launch_target_mph"])
-        return _payload(kind, res, figs)
-    if kind == "eec":
-        # eec.run_eec, with the output interval the GUI lets the user choose
-        from phevsim.metrics import energy_factors, utility_factor
-        utility_factor(1.0, p["uf_curve"])       # a bad curve or factor set fails before the simulation
-        energy_factors(p["factors"])
-        veh = eecmod.eec_vehicle(p["vehicle"], None, trailer=p["trailer"])
-        res = phevsim.simulate(veh, cycmod.load_cycle("eec"), dt_s=p["dt_s"], output_dt_s=p.get("output_dt_s"),
-                               soc0=eecmod.EEC_SOC0, fault=p.get("fault"), progress=_steps_progress(progress))
-        return _payload(kind, res, eecmod.eec_metrics(res, p["uf_curve"], p["factors"]))
-    if kind == "four_cycle":
-        r = eecmod.four_cycle(p["vehicle"], None, dt_s=p["dt_s"])
-        from phevsim.config import dump_yaml
-        return {"kind": kind, "figures": r, "vehicle": p["vehicle"], "vehicle_yaml": dump_yaml(p["vehicle"]),
-                "cycle": "4-cycle", "dt_s": p["dt_s"]}
-    if kind == "report":
-        import tempfile
-        from pathlib import Path
+    from phevsim.metrics import energy_factors, utility_factor
+    utility_factor(1.0, p["uf_curve"])       # a bad curve or factor set fails before the simulation
+    energy_factors(p["factors"])
+    veh = eecmod.eec_vehicle(p["vehicle"], None, trailer=p["trailer"])
+    res = phevsim.simulate(veh, cycmod.load_cycle("eec"), dt_s=p["dt_s"], output_dt_s=p.get("output_dt_s"),
+                           soc0=eecmod.EEC_SOC0, fault=p.get("fault"), progress=_steps_progress(progress))
+    return _payload("eec", res, eecmod.eec_metrics(res, p["uf_curve"], p["factors"]))
 
-        from phevsim.report import build_report
-        with tempfile.TemporaryDirectory(prefix="phevsim-report-", dir=p.get("tmp_dir")) as d:
-            out = build_report(p["vehicle_file"], None, Path(d) / "report", dt_s=p["dt_s"],
-                               eec_progress=_steps_progress(progress))
-            # the page names the vehicle file by its own name, not the server's temporary folder
-            html = Path(out["report"]).read_bytes().replace(str(p["vehicle_file"]).encode(),
-                                                            Path(p["vehicle_file"]).name.encode())
-        return {"kind": kind, "html": html, "vehicle": out["vehicle"], "figures": out["figures"]}
-    if kind == "validate":
-        from phevsim.scoreboard import compare_log
-        cmp = compare_log(p["vehicle"], None, p["data"], p.get("channel_map"), cycle=p.get("cycle"),
-                          segments=p.get("segments", "auto"), filter=p.get("filter"), offset_s=p.get("offset_s"),
-                          soc0=p.get("soc0"), dt_s=p["dt_s"])
-        cols = ["time_s"] + [c for c in cmp.signals if c != "time_s"]
-        sim = cmp.result.timeseries
-        return {"kind": kind, "comparison": cmp.as_dict(), "simulated": sim[[c for c in cols if c in sim.columns]],
-                "measured": cmp.aligned[[c for c in cols if c in cmp.aligned.columns]],
-                "vehicle": cmp.result.vehicle.name}
-    raise JobError(f"unknown job kind {kind!r}")
+
+def _run_four_cycle(p, progress):
+    from phevsim import eec as eecmod
+    from phevsim.config import dump_yaml
+    r = eecmod.four_cycle(p["vehicle"], None, dt_s=p["dt_s"])
+    return {"kind": "four_cycle", "figures": r, "vehicle": p["vehicle"], "vehicle_yaml": dump_yaml(p["vehicle"]),
+            "cycle": "4-cycle", "dt_s": p["dt_s"]}
+
+
+def _run_report(p, progress):
+    import tempfile
+    from pathlib import Path
+
+    from phevsim.report import build_report
+    with tempfile.TemporaryDirectory(prefix="phevsim-report-", dir=p.get("tmp_dir")) as d:
+        out = build_report(p["vehicle_file"], None, Path(d) / "report", dt_s=p["dt_s"],
+                           eec_progress=_steps_progress(progress))
+        # the page names the vehicle file by its own name, not the server's temporary folder
+        html = Path(out["report"]).read_bytes().replace(str(p["vehicle_file"]).encode(),
+                                                        Path(p["vehicle_file"]).name.encode())
+    return {"kind": "report", "html": html, "vehicle": out["vehicle"], "figures": out["figures"]}
+
+
+def _run_validate(p, progress):
+    from phevsim.scoreboard import compare_log
+    cmp = compare_log(p["vehicle"], None, p["data"], p.get("channel_map"), cycle=p.get("cycle"),
+                      segments=p.get("segments", "auto"), filter=p.get("filter"), offset_s=p.get("offset_s"),
+                      soc0=p.get("soc0"), dt_s=p["dt_s"])
+    cols = ["time_s"] + [c for c in cmp.signals if c != "time_s"]
+    sim = cmp.result.timeseries
+    return {"kind": "validate", "comparison": cmp.as_dict(), "simulated": sim[[c for c in cols if c in sim.columns]],
+            "measured": cmp.aligned[[c for c in cols if c in cmp.aligned.columns]],
+            "vehicle": cmp.result.vehicle.name}
+
+
+_RUNNERS = {"cycle": _run_cycle, "performance": _run_performance, "eec": _run_eec, "four_cycle": _run_four_cycle,
+            "report": _run_report, "validate": _run_validate}
 
 
 WORKER_NICENESS = 5   # workers yield the CPU to the server and the browser: the page stays responsive
