@@ -274,10 +274,7 @@ def simulate(vehicle=cfgmod.DEFAULT_VEHICLE, cycle="udds", dt_s: float = 0.01, o
     th_s = thermal.initial_state(veh.thermal, thermal_start_c if thermal_start_c is not None
                                  else veh_cfg.thermal.initial_c)
     f0, f1, fk = (math.inf, math.inf, False) if fault is None else (fault.start_s, fault.end_s, fault.until_key_cycle)
-    ks = np.zeros(kernel.N_KS)
-    ks[kernel.KS_V] = float(v0_mps)
-    ks[kernel.KS_SOC] = soc0
-    ks[kernel.KS_M_EFF_PREV] = -1.0
+    ks = kernel.initial_state(v0_mps, soc0)
     args = (np.ascontiguousarray(sp, float), np.ascontiguousarray(gr, float), np.ascontiguousarray(key, np.int64),
             np.ascontiguousarray(sh, np.int64), np.ascontiguousarray(hold, np.int64))
     n_chunks = max(1, min(200, n_steps // 20000)) if progress is not None else 1
@@ -292,7 +289,7 @@ def simulate(vehicle=cfgmod.DEFAULT_VEHICLE, cycle="udds", dt_s: float = 0.01, o
         if progress is not None:
             progress(int(k1), n_steps)
     kernel.finish(acc, ks)
-    n_out = int(ks[kernel.KS_N_OUT])
+    n_out = int(ks[0].record_n_out)
     # first row: the initial state (slow states from the first sample, motion from the start values)
     first = out[0]
     first[:] = rec[0] if n_out > 0 else 0.0
@@ -311,7 +308,7 @@ def simulate(vehicle=cfgmod.DEFAULT_VEHICLE, cycle="udds", dt_s: float = 0.01, o
         k = off[0]
         raise SimulationError(f"the battery's SOC left 0-1 ({soc_out[k]:.4f}) at t = {rec[k, ac.C_TIME_S]:.2f} s "
                               "in the battery")
-    soc_end = float(ks[kernel.KS_SOC])
+    soc_end = float(ks[0].battery_soc)
     if summary_only:   # the peaks from the record's columns themselves, no DataFrame
         pk = plaus.peaks({name: out[:n_out + 1, i] for i, name in enumerate(ac.CHANNELS)}, veh_cfg)
         return Result(veh_cfg, c, dt_s, out_every * dt_s, acc, None, ct_s, th_s, soc0, pk, soc_end)

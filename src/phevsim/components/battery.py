@@ -248,3 +248,9 @@ def loss_power(ba, soc, i):
     else:
         coul = -e * i * (1.0 - ba.coulombic_efficiency)
     return i * i * r + coul
+
+# the pack's state between steps (layout.state_dtype)
+STATE = (
+    ("soc", np.float64, 0.0, "state of charge"),
+    ("rating", np.float64, 0.0, "peak/continuous rating state of the discharge current (rating.py)"),
+)

@@ -15,6 +15,7 @@ powertrain modules, so it changes with the engaged gear) over r_wheel^2.
 import math
 from typing import NamedTuple
 
+import numpy as np
 from pydantic import Field
 
 from ..jit import kernel
@@ -103,3 +104,11 @@ def required_power(m_eff, v, v_new, dt, f_aero, f_grade, f_roll_used):
     """Wheel power the driven trace required over the step (at its mean speed): inertia + road load
     (``f_roll_used``: the rolling resistance and parasitic drag the step used)."""
     return (m_eff * (v_new - v) / dt + f_aero + f_grade + f_roll_used) * 0.5 * (v + v_new)
+
+# the chassis's state between steps (layout.state_dtype): fields chassis_<name> of the loop's record
+STATE = (
+    ("speed_mps", np.float64, 0.0, "the car's speed at the step's start"),
+    ("distance_m", np.float64, 0.0, "distance driven"),
+    ("accel_mps2", np.float64, 0.0, "the last step's acceleration"),
+    ("m_eff_kg", np.float64, -1.0, "the last step's effective mass (negative before the first step)"),
+)

@@ -254,3 +254,9 @@ def efficiency(en, p_mech, p_fuel):
         if e > 1.0:
             return 1.0
     return e
+
+# the engine's state between steps (layout.state_dtype)
+STATE = (
+    ("torque_nm", np.float64, 0.0, "the air path's torque of the last step (its torque response)"),
+    ("rotor_free", np.bool_, False, "the rotor turned apart from the wheels in the last step (converter or slip)"),
+)

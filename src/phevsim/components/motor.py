@@ -197,3 +197,8 @@ def rating_step(mo, h, w, t, dt):
     t_c = continuous_torque(mo, w)
     x = abs(t) / t_c if t_c > 0.0 else 0.0
     return rating.step(h, x, mo.rating_tau_s, dt)
+
+# the motor's state between steps (layout.state_dtype)
+STATE = (
+    ("rating", np.float64, 0.0, "peak/continuous rating state of the torque (rating.py)"),
+)

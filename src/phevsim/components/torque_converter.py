@@ -273,3 +273,10 @@ def solve_within(cv, en, w_turbine, w_pump0, t_request, t_alt, dt, overrun, t_tu
         else:
             hi = mid
     return solve(cv, en, w_turbine, w_pump0, lo, t_alt, dt, overrun)
+
+# the converter's state between steps (layout.state_dtype)
+STATE = (
+    ("locked", np.bool_, False, "lock-up clutch closed"),
+    ("pump_radps", np.float64, 0.0, "the pump's (engine's) speed at the last step's end"),
+    ("open_s", np.float64, 0.0, "time since the lock-up clutch last opened"),
+)

@@ -400,3 +400,14 @@ def sync_torques(j_engine, w_e0, w_e, t_drive, t_max, dt, power_on):
     if power_on:
         return launch_clutch_torques(j_engine, w_e0, w_e, t_drive, t_max, dt)
     return t_drive, t_drive - j_engine * (w_e - w_e0) / dt
+
+# the transmission's state between steps (layout.state_dtype)
+STATE = (
+    ("gear", np.int64, 0, "engaged gear (0: neutral)"),
+    ("t_in_gear_s", np.float64, 0.0, "time since the last gear change"),
+    ("shifting", np.bool_, False, "the last gear change was between two gears (not from or to neutral)"),
+    ("shift_up", np.bool_, False, "the last gear change was an upshift"),
+    ("shift_cut", np.float64, 0.0, "the engine torque cut of the shift in progress (shift_cut)"),
+    ("shift_from", np.int64, 0, "the gear before the last gear change"),
+    ("sync", np.bool_, False, "the last step was a step of a gear change's synchronisation"),
+)
