@@ -177,6 +177,9 @@ def run(vehicle: str = VehicleOpt,
         channels: Optional[str] = typer.Option(None, "--channels", help="comma-separated time-series columns to keep in --out"),
         plot: Optional[Path] = typer.Option(None, "--plot", help="write a plot (.png/.pdf/.svg)"),
         force: bool = typer.Option(False, "--force", help="overwrite existing --out/--plot files"),
+        controller: Optional[Path] = typer.Option(None, "--controller", help="a plug-in supervisory controller: "
+                                                  "a Python file defining control(veh, inp, out, mem) "
+                                                  "(docs/controllers.md)"),
         as_json: bool = JsonOpt):
     """Simulate a vehicle on a drive cycle and print the summary."""
     check_new_file(out_file, force, "--out")
@@ -186,7 +189,8 @@ def run(vehicle: str = VehicleOpt,
     veh = load_vehicle(vehicle, set_)
     cyc = cycmod.load_cycle(cycle, speed_unit, _columns(ignore_columns))
     chan = [c.strip() for c in channels.split(",") if c.strip()] if channels else None
-    res = simulate(veh, cyc, dt_s=dt, output_dt_s=output_dt, soc0=soc0, fault=fault, channels=chan)
+    res = simulate(veh, cyc, dt_s=dt, output_dt_s=output_dt, soc0=soc0, fault=fault, channels=chan,
+                   controller=controller)
     if out_file is not None:
         write_timeseries(res.timeseries, out_file)
     if plot is not None:

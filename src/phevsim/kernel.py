@@ -34,9 +34,19 @@ ERR_BATTERY = 2
 ERR_ENGINE = 3
 ERR_MOTOR = 4
 ERR_THERMAL = 5
+ERR_CONTROLLER = 6   # a plug-in controller's output is not finite (ks.controller_error names it)
 ERR_NAMES = {ERR_SPEED: "chassis (vehicle speed)", ERR_BATTERY: "battery (SOC/current)",
              ERR_ENGINE: "engine (fuel flow)", ERR_MOTOR: "motor (electrical power)",
-             ERR_THERMAL: "thermal (temperatures)"}
+             ERR_THERMAL: "thermal (temperatures)", ERR_CONTROLLER: "plug-in controller"}
+
+# A plug-in controller (phevsim.plugin) runs in a copy of this module generated with PLUGIN = True and
+# its own function bound below; here the plug-in's step is compiled out.
+PLUGIN = False
+# >>> plug-in controller
+@kernel_inline
+def _plugin_control(veh, inp, out, mem):
+    return None
+# <<< plug-in controller
 
 # the loop's own state (the components declare theirs in their modules)
 FAULT_STATE = (
@@ -56,7 +66,7 @@ RECORD_STATE = (
 )
 STATE_GROUPS = (("chassis", chassis.STATE), ("battery", battery.STATE), ("motor", motor.STATE),
                 ("engine", engine.STATE), ("transmission", transmission.STATE),
-                ("torque_converter", torque_converter.STATE), ("fault", FAULT_STATE), ("trace", TRACE_STATE),
+                ("torque_converter", torque_converter.STATE), ("controller", controller.STATE), ("fault", FAULT_STATE), ("trace", TRACE_STATE),
                 ("record", RECORD_STATE))
 LOOP_STATE = layout.state_dtype(STATE_GROUPS)
 
@@ -120,40 +130,36 @@ def fault_step(ks, t, key, fault_t0, fault_t1, fault_until_key):
 
 
 @kernel_inline
-def supervisor(veh, ks, ct_s, th_s, t, key, accel, fault_on, dt, out, row):
+def supervisor(ct, mo, th, r_r, rear_ratio, ks, ct_s, th_s, t, key, accel, fault_on, dt, out, row):
     """The controller's mode and sport state, whether the engine runs, and the motor's availability:
     (mode, sport, engine on, motor ok, derate, motor speed, its mean over the step, its rating factor)."""
-    ct, mo = veh.controller, veh.motor
-    r_r = veh.wheels.rear_radius_m
-    rear_ratio = veh.reducer.ratio * veh.rear_differential.ratio
     v = ks.chassis_speed_mps
     running = key == controller.KEY_RUN or key == controller.KEY_CRANK
-    derate = thermal.derate(veh.thermal, th_s)
+    derate = thermal.derate(th, th_s)
     motor_ok = (not fault_on) and derate > 0.0 and ct.motor_enabled
     mode = controller.update_mode(ct, ct_s, ks.battery_soc, t, ks.chassis_distance_m)
     sport = controller.update_sport(ct, ct_s, accel, v, t, key)
     engine_on = (mode == controller.MODE_CS or sport) and running
+    if PLUGIN and ks.controller_engine_request >= 0:   # a plug-in's request of the last step
+        engine_on = ks.controller_engine_request > 0 and running
     w_m = v / r_r * rear_ratio
     # the motor speed expected over the step (powers are booked at its mean speed), for its power limit
     w_m_mean = (v + 0.5 * max(ks.chassis_accel_mps2, 0.0) * dt) / r_r * rear_ratio
     rating_m = motor.rating_factor(mo, w_m, ks.motor_rating)   # 1 unless the motor's rating limit is on
     derate *= rating_m
     if row >= 0:
-        o = out[row]
-        o[ac.C_MODE] = mode
-        o[ac.C_KEY] = key
-        o[ac.C_ENGINE_ON] = 1.0 if engine_on else 0.0
-        o[ac.C_MOTOR_DERATE] = derate
-        o[ac.C_MOTOR_AVAILABLE] = 1.0 if motor_ok else 0.0
+        out[row, ac.C_MODE] = mode
+        out[row, ac.C_KEY] = key
+        out[row, ac.C_ENGINE_ON] = 1.0 if engine_on else 0.0
+        out[row, ac.C_MOTOR_DERATE] = derate
+        out[row, ac.C_MOTOR_AVAILABLE] = 1.0 if motor_ok else 0.0
     return mode, sport, engine_on, motor_ok, derate, w_m, w_m_mean, rating_m
 
 
 @kernel_inline
-def gear_selection(veh, ks, ct_s, accel, sport, engine_on, shifter, dt, out, row):
+def gear_selection(tr, cv, fd, en, ct, r_f, ks, ct_s, accel, sport, engine_on, shifter, dt, out, row):
     """The shift schedule and the shift-back guard; a gear change starts a shift (its direction, its
     torque cut). Updates the transmission's state; returns (gear, a synchronisation may go on)."""
-    tr, cv, fd, en, ct = veh.transmission, veh.torque_converter, veh.front_differential, veh.engine, veh.controller
-    r_f = veh.wheels.front_radius_m
     v = ks.chassis_speed_mps
     w_tr_out = v / r_f * fd.ratio
     gear = ks.transmission_gear
@@ -165,7 +171,9 @@ def gear_selection(veh, ks, ct_s, accel, sport, engine_on, shifter, dt, out, row
     shift_pedal = transmission.schedule_pedal(tr, accel, sport)   # sport mode: full pedal, or the pedal
     new_gear = transmission.select_gear(tr, gear, t_in_gear, engine_on and shifter == controller.SHIFT_DRIVE,
                                         v, shift_pedal, w_tr_out, slip, sport)
-    if new_gear > gear > 0 and not sport:   # the shift-back guard: would the new gear hold?
+    if PLUGIN and ks.controller_gear_request > 0 and engine_on and shifter == controller.SHIFT_DRIVE:
+        new_gear = min(ks.controller_gear_request, tr.n_gears)   # a plug-in's request of the last step
+    elif new_gear > gear > 0 and not sport:   # the shift-back guard: would the new gear hold?
         p_new = controller.pedal_in_gear(ct, tr, fd, en, r_f, ct_s, accel, gear, new_gear, w_tr_out)
         if not transmission.keeps_upshift(tr, gear, new_gear, v, p_new, w_tr_out, slip, sport):
             new_gear = gear
@@ -186,13 +194,12 @@ def gear_selection(veh, ks, ct_s, accel, sport, engine_on, shifter, dt, out, row
 
 
 @kernel_inline
-def engine_coupling(veh, ks, gear, accel, brake, engine_on, sync_ok, dt, out, row):
+def engine_coupling(tr, cv, fd, en, r_f, ks, gear, accel, brake, engine_on, sync_ok, dt, out, row):
     """How the running engine meets the driveline this step: the converter's lock-up, the launch clutch,
     a gear change's synchronisation. Returns (transmission output speed, input speed, engine speed for
     the requests, locked, converting, synchronising, the engine's speed at the step's start if
     synchronising, the new gear's coupled speed)."""
-    tr, cv, fd, en = veh.transmission, veh.torque_converter, veh.front_differential, veh.engine
-    w_tr_out = ks.chassis_speed_mps / veh.wheels.front_radius_m * fd.ratio
+    w_tr_out = ks.chassis_speed_mps / r_f * fd.ratio
     cv_locked = ks.torque_converter_locked
     w_pump = ks.torque_converter_pump_radps
     t_in_gear = ks.transmission_t_in_gear_s
@@ -242,12 +249,11 @@ def engine_coupling(veh, ks, gear, accel, brake, engine_on, sync_ok, dt, out, ro
 
 
 @kernel_inline
-def torque_requests(veh, ks, ct_s, mode, accel, brake, key, shifter, gear, engine_on, motor_ok, derate,
-                    w_m, w_m_mean, w_e, w_tri, locked, converting, sync, dt):
+def torque_requests(veh, tr, cv, en, dc, al, ks, ct_s, ci, co, cm, mode, accel, brake, key, shifter, gear, engine_on, motor_ok,
+                    derate, w_m, w_m_mean, w_e, w_tri, locked, converting, sync, dt):
     """The supervisory controller's requests, told what the engine's path passes: (engine torque after
     its air path's response, motor torque, friction brake force, the alternator's load on the engine,
     the accessories' power)."""
-    tr, cv, en = veh.transmission, veh.torque_converter, veh.engine
     shifting, shift_up = ks.transmission_shifting, ks.transmission_shift_up
     t_in_gear = ks.transmission_t_in_gear_s
     # what the controller knows of the engine's path: the open converter's torque ratio at its last speed
@@ -261,24 +267,90 @@ def torque_requests(veh, ks, ct_s, mode, accel, brake, key, shifter, gear, engin
     t_e_req, t_m_req, f_fric = controller.split(veh, ct_s, mode, accel, brake, ks.chassis_speed_mps,
                                                 ks.battery_soc, key, shifter, gear, w_e, w_m, motor_ok, derate,
                                                 w_m_mean, e_locked, ks.battery_rating, cv_tr, k_shift, converting)
+    if PLUGIN:
+        t_e_req, t_m_req, f_fric = plugin_requests(veh, ks, ct_s, ci, co, cm, mode, accel, brake, key, shifter,
+                                                   gear, engine_on, locked, converting, motor_ok, derate, w_e,
+                                                   w_m, w_m_mean, cv_tr, k_shift, t_e_req, t_m_req, f_fric, dt)
     t_e_req = engine.torque_response(en, t_e_req, ks.engine_torque_nm if engine_on else 0.0, dt)
     ks.engine_torque_nm = max(t_e_req, 0.0) if engine_on else 0.0   # the air path's torque (spark cuts act on top)
     # the alternator's load (a conventional vehicle's 12 V supply) on the running engine
-    p_acc = dcdc.accessory_power(veh.dcdc, key != controller.KEY_OFF)
+    p_acc = dcdc.accessory_power(dc, key != controller.KEY_OFF)
     t_alt = 0.0
     if engine_on:
-        t_alt = alternator.load_torque(veh.alternator, p_acc, w_e, engine.max_torque(en, w_e))
+        t_alt = alternator.load_torque(al, p_acc, w_e, engine.max_torque(en, w_e))
     return t_e_req, t_m_req, f_fric, t_alt, p_acc
 
 
 @kernel_inline
-def engine_path(veh, ks, gear, accel, engine_on, t_e_req, t_alt, w_e, w_tri, locked, converting, sync,
+def plugin_requests(veh, ks, s, ci, co, cm, mode, accel, brake, key, shifter, gear, engine_on, locked,
+                    converting, motor_ok, derate, w_e, w_m, w_m_mean, cv_tr, k_shift, t_e_req, t_m_req, f_fric, dt):
+    """A plug-in controller's step: its inputs filled, ``control`` called, its outputs checked (a non-finite
+    one stops the run: ``ks.controller_error``) and held within the limits it was given. Returns its
+    (engine torque, motor torque, friction brake force)."""
+    ct, mo, ba, dc, en = veh.controller, veh.motor, veh.battery, veh.dcdc, veh.engine
+    i = ci[0]
+    o = co[0]
+    soc = ks.battery_soc
+    p_aux = dcdc.input_power(dc, dcdc.accessory_power(dc, key != controller.KEY_OFF))
+    t_mot_max, t_gen_max = controller.motor_torque_limits(mo, veh.inverter, ba, dc, soc, max(w_m, w_m_mean), p_aux, derate,
+                                               ks.battery_rating)
+    if not motor_ok:
+        t_mot_max = 0.0
+        t_gen_max = 0.0
+    i.time_s = ks.controller_t_s
+    i.dt_s = dt
+    i.accel_pedal = accel
+    i.brake_pedal = brake
+    i.speed_mps = ks.chassis_speed_mps
+    i.soc = soc
+    i.cs_target_soc = ct.cs_target_soc
+    i.mode = mode
+    i.sport = 1 if s[controller.S_SPORT] > 0.0 else 0
+    i.key = key
+    i.shifter = shifter
+    i.gear = gear
+    i.engine_on = 1 if engine_on else 0
+    i.engine_coupled = 1 if locked else 0
+    i.converting = 1 if converting else 0
+    i.motor_available = 1 if motor_ok else 0
+    i.engine_speed_radps = w_e
+    i.motor_speed_radps = w_m
+    i.engine_max_torque_nm = engine.max_torque(en, w_e) if engine_on else 0.0
+    i.engine_min_torque_nm = engine.min_torque(en, w_e) if engine_on else 0.0
+    i.motor_max_torque_nm = t_mot_max
+    i.motor_min_torque_nm = -t_gen_max
+    i.brake_force_demand_n = brakes.demand_force(veh.brakes, brake)
+    i.shift_torque_factor = k_shift
+    i.converter_torque_ratio = cv_tr
+    i.rule_engine_torque_nm = t_e_req
+    i.rule_motor_torque_nm = t_m_req
+    i.rule_friction_brake_n = f_fric
+    o.engine_torque_nm = t_e_req
+    o.motor_torque_nm = t_m_req
+    o.friction_brake_n = f_fric
+    o.engine_on = -1
+    o.gear = 0
+    _plugin_control(veh, i, o, cm)
+    if not math.isfinite(o.engine_torque_nm):
+        ks.controller_error = 1
+    elif not math.isfinite(o.motor_torque_nm):
+        ks.controller_error = 2
+    elif not math.isfinite(o.friction_brake_n):
+        ks.controller_error = 3
+    if ks.controller_error > 0:
+        return t_e_req, t_m_req, f_fric
+    ks.controller_engine_request = o.engine_on if o.engine_on >= 0 else -1
+    ks.controller_gear_request = o.gear if o.gear > 0 else 0
+    return o.engine_torque_nm, min(max(o.motor_torque_nm, -t_gen_max), t_mot_max), max(o.friction_brake_n, 0.0)
+
+
+@kernel_inline
+def engine_path(tr, cv, en, fd, r_f, ks, gear, accel, engine_on, t_e_req, t_alt, w_e, w_tri, locked, converting, sync,
                 w_sync0, w_coupled, dt):
     """The engine's torque into the driveline through the converter, a synchronising gear change or the
     slipping launch clutch. Returns (engine speed at the step's end, at its start, torque into the
     driveline, the engine's own torque, transmission input torque, the gear whose clutch passes it,
     slipping, the converter's engine request, whether it passes overrun torque, last step's pump speed)."""
-    tr, cv, en, fd = veh.transmission, veh.torque_converter, veh.engine, veh.front_differential
     w_pump = ks.torque_converter_pump_radps
     shifting, shift_up = ks.transmission_shifting, ks.transmission_shift_up
     t_in_gear, shift_cut = ks.transmission_t_in_gear_s, ks.transmission_shift_cut
@@ -312,7 +384,7 @@ def engine_path(veh, ks, gear, accel, engine_on, t_e_req, t_alt, w_e, w_tri, loc
             w_e0 = w_sync0
             path_gear = transmission.sync_gear(gear, ks.transmission_shift_from, power_on, shift_up)
             if shift_up or power_on:   # (coasting down, the engine is the slower side)
-                w_floor = ((ks.chassis_speed_mps + max(ks.chassis_accel_mps2, 0.0) * dt) / veh.wheels.front_radius_m
+                w_floor = ((ks.chassis_speed_mps + max(ks.chassis_accel_mps2, 0.0) * dt) / r_f
                            * fd.ratio * transmission.ratio(tr, path_gear))
                 w_e = transmission.sync_speed(tr, t_in_gear, w_e0, w_coupled, w_floor, dt)
                 w_e = transmission.slip_speed_reached(en, w_e0, w_e, t_alt, dt)
@@ -337,16 +409,13 @@ def engine_path(veh, ks, gear, accel, engine_on, t_e_req, t_alt, w_e, w_tri, loc
 
 
 @kernel_inline
-def traction_and_brakes(veh, ks, grade, f_fric, t_m, t_e, t_e_own, t_tri, w_e, w_e0, w_tri, path_gear,
+def traction_and_brakes(ch, br, tc, tr, cv, en, fd, red, rd, r_f, r_r, ks, grade, f_fric, t_m, t_e, t_e_own, t_tri, w_e, w_e0, w_tri, path_gear,
                         converting, slipping, sync, t_cmd, t_alt, overrun, w_pump_prev, dt):
     """The axles' forces: the driveline's torques to the wheels, the friction brakes' split, and the
     tyres' limit (traction control / ABS cut the source torque of an axle at its limit). Returns
     (front and rear wheel forces, the driven tyres' slip loss [N], front and rear friction brake force,
     motor torque, engine torque into the driveline, its own, transmission input torque, engine speed,
     transmission, front differential, reducer and rear differential output torques)."""
-    ch, br, tc, tr, cv, en = veh.chassis, veh.brakes, veh.traction, veh.transmission, veh.torque_converter, veh.engine
-    fd, red, rd = veh.front_differential, veh.reducer, veh.rear_differential
-    r_f, r_r = veh.wheels.front_radius_m, veh.wheels.rear_radius_m
     a_prev = ks.chassis_accel_mps2
     shift_up = ks.transmission_shift_up
     t_tr_out = transmission.output_torque(tr, path_gear, t_tri)
@@ -416,12 +485,10 @@ def traction_and_brakes(veh, ks, grade, f_fric, t_m, t_e, t_e_own, t_tri, w_e, w
 
 
 @kernel_inline
-def chassis_step(veh, ks, acc, grade, gear, locked, f_front, f_rear, f_slip, f_bf, f_br, dt, out, row):
+def chassis_step(ch, wh, tr, en, fd, red, rd, mo, ks, acc, grade, gear, locked, f_front, f_rear, f_slip, f_bf, f_br, dt, out, row):
     """The effective mass (the rotors coupled to the wheels), the road load and the speed's step; books
     the chassis's accounts. Returns (new speed, mean speed, effective mass, the share of the resisting
     forces that acted, rolling, aerodynamic and grade forces, parasitic drag)."""
-    ch, wh, tr, en = veh.chassis, veh.wheels, veh.transmission, veh.engine
-    fd, red, rd, mo = veh.front_differential, veh.reducer, veh.rear_differential, veh.motor
     r_f, r_r = wh.front_radius_m, wh.rear_radius_m
     v = ks.chassis_speed_mps
     j_front = wh.axle_inertia_kgm2 + gearing.stage_inertia(
@@ -451,30 +518,28 @@ def chassis_step(veh, ks, acc, grade, gear, locked, f_front, f_rear, f_slip, f_b
     p_req = chassis.required_power(m_eff, v, v_new, dt, f_aero, f_grade, share * (f_roll + f_par))
     _book(acc, ac.A_REQUIRED_POS, ac.A_REQUIRED_NEG, p_req, dt)
     if row >= 0:
-        o = out[row]
-        o[ac.C_GRADE] = grade
-        o[ac.C_FRICTION_BRAKE_FORCE_N] = share * (f_bf + f_br)
-        o[ac.C_FRONT_FORCE_N] = f_front
-        o[ac.C_REAR_FORCE_N] = f_rear
-        o[ac.C_EFFECTIVE_MASS_KG] = m_eff
+        out[row, ac.C_GRADE] = grade
+        out[row, ac.C_FRICTION_BRAKE_FORCE_N] = share * (f_bf + f_br)
+        out[row, ac.C_FRONT_FORCE_N] = f_front
+        out[row, ac.C_REAR_FORCE_N] = f_rear
+        out[row, ac.C_EFFECTIVE_MASS_KG] = m_eff
     return v_new, v_avg, m_eff
 
 
 @kernel_inline
-def mean_speed_powers(veh, ks, acc, v_avg, path_gear, engine_on, locked, converting, slipping, w_e0, w_e,
+def mean_speed_powers(en, tr, fd, red, rd, r_f, r_r, ks, acc, v_avg, path_gear, engine_on, locked, converting, slipping, w_e0, w_e,
                       w_pump_prev, t_e, t_e_own, t_alt, t_tri, t_tr_out, t_fd_out, t_m, t_red_out, t_rd_out,
                       dt, out, row):
     """Every mechanical power at the step's mean speed, the engine rotor's energy moving in and out of
     the car's effective mass, and the fuel; books the driveline's accounts. Returns (engine speed at
     the mean, motor speed at the mean, fuel rate, fuel power, alternator input power)."""
-    en, tr, fd, rd = veh.engine, veh.transmission, veh.front_differential, veh.rear_differential
-    wf_a = v_avg / veh.wheels.front_radius_m
-    wr_a = v_avg / veh.wheels.rear_radius_m
+    wf_a = v_avg / r_f
+    wr_a = v_avg / r_r
     w_tro_a = wf_a * fd.ratio
     w_tri_a = w_tro_a * transmission.ratio(tr, path_gear)
     rotor_free = converting or slipping   # the engine's rotor turns apart from the wheels
     w_e_a = w_tri_a if locked else (0.5 * (w_e0 + w_e) if rotor_free else w_e)
-    w_m_a = wr_a * (veh.reducer.ratio * rd.ratio)
+    w_m_a = wr_a * (red.ratio * rd.ratio)
     p_eng = t_e_own * w_e_a   # the engine's work; unlocked, part of it spins up its rotor
     if rotor_free:
         acc[ac.A_ENGINE_ROTOR_STEPS] += (t_e_own - t_e) * w_e_a * dt
@@ -505,28 +570,26 @@ def mean_speed_powers(veh, ks, acc, v_avg, path_gear, engine_on, locked, convert
     _book(acc, ac.A_REAR_DIFF_OUT_POS, ac.A_REAR_DIFF_OUT_NEG, p_rd, dt)
     _book(acc, ac.A_TRACTIVE_POS, ac.A_TRACTIVE_NEG, p_fd + p_rd, dt)
     if row >= 0:
-        o = out[row]
-        o[ac.C_ENGINE_SPEED_RPM] = w_e_a / RPM_TO_RADPS
-        o[ac.C_ENGINE_TORQUE_NM] = t_e_own + t_alt
-        o[ac.C_ENGINE_POWER_KW] = (t_e_own + t_alt) * w_e_a * 1e-3
-        o[ac.C_FUEL_RATE_GPS] = mdot * 1e3
-        o[ac.C_ENGINE_EFFICIENCY] = engine.efficiency(en, (t_e_own + t_alt) * w_e_a, p_fuel)
-        o[ac.C_MOTOR_SPEED_RPM] = w_m_a / RPM_TO_RADPS
-        o[ac.C_MOTOR_TORQUE_NM] = t_m
-        o[ac.C_MOTOR_MECH_POWER_KW] = p_m * 1e-3
+        out[row, ac.C_ENGINE_SPEED_RPM] = w_e_a / RPM_TO_RADPS
+        out[row, ac.C_ENGINE_TORQUE_NM] = t_e_own + t_alt
+        out[row, ac.C_ENGINE_POWER_KW] = (t_e_own + t_alt) * w_e_a * 1e-3
+        out[row, ac.C_FUEL_RATE_GPS] = mdot * 1e3
+        out[row, ac.C_ENGINE_EFFICIENCY] = engine.efficiency(en, (t_e_own + t_alt) * w_e_a, p_fuel)
+        out[row, ac.C_MOTOR_SPEED_RPM] = w_m_a / RPM_TO_RADPS
+        out[row, ac.C_MOTOR_TORQUE_NM] = t_m
+        out[row, ac.C_MOTOR_MECH_POWER_KW] = p_m * 1e-3
     return w_m_a, p_m, p_fuel, p_alt_in
 
 
 @kernel_inline
-def electrical(veh, ks, acc, th_s, key_on, motor_ok, rating_m, w_m_a, t_m, p_m, p_alt_in, p_acc, dt, out, row):
+def electrical(mo, inv, ba, dc, al, th, ks, acc, th_s, key_on, motor_ok, rating_m, w_m_a, t_m, p_m, p_alt_in, p_acc, dt, out, row):
     """The high-voltage bus: motor and inverter, the accessories' supply (DC/DC or alternator), the pack
     (current, terminal voltage, losses, SOC), the ratings' states and the thermal system; books the
     electrical accounts. Returns (motor electrical power, inverter DC power, pack terminal power, current)."""
-    mo, ba, dc, al = veh.motor, veh.battery, veh.dcdc, veh.alternator
     soc = ks.battery_soc
     h_b = ks.battery_rating
     p_elec = motor.electrical_power(mo, w_m_a, t_m) if motor_ok else 0.0   # (off: the inverter draws nothing)
-    p_dc = inverter.dc_power(veh.inverter, p_elec)
+    p_dc = inverter.dc_power(inv, p_elec)
     p_avail, _ = battery.power_limits(ba, soc, h_b)
     if t_m == 0.0 and p_dc > 0.0 and p_dc > p_avail:
         p_elec = 0.0   # an empty pack cannot pay the idle motor's no-load loss: the inverter idles off
@@ -551,7 +614,7 @@ def electrical(veh, ks, acc, th_s, key_on, motor_ok, rating_m, w_m_a, t_m, p_m, 
     if rating_m < 1.0:
         acc[ac.A_MOTOR_RATING_LIMITED_S] += dt
     ks.motor_rating = motor.rating_step(mo, ks.motor_rating, w_m_a, t_m, dt)
-    q_rej = thermal.step(veh.thermal, th_s, max(p_elec - p_m, 0.0), max(p_dc - p_elec, 0.0), key_on, dt)
+    q_rej = thermal.step(th, th_s, max(p_elec - p_m, 0.0), max(p_dc - p_elec, 0.0), key_on, dt)
     _book(acc, ac.A_MOTOR_ELEC_POS, ac.A_MOTOR_ELEC_NEG, p_elec, dt)
     _book(acc, ac.A_INVERTER_DC_POS, ac.A_INVERTER_DC_NEG, p_dc, dt)
     _book(acc, ac.A_BATTERY_OUT_POS, ac.A_BATTERY_OUT_NEG, p_b, dt)
@@ -571,23 +634,22 @@ def electrical(veh, ks, acc, th_s, key_on, motor_ok, rating_m, w_m_a, t_m, p_m, 
         # the pack could not deliver what the bus drew: booked, so the audit shows it
         acc[ac.A_BATTERY_UNSERVED] += (p_dc + p_dcdc - (p_b - loss_w)) * dt
     if row >= 0:
-        o = out[row]
-        o[ac.C_MOTOR_ELEC_POWER_KW] = p_elec * 1e-3
-        o[ac.C_INVERTER_DC_POWER_KW] = p_dc * 1e-3
-        o[ac.C_BATTERY_CURRENT_A] = -i_b
-        o[ac.C_BATTERY_VOLTAGE_V] = v_b
-        o[ac.C_BATTERY_POWER_KW] = p_b * 1e-3
-        o[ac.C_SOC] = soc
-        o[ac.C_ACCESSORY_POWER_KW] = p_acc * 1e-3
-        o[ac.C_MOTOR_TEMP_C] = th_s[thermal.S_MOTOR]
-        o[ac.C_INVERTER_TEMP_C] = th_s[thermal.S_INVERTER]
-        o[ac.C_COOLANT_TEMP_C] = th_s[thermal.S_COOLANT]
-        o[ac.C_FEED_PUMP_DUTY] = th_s[thermal.S_FEED_DUTY]
-        o[ac.C_SCAVENGE_PUMP_DUTY] = th_s[thermal.S_SCAV_DUTY]
-        o[ac.C_INVERTER_PUMP_DUTY] = th_s[thermal.S_INV_DUTY]
-        o[ac.C_FAN_STATE] = th_s[thermal.S_FAN]
-        o[ac.C_MOTOR_OVERLOAD] = ks.motor_rating
-        o[ac.C_BATTERY_OVERLOAD] = ks.battery_rating
+        out[row, ac.C_MOTOR_ELEC_POWER_KW] = p_elec * 1e-3
+        out[row, ac.C_INVERTER_DC_POWER_KW] = p_dc * 1e-3
+        out[row, ac.C_BATTERY_CURRENT_A] = -i_b
+        out[row, ac.C_BATTERY_VOLTAGE_V] = v_b
+        out[row, ac.C_BATTERY_POWER_KW] = p_b * 1e-3
+        out[row, ac.C_SOC] = soc
+        out[row, ac.C_ACCESSORY_POWER_KW] = p_acc * 1e-3
+        out[row, ac.C_MOTOR_TEMP_C] = th_s[thermal.S_MOTOR]
+        out[row, ac.C_INVERTER_TEMP_C] = th_s[thermal.S_INVERTER]
+        out[row, ac.C_COOLANT_TEMP_C] = th_s[thermal.S_COOLANT]
+        out[row, ac.C_FEED_PUMP_DUTY] = th_s[thermal.S_FEED_DUTY]
+        out[row, ac.C_SCAVENGE_PUMP_DUTY] = th_s[thermal.S_SCAV_DUTY]
+        out[row, ac.C_INVERTER_PUMP_DUTY] = th_s[thermal.S_INV_DUTY]
+        out[row, ac.C_FAN_STATE] = th_s[thermal.S_FAN]
+        out[row, ac.C_MOTOR_OVERLOAD] = ks.motor_rating
+        out[row, ac.C_BATTERY_OVERLOAD] = ks.battery_rating
     return p_elec, p_b, i_b
 
 
@@ -664,44 +726,55 @@ def non_finite(ks, i_b, p_fuel, p_elec, th_s):
 
 @kernel
 def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_end, out_every,
-        fault_t0, fault_t1, fault_until_key, out, acc, ks_arr, dr_s, ct_s, th_s):
-    """Simulate steps k_start..k_end-1 of dt, continuing from the loop state ``ks_arr[0]``.
+        fault_t0, fault_t1, fault_until_key, out, acc, ks_arr, dr_s, ct_s, th_s, ci, co, cm):
+    """Simulate steps k_start..k_end-1 of dt, continuing from the loop state ``ks_arr[0]``; ``ci``,
+    ``co``, ``cm``: a plug-in controller's input and output records and its memory.
     Returns (error code, time of the error)."""
     ks = ks_arr[0]
+    # the components, taken out of the vehicle once (inside the loop each would cost reference counting)
+    ch, wh, br, en, tr, cv = veh.chassis, veh.wheels, veh.brakes, veh.engine, veh.transmission, veh.torque_converter
+    fd, mo, inv, red, rd = veh.front_differential, veh.motor, veh.inverter, veh.reducer, veh.rear_differential
+    ba, dc, al, th, dr, ct, tc = veh.battery, veh.dcdc, veh.alternator, veh.thermal, veh.driver, veh.controller, veh.traction
+    r_f, r_r = wh.front_radius_m, wh.rear_radius_m
+    rear_ratio = red.ratio * rd.ratio
     for k in range(k_start, k_end):
         t = k * dt
         row = ks.record_n_out if ((k + 1) % out_every == 0 and ks.record_n_out < out.shape[0]) else -1
-        vt, vt_ahead, grade, ic = cycle_inputs(cyc_dt, c_speed, c_grade, c_key.shape[0], t,
-                                               veh.driver.lookahead_s)
+        vt, vt_ahead, grade, ic = cycle_inputs(cyc_dt, c_speed, c_grade, c_key.shape[0], t, dr.lookahead_s)
         key, shifter = c_key[ic], c_shift[ic]
         fault_on = fault_step(ks, t, key, fault_t0, fault_t1, fault_until_key)
+        if PLUGIN:
+            ks.controller_t_s = t
         v = ks.chassis_speed_mps
-        accel, brake = driver.step(veh.driver, dr_s, vt, vt_ahead, v, dt, c_hold[ic] > 0)
+        accel, brake = driver.step(dr, dr_s, vt, vt_ahead, v, dt, c_hold[ic] > 0)
         mode, sport, engine_on, motor_ok, derate, w_m, w_m_mean, rating_m = supervisor(
-            veh, ks, ct_s, th_s, t, key, accel, fault_on, dt, out, row)
-        gear, sync_ok = gear_selection(veh, ks, ct_s, accel, sport, engine_on, shifter, dt, out, row)
+            ct, mo, th, r_r, rear_ratio, ks, ct_s, th_s, t, key, accel, fault_on, dt, out, row)
+        gear, sync_ok = gear_selection(tr, cv, fd, en, ct, r_f, ks, ct_s, accel, sport, engine_on, shifter, dt,
+                                       out, row)
         w_tr_out, w_tri, w_e, locked, converting, sync, w_sync0, w_coupled = engine_coupling(
-            veh, ks, gear, accel, brake, engine_on, sync_ok, dt, out, row)
+            tr, cv, fd, en, r_f, ks, gear, accel, brake, engine_on, sync_ok, dt, out, row)
         t_e_req, t_m_req, f_fric, t_alt, p_acc = torque_requests(
-            veh, ks, ct_s, mode, accel, brake, key, shifter, gear, engine_on, motor_ok, derate, w_m, w_m_mean,
-            w_e, w_tri, locked, converting, sync, dt)
+            veh, tr, cv, en, dc, al, ks, ct_s, ci, co, cm, mode, accel, brake, key, shifter, gear, engine_on, motor_ok, derate, w_m,
+            w_m_mean, w_e, w_tri, locked, converting, sync, dt)
+        if PLUGIN and ks.controller_error > 0:
+            return ERR_CONTROLLER, t
         w_e, w_e0, t_e, t_e_own, t_tri, path_gear, slipping, t_cmd, overrun, w_pump_prev = engine_path(
-            veh, ks, gear, accel, engine_on, t_e_req, t_alt, w_e, w_tri, locked, converting, sync, w_sync0,
+            tr, cv, en, fd, r_f, ks, gear, accel, engine_on, t_e_req, t_alt, w_e, w_tri, locked, converting, sync, w_sync0,
             w_coupled, dt)
         t_m = 0.0
         if motor_ok:
-            t_lim = motor.max_torque(veh.motor, w_m) * derate
+            t_lim = motor.max_torque(mo, w_m) * derate
             t_m = min(max(t_m_req, -t_lim), t_lim)
         (f_front, f_rear, f_slip, f_bf, f_br, t_m, t_e, t_e_own, t_tri, w_e, t_tr_out, t_fd_out, t_red_out,
-         t_rd_out) = traction_and_brakes(veh, ks, grade, f_fric, t_m, t_e, t_e_own, t_tri, w_e, w_e0, w_tri,
+         t_rd_out) = traction_and_brakes(ch, br, tc, tr, cv, en, fd, red, rd, r_f, r_r, ks, grade, f_fric, t_m, t_e, t_e_own, t_tri, w_e, w_e0, w_tri,
                                          path_gear, converting, slipping, sync, t_cmd, t_alt, overrun,
                                          w_pump_prev, dt)
-        v_new, v_avg, m_eff = chassis_step(veh, ks, acc, grade, gear, locked, f_front, f_rear, f_slip, f_bf, f_br,
+        v_new, v_avg, m_eff = chassis_step(ch, wh, tr, en, fd, red, rd, mo, ks, acc, grade, gear, locked, f_front, f_rear, f_slip, f_bf, f_br,
                                            dt, out, row)
         w_m_a, p_m, p_fuel, p_alt_in = mean_speed_powers(
-            veh, ks, acc, v_avg, path_gear, engine_on, locked, converting, slipping, w_e0, w_e, w_pump_prev,
+            en, tr, fd, red, rd, r_f, r_r, ks, acc, v_avg, path_gear, engine_on, locked, converting, slipping, w_e0, w_e, w_pump_prev,
             t_e, t_e_own, t_alt, t_tri, t_tr_out, t_fd_out, t_m, t_red_out, t_rd_out, dt, out, row)
-        p_elec, p_b, i_b = electrical(veh, ks, acc, th_s, key != controller.KEY_OFF, motor_ok, rating_m, w_m_a,
+        p_elec, p_b, i_b = electrical(mo, inv, ba, dc, al, th, ks, acc, th_s, key != controller.KEY_OFF, motor_ok, rating_m, w_m_a,
                                       t_m, p_m, p_alt_in, p_acc, dt, out, row)
         mode_books(acc, mode, engine_on, fault_on, accel, brake, v_avg, p_b, p_fuel, dt)
         trace_statistics(ks, acc, mode, v, vt, vt_ahead, dt)
@@ -711,15 +784,14 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
         if err_code != ERR_NONE:   # stop with the time and the component
             return err_code, t
         if row >= 0:
-            o = out[row]
-            o[ac.C_TIME_S] = t + dt
-            o[ac.C_TARGET_SPEED_MPS] = lookup1(0.0, cyc_dt, c_speed, t + dt)
-            o[ac.C_SPEED_MPS] = v_new
-            o[ac.C_DISTANCE_M] = ks.chassis_distance_m
-            o[ac.C_ACCEL_PEDAL] = accel
-            o[ac.C_BRAKE_PEDAL] = brake
-            o[ac.C_REGEN_ENABLED] = ct_s[controller.S_REGEN]
-            o[ac.C_SPORT_MODE] = ct_s[controller.S_SPORT]
+            out[row, ac.C_TIME_S] = t + dt
+            out[row, ac.C_TARGET_SPEED_MPS] = lookup1(0.0, cyc_dt, c_speed, t + dt)
+            out[row, ac.C_SPEED_MPS] = v_new
+            out[row, ac.C_DISTANCE_M] = ks.chassis_distance_m
+            out[row, ac.C_ACCEL_PEDAL] = accel
+            out[row, ac.C_BRAKE_PEDAL] = brake
+            out[row, ac.C_REGEN_ENABLED] = ct_s[controller.S_REGEN]
+            out[row, ac.C_SPORT_MODE] = ct_s[controller.S_SPORT]
             ks.record_n_out += 1
     return ERR_NONE, 0.0
 

@@ -21,7 +21,7 @@ def state_dtype(groups) -> np.dtype:
     dup = {n for n in names if names.count(n) > 1}
     if dup:
         raise ValueError(f"state declared twice: {sorted(dup)}")
-    return np.dtype(fields)
+    return np.dtype(fields, align=True)   # (aligned fields: the compiled loop reads them at full speed)
 
 
 def initial_state(groups, dtype: np.dtype | None = None, **values) -> np.recarray:

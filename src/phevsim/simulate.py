@@ -23,7 +23,7 @@ from . import kernel
 from . import metrics
 from . import plausibility as plaus
 from .audit import Audit
-from .components import controller, driver, thermal
+from .components import controller as ctrl_mod, driver, thermal
 from .errors import InputError, SimulationError
 from .units import J_PER_KWH, J_PER_LGE, MPH_TO_MPS, j_to_wh, l_per_100km_to_mpg, m_to_km
 from .vehicle import PackCache, build
@@ -236,7 +236,7 @@ def check_arguments(c, dt_s, output_dt_s, soc0, fault, v0_mps, thermal_start_c, 
 def simulate(vehicle=cfgmod.DEFAULT_VEHICLE, cycle="udds", dt_s: float = 0.01, output_dt_s: float | None = None,
              soc0: float | None = None, fault: Fault | str | None = None, v0_mps: float = 0.0,
              thermal_start_c: float | None = None, progress=None, channels=None, summary_only: bool = False,
-             cache: RunCache | None = None) -> Result:
+             cache: RunCache | None = None, controller=None) -> Result:
     """Run the forward simulation of ``vehicle`` on ``cycle`` at a fixed step ``dt_s``.
 
     ``output_dt_s``: the time-series interval, a whole multiple of ``dt_s`` (default: the multiple nearest
@@ -246,7 +246,9 @@ def simulate(vehicle=cfgmod.DEFAULT_VEHICLE, cycle="udds", dt_s: float = 0.01, o
     audit do not depend on it.
     ``summary_only``: skip the time-series DataFrame (``Result.timeseries`` is None); the summary and the
     audit are the same. ``cache``: a :class:`RunCache` shared by the runs of a study, so that packed
-    components and resampled cycles are reused; the result is the same.
+    components and resampled cycles are reused; the result is the same. ``controller``: a plug-in
+    supervisory controller, the path of a Python file defining ``control(veh, inp, out, mem)``
+    (docs/controllers.md), compiled into the loop and cached by the file's content.
     Every argument is checked before the run starts (a Cycle object as a cycle file is); an error is an
     InputError naming the argument."""
     if not isinstance(vehicle, (str, cfgmod.VehicleConfig)) and not hasattr(vehicle, "__fspath__"):
@@ -270,25 +272,44 @@ def simulate(vehicle=cfgmod.DEFAULT_VEHICLE, cycle="udds", dt_s: float = 0.01, o
     rec = out[1:]
     acc = np.zeros(ac.N_ACCOUNTS)
     dr_s = driver.initial_state()
-    ct_s = controller.initial_state(veh.controller, soc0)
+    ct_s = ctrl_mod.initial_state(veh.controller, soc0)
     th_s = thermal.initial_state(veh.thermal, thermal_start_c if thermal_start_c is not None
                                  else veh_cfg.thermal.initial_c)
     f0, f1, fk = (math.inf, math.inf, False) if fault is None else (fault.start_s, fault.end_s, fault.until_key_cycle)
     ks = kernel.initial_state(v0_mps, soc0)
+    loop = kernel
+    if controller is not None:
+        from . import plugin
+        loop = plugin.load(controller)
+    ci, co, cm = _plugin_records() if controller is None else plugin.records()
     args = (np.ascontiguousarray(sp, float), np.ascontiguousarray(gr, float), np.ascontiguousarray(key, np.int64),
             np.ascontiguousarray(sh, np.int64), np.ascontiguousarray(hold, np.int64))
     n_chunks = max(1, min(200, n_steps // 20000)) if progress is not None else 1
     bounds = np.linspace(0, n_steps, n_chunks + 1).astype(np.int64)
-    announce_compile()
+    if controller is None:
+        announce_compile()
+    else:
+        _announce_plugin(loop, controller)
     for k0, k1 in zip(bounds[:-1], bounds[1:]):
-        err, t_err = kernel.run(veh, cyc_dt, *args, float(dt_s), int(k0), int(k1), out_every, f0, f1, fk,
-                                rec, acc, ks, dr_s, ct_s, th_s)
+        call = (veh, cyc_dt, *args, float(dt_s), int(k0), int(k1), out_every, f0, f1, fk, rec, acc, ks, dr_s, ct_s,
+                th_s, ci, co, cm)
+        if controller is None:
+            err, t_err = kernel.run(*call)
+        else:
+            try:
+                err, t_err = loop.run(*call)
+            except (InputError, KeyboardInterrupt):
+                raise
+            except Exception as e:   # numba could not compile the plug-in, or it raised inside the loop
+                raise plugin.compile_error(controller, e) from None
+            if err == kernel.ERR_CONTROLLER:
+                raise plugin.output_error(controller, ks, t_err)
         if err != kernel.ERR_NONE:
             raise SimulationError(f"the simulation went non-finite at t = {t_err:.2f} s in the "
                                   f"{kernel.ERR_NAMES[err]}")
         if progress is not None:
             progress(int(k1), n_steps)
-    kernel.finish(acc, ks)
+    loop.finish(acc, ks)
     n_out = int(ks[0].record_n_out)
     # first row: the initial state (slow states from the first sample, motion from the start values)
     first = out[0]
@@ -327,6 +348,29 @@ def simulate(vehicle=cfgmod.DEFAULT_VEHICLE, cycle="udds", dt_s: float = 0.01, o
 
 
 _announced = False
+
+
+_RECORDS = None
+
+
+def _plugin_records():
+    """The plug-in's records the loop is given (unused without a plug-in: shared, never written)."""
+    global _RECORDS
+    if _RECORDS is None:
+        from . import plugin
+        _RECORDS = plugin.records()
+    return _RECORDS
+
+
+def _announce_plugin(loop, path):
+    """On a terminal, one line before a plug-in controller's loop compiles (not in pipes and logs,
+    where a bad controller's message stays the only line)."""
+    import sys
+    from .jit import cache_is_cold
+    if sys.stderr.isatty() and cache_is_cold(loop.run):
+        sys.stderr.write(f"phevsim: compiling the controller {path} into the simulation loop (once per file "
+                         "content, about 30 s)\n")
+        sys.stderr.flush()
 
 
 def announce_compile():
@@ -422,9 +466,9 @@ def make_summary(r: Result) -> dict:
         "electric_wh_per_km": electric,
         "soc_start": r.soc0,
         "soc_end": soc_end,
-        "cd_cs_switch_time_s": float(ct[controller.S_SWITCH_TIME]) if ct[controller.S_SWITCH_TIME] >= 0 else None,
-        "cd_cs_switch_distance_km": (m_to_km(float(ct[controller.S_SWITCH_DIST]))
-                                     if ct[controller.S_SWITCH_DIST] >= 0 else None),
+        "cd_cs_switch_time_s": float(ct[ctrl_mod.S_SWITCH_TIME]) if ct[ctrl_mod.S_SWITCH_TIME] >= 0 else None,
+        "cd_cs_switch_distance_km": (m_to_km(float(ct[ctrl_mod.S_SWITCH_DIST]))
+                                     if ct[ctrl_mod.S_SWITCH_DIST] >= 0 else None),
         "engine_on_s": a("engine_on_s"),
         "positive_tractive_wh_per_km": r.audit.per_km(tractive_kwh) if per_km else None,
         "audit_residual_pct": r.audit.residual_pct,

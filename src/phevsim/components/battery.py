@@ -1,6 +1,6 @@
-"""Energy storage system (SPEC §5): lithium iron phosphate pack, nominal 340 V, 19-20 kWh.
+"""Energy storage system (docs/spec.md §8): lithium iron phosphate pack, nominal 340 V, 19-20 kWh.
 
-Assumed configuration (the SPEC's, an assumption to be stated as such): 103 cells in series x 3 in
+Assumed configuration (the specification's, an assumption to be stated as such): 103 cells in series x 3 in
 parallel of 20 Ah prismatic LFP cells: 60 Ah, 103 x 3.3 V = 340 V, about 20 kWh.
 
 * OCV(SOC) per cell, a phenomenological LFP curve: a gently sloped plateau with exponential knees
@@ -8,12 +8,12 @@ parallel of 20 Ah prismatic LFP cells: 60 Ah, 103 x 3.3 V = 340 V, about 20 kWh.
   and optionally the step between LFP/graphite's two plateaus (the graphite's staging),
   ``+ step (1 / (1 + exp(-(soc - soc_step) / w_step)) - 1/2)``;
 * cell resistance R(SOC, charging|discharging) = r (1 + k_lo exp(-soc / w_r)) (rises near empty);
-* terminal voltage ``V = OCV + I R`` with the SPEC's sign (I > 0 charging); inside the kernel the
+* terminal voltage ``V = OCV + I R`` with the specification's sign (I > 0 charging); inside the kernel the
   discharge current is positive;
 * SOC from current and capacity with a coulombic efficiency on charge and on discharge;
 * current limits (peak) that taper to zero near empty and full, and voltage limits, give the
   available charge/discharge power;
-* peak and continuous discharge ratings (``rating_limit``, SPEC §5; off in every preset): the peak
+* peak and continuous discharge ratings (``rating_limit``, docs/spec.md §8; off in thesis and original): the peak
   discharge current is allowed for ``peak_duration_s`` from cold, then the limit derates toward
   ``continuous_discharge_current_a`` with the budget of :mod:`.rating` (charge current loads it too).
 """

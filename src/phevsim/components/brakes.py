@@ -1,4 +1,4 @@
-"""Friction brakes (SPEC §2).
+"""Friction brakes (docs/spec.md §5).
 
 The brake pedal (0-1) scales the maximum total brake force. The first ``pedal_free_travel`` of the
 pedal produces no force (free travel up to the brake-light switch, where the booster starts to
@@ -8,7 +8,7 @@ The friction force the controller asks for is split front/rear and turned into a
 (``x r_wheel``). ``force_to_torque = False`` reproduces the original model's bug: the force is passed
 where a torque is expected, so the wheel sees force / r_wheel — about three times too much.
 
-With ``split_from_load`` (SPEC §11; off in every preset) the front share follows the dynamic axle
+With ``split_from_load`` (docs/spec.md: the complete model; off in thesis and original) the front share follows the dynamic axle
 loads (traction.axle_loads: mass, centre-of-gravity height and position, pitch), the ideal brake-force
 distribution, in place of the fixed ``front_share``.
 """

@@ -1,4 +1,4 @@
-"""On-board charger (SPEC §5): not simulated while driving; its measured AC-to-battery efficiency
+"""On-board charger (docs/spec.md §8): not simulated while driving; its measured AC-to-battery efficiency
 turns battery energy into wall (AC) energy for the energy metrics."""
 from pydantic import Field
 

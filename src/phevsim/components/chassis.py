@@ -1,4 +1,4 @@
-"""Chassis and road load (SPEC §1): longitudinal dynamics only.
+"""Chassis and road load (docs/spec.md §4): longitudinal dynamics only.
 
     m_eff dv/dt = F_tractive - F_roll - F_aero - F_grade - F_brakes
 

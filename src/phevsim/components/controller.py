@@ -1,4 +1,4 @@
-"""Supervisory controller (SPEC §8): operating mode, torque split, braking blend, creep.
+"""Supervisory controller (docs/spec.md §11): operating mode, torque split, braking blend, creep.
 
 * Charge depleting (CD): electric only, engine off, transmission in neutral.
 * Charge sustaining (CS), latched once SOC falls to ``cs_switch_soc``: the engine runs (idles at
@@ -50,7 +50,7 @@ S_PULSE_PMAX = 8    # the highest accelerator of the candidate pulse
 S_SWITCH_SOC = 9    # the SOC at the CD -> CS switch (-1: no switch)
 N_STATE = 10
 
-# the cycle's key and shifter codes (SPEC §9; a cycle file is checked against these in phevsim.cycles)
+# the cycle's key and shifter codes (docs/spec.md §12; a cycle file is checked against these in phevsim.cycles)
 KEY_OFF = 0
 KEY_ACC = 1
 KEY_RUN = 2
@@ -454,3 +454,57 @@ def split(veh, s, mode, accel, brake, v, soc, key, shifter, gear, w_engine, w_mo
     if t_mot_max < 0.0 and motor_ok:   # (an empty pack: the motor generates its own no-load loss)
         t_motor = min(t_motor, t_mot_max)
     return t_engine, t_motor, f_friction
+
+
+# ---- the plug-in controller's interface (phevsim.plugin; docs/controllers.md)
+# A plug-in controller is a Python function ``control(veh, inp, out, mem)`` that numba compiles into the
+# loop. Each step it reads ``inp`` (one record of the fields below) and writes ``out``; ``mem`` is a
+# float64 array of MEMORY_SIZE values it keeps between steps (zero at the start). The shipped
+# controller's requests of the step are among its inputs (``rule_*``): a plug-in may keep, amend or
+# replace them. (name, numpy type, initial value, description [unit])
+INPUTS = (
+    ("time_s", np.float64, 0.0, "time at the step's start [s]"),
+    ("dt_s", np.float64, 0.0, "the step [s]"),
+    ("accel_pedal", np.float64, 0.0, "accelerator pedal, 0-1"),
+    ("brake_pedal", np.float64, 0.0, "brake pedal, 0-1"),
+    ("speed_mps", np.float64, 0.0, "the car's speed [m/s]"),
+    ("soc", np.float64, 0.0, "the pack's state of charge, 0-1"),
+    ("cs_target_soc", np.float64, 0.0, "the charge-sustaining target SOC of the vehicle's controller"),
+    ("mode", np.int64, 0, "supervisory mode: 0 charge depleting, 1 charge sustaining"),
+    ("sport", np.int64, 0, "sport mode active (1)"),
+    ("key", np.int64, 0, "key position: 0 off, 1 accessory, 2 run, 3 crank"),
+    ("shifter", np.int64, 0, "shifter: 1 park, 3 neutral, 4 drive"),
+    ("gear", np.int64, 0, "engaged gear (0: neutral)"),
+    ("engine_on", np.int64, 0, "the engine runs this step (1)"),
+    ("engine_coupled", np.int64, 0, "the running engine is locked to the wheels, gear engaged (1)"),
+    ("converting", np.int64, 0, "the engine drives through the open torque converter (1)"),
+    ("motor_available", np.int64, 0, "the motor may be used (no fault, not shut down by temperature) (1)"),
+    ("engine_speed_radps", np.float64, 0.0, "the engine's speed for this step's requests [rad/s]"),
+    ("motor_speed_radps", np.float64, 0.0, "the motor's speed [rad/s]"),
+    ("engine_max_torque_nm", np.float64, 0.0, "the engine's full-load torque at its speed [N m]"),
+    ("engine_min_torque_nm", np.float64, 0.0, "the closed-throttle torque at its speed (negative with engine braking) [N m]"),
+    ("motor_max_torque_nm", np.float64, 0.0, "the motor's motoring limit now: curve, derate, pack power [N m]"),
+    ("motor_min_torque_nm", np.float64, 0.0, "the motor's generating limit now (<= 0): curve, derate, pack charge power [N m]"),
+    ("brake_force_demand_n", np.float64, 0.0, "the braking force the brake pedal asks for at the wheels [N]"),
+    ("shift_torque_factor", np.float64, 1.0, "the share of the engine's torque a shift in progress passes, 0-1"),
+    ("converter_torque_ratio", np.float64, 1.0, "the open converter's torque ratio (1 locked or without one)"),
+    ("rule_engine_torque_nm", np.float64, 0.0, "the shipped controller's engine torque request [N m]"),
+    ("rule_motor_torque_nm", np.float64, 0.0, "the shipped controller's motor torque request [N m]"),
+    ("rule_friction_brake_n", np.float64, 0.0, "the shipped controller's friction brake force [N]"),
+)
+OUTPUTS = (
+    ("engine_torque_nm", np.float64, 0.0, "engine torque request [N m] (the engine's path limits it)"),
+    ("motor_torque_nm", np.float64, 0.0, "motor torque request [N m] (clipped to motor_min/max_torque_nm)"),
+    ("friction_brake_n", np.float64, 0.0, "friction brake force at the wheels [N] (at least 0)"),
+    ("engine_on", np.int64, -1, "engine on (1) or off (0) from the next step on; -1: the vehicle's mode logic"),
+    ("gear", np.int64, 0, "gear to engage from the next step on; 0: the shift schedule's"),
+)
+MEMORY_SIZE = 64
+# the plug-in's requests kept between steps, and its error (layout.state_dtype)
+STATE = (
+    ("engine_request", np.int64, -1, "the plug-in's engine on/off request (-1: none)"),
+    ("gear_request", np.int64, 0, "the plug-in's gear request (0: none)"),
+    ("t_s", np.float64, 0.0, "time of the step in progress (for an error's message)"),
+    ("error", np.int64, 0, "1 + the index in OUTPUTS of the plug-in's first non-finite output (0: none)"),
+)
+

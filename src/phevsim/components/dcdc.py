@@ -1,4 +1,4 @@
-"""DC-DC converter (accessory power module) and 12 V accessory loads (SPEC §5).
+"""DC-DC converter (accessory power module) and 12 V accessory loads (docs/spec.md §8).
 
 ``P_dcdc = P_accessories / eta`` drawn from the high-voltage bus whenever the key is on
 (accessory, run or crank); nothing with the key off. With ``accessories.supply = "alternator"``

@@ -1,10 +1,10 @@
-"""Driver model (SPEC §7): a PI controller on the speed error that presses one pedal at a time.
+"""Driver model (docs/spec.md §10): a PI controller on the speed error that presses one pedal at a time.
 
     u [% pedal] = kp e + kp_lookahead e_ahead + k_speed v + I,    dI/dt = ki e,  |I| <= integral_limit
 
 with e = v_target(t) - v, e_ahead = v_target(t + lookahead) - v. u > 0 is accelerator, u < 0 brake.
 With ``anti_windup`` (both presets) dI/dt = 0 while |u| >= 100 % and u has the sign of e
-(conditional integration; docs/model.md "Driver" gives the reasons for this reading of SPEC §7).
+(conditional integration; docs/model.md "Driver" gives the reasons for this reading of docs/spec.md §10).
 One signed pedal position moves at most full travel per ``pedal_full_travel_s``, so going from
 accelerator to brake passes through zero: the two pedals are never pressed together.
 
@@ -12,7 +12,7 @@ The seven fixes of the thesis are parameters (see :mod:`phevsim.advancements`):
 
 1. ``reset_integral_when_stopped``: reset I when the vehicle is stopped (original: when the target is 0);
 2. ``hold_at_stop``: with the target zero now and ``lookahead_s`` ahead, and the brake at 100 % (the
-   SPEC's condition) or the vehicle below ``hold_speed_mps`` (phevsim's addition: near rest the PI's
+   the specification's condition) or the vehicle below ``hold_speed_mps`` (phevsim's addition: near rest the PI's
    brake command is proportional to speed and need not reach 100 %), bypass the PI and hold full
    brake until the target moves again;
 3. gains ``kp``/``ki``; 4. ``pedal_full_travel_s``; 5. ``kp_lookahead``; 6. ``dead_zone_pct``;

@@ -1,4 +1,4 @@
-"""Engine (SPEC §3): 2.4 L naturally aspirated inline-4 running on E85.
+"""Engine (docs/spec.md §6): 2.4 L naturally aspirated inline-4 running on E85.
 
 Brake torque = accelerator demand x wide-open-throttle (WOT) torque at the current speed, clipped to
 the WOT curve; fuel mass flow from a 2-D map f(speed, torque); fuel power = mdot x LHV.
@@ -14,7 +14,7 @@ pressure model (documented in docs/model.md, reproduced by ``fuel_map_model``):
 * fuel power = T_i omega / eta_i; at T = 0 (closed throttle) the fuel flow is that of zero torque
   (no deceleration fuel cut-off in the reference model).
 
-Engine braking with deceleration fuel cut-off (``engine_braking``, SPEC §11 future work, off in every
+Engine braking with deceleration fuel cut-off (``engine_braking``, docs/spec.md: the complete model, off in every
 preset): with the clutch locked, a closed throttle and the engine above ``fuel_cutoff_resume_rpm``, the
 fuel is cut and the driveline turns the engine: its brake torque is minus the motoring torque
 T_mot = (FMEP(N) + PMEP0) V_d / (4 pi) (friction and closed-throttle pumping), plus any alternator load.

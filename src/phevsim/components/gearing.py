@@ -1,5 +1,5 @@
 """Gear stages: the front differential, the rear reducer and rear differential (and each gear of the
-transmission) share one rule (SPEC §3):
+transmission) share one rule (docs/spec.md §6):
 
 * driving (power flows source -> wheels, input torque >= 0): ``T_out = ratio * eff * T_in``
 * back-driven (wheels -> source, input torque < 0): ``T_out = ratio * T_in / eff``, so the source
@@ -39,7 +39,7 @@ def pack(cfg: GearStageConfig) -> GearStage:
 
 @kernel
 def reflected_inertia(ratio, j_in, j_out, j_upstream):
-    """Inertia seen at the output shaft: J_out + ratio^2 (J_in + J_upstream) (SPEC §1)."""
+    """Inertia seen at the output shaft: J_out + ratio^2 (J_in + J_upstream) (docs/spec.md §4)."""
     return j_out + ratio * ratio * (j_in + j_upstream)
 
 

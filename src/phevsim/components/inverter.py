@@ -1,4 +1,4 @@
-"""Motor inverter (SPEC §4): constant efficiency between the DC bus and the motor's AC side.
+"""Motor inverter (docs/spec.md §7): constant efficiency between the DC bus and the motor's AC side.
 
 Losses are always added: motoring ``P_dc = P_ac / eta``, regenerating ``P_dc = P_ac * eta``.
 ``loss_always_positive = False`` reproduces the original model's accounting, where the loss was

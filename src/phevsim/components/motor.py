@@ -1,4 +1,4 @@
-"""Rear traction motor (SPEC §4): permanent-magnet machine, inverter-limited.
+"""Rear traction motor (docs/spec.md §7): permanent-magnet machine, inverter-limited.
 
 Peak torque curve: constant ``peak_torque_nm`` up to ``base_speed_rpm``, then falling as
 ``peak_torque (base/omega)^k`` (k = 1 is constant power), never above ``max_power_kw / omega``;
@@ -8,11 +8,11 @@ Electrical power from a 2-D efficiency map f(speed, |torque|) (same map both way
 motoring ``P_elec = P_mech / eta``, generating ``P_elec = P_mech * eta``. The map is built from a
 loss model (copper ``k_cu T^2`` + iron ``k_fe omega^1.5`` + windage ``k_w omega^2`` + constant ``p0``)
 and then multiplied by ``efficiency_scale`` (the thesis scaled the map by 0.92). An efficiency map
-cannot represent zero speed; with ``use_loss_map`` (SPEC §4 future work; off in every preset) the loss
+cannot represent zero speed; with ``use_loss_map`` (docs/spec.md §7, complete model; off in thesis and original) the loss
 model is used directly, ``P_elec = P_mech + P_loss``, which needs current at stall. ``efficiency_scale``
 does not apply to it.
 
-Peak and continuous ratings (``rating_limit``, SPEC §4 future work; off in every preset): the inverter
+Peak and continuous ratings (``rating_limit``, docs/spec.md §7, complete model; off in thesis and original): the inverter
 allows the peak curve for ``peak_duration_s`` from cold, then derates toward the continuous curve
 ``min(continuous_torque_nm, continuous_power_kw / omega)`` (never above the peak curve) with the
 budget of :mod:`.rating`, the torque relative to the continuous curve being the rated quantity.

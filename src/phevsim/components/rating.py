@@ -1,4 +1,4 @@
-"""Peak and continuous ratings of a power device (SPEC §4, §5, §11: derating from peak to continuous).
+"""Peak and continuous ratings of a power device (docs/spec.md §7, §8: derating from peak to continuous).
 
 A motor or a battery pack may run above its continuous rating, up to its peak rating, for a limited
 time. Its controller protects it with an I²t-style budget. phevsim models that budget as a

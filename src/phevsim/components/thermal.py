@@ -1,4 +1,4 @@
-"""Motor and inverter thermal model (SPEC §6): deliberately simple lumps, for testing control code.
+"""Motor and inverter thermal model (docs/spec.md §9): deliberately simple lumps, for testing control code.
 
 Three lumped masses: motor, inverter and coolant. All motor and inverter losses heat their own lump;
 heat leaves a lump only by conduction to the coolant while its pump runs,

@@ -1,4 +1,4 @@
-"""Torque converter with lock-up clutch (SPEC §3, §11 future work; off in every preset, as in the
+"""Torque converter with lock-up clutch (docs/spec.md §6, complete model; off in thesis and original, as in the
 reference model, which had none and used a slipping launch clutch instead).
 
 Between the engine (pump) and the automatic's input (turbine), unlocked:

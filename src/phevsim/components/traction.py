@@ -1,4 +1,4 @@
-"""Tyre traction limit (SPEC §2 future work, issue #3): off by default, as in the reference model.
+"""Tyre traction limit (docs/spec.md §5, complete model): off by default, as in the reference model.
 
 Each axle's longitudinal force is limited to ``mu * F_z`` with the dynamic axle load from a
 centre-of-gravity height and wheelbase (longitudinal weight transfer with the previous step's

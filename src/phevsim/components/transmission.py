@@ -1,10 +1,10 @@
-"""6-speed automatic transmission (SPEC §3).
+"""6-speed automatic transmission (docs/spec.md §6).
 
 Gear ratios 4.58 / 2.96 / 1.91 / 1.45 / 1.00 / 0.75, a constant gear efficiency (the reference
 averaged 94.5 %), the gear-stage loss rule of :mod:`phevsim.components.gearing` and a shift schedule
 of (accelerator pedal, vehicle speed) with hysteresis. Neutral (gear 0) whenever the engine is off.
 
-Shift schedule (an assumption; the production maps are not public, SPEC §3):
+Shift schedule (an assumption; the production maps are not public, docs/spec.md §6):
 
 * upshift n -> n+1 at ``upshift_light_mph[n]`` for pedal <= ``light_pedal``, rising with pedal to the
   speed at which the engine reaches ``full_pedal_upshift_rpm`` at full pedal: along x^p of the pedal's
@@ -19,7 +19,7 @@ Shift schedule (an assumption; the production maps are not public, SPEC §3):
   upshift point (the engine at ``full_pedal_upshift_rpm``) the gear goes up whatever the time in gear,
   so a kick-down followed by motor assist cannot drag the engine past its red line;
 * shift execution: for ``shift_time_s`` after a change between two gears (not from neutral) the
-  engine torque is cut (SPEC §11: about 0.5 s, 30-90 %): by ``shift_torque_cut`` at full pedal,
+  engine torque is cut (docs/spec.md: the complete model: about 0.5 s, 30-90 %): by ``shift_torque_cut`` at full pedal,
   by ``shift_torque_cut_light`` at or below ``light_pedal``, linearly between, at the pedal of the
   shift's start (transmission controllers cut most at high load);
 * downshift synchronisation (``downshift_sync``): a downshift with the clutch locked does not jump the
@@ -31,7 +31,7 @@ Shift schedule (an assumption; the production maps are not public, SPEC §3):
   coupled speed: it drags the rotor up with the car's energy. Either way the torque passes from the
   faster side to the slower, so the slip loss is never negative, and the rotor's energy is paid
   (:func:`sync_torques`). Upshifts jump (the rotor's energy released is booked as a loss), unless
-  ``upshift_sync`` (off in every preset) gives them the same inertia phase: the engine slows to the new
+  ``upshift_sync`` (off in thesis and original) gives them the same inertia phase: the engine slows to the new
   gear's speed through the new gear's slipping clutch, its rotor's energy passed to the wheels;
 * shift-back guard (``anti_hunting``): a schedule upshift is not taken when the pedal the driver
   would need in the new gear, for the same wheel force, makes the schedule shift straight back down
@@ -39,7 +39,7 @@ Shift schedule (an assumption; the production maps are not public, SPEC §3):
   gears' lines hunts: the upshift lowers the wheel force at the pedal, the driver presses further,
   and the pressed pedal calls the downshift.
 
-Eco and sport shift-map pairs (SPEC §11): each map is a pair of light-pedal upshift speeds and a
+Eco and sport shift-map pairs (docs/spec.md: the complete model): each map is a pair of light-pedal upshift speeds and a
 full-pedal upshift engine speed (its downshifts follow from it as above). ``shift_map`` picks the map
 driven in normal driving: ``normal`` (``upshift_light_mph``, ``full_pedal_upshift_rpm``), ``eco``
 (the light-pedal speeds x ``eco_upshift_scale``, full pedal at ``eco_full_pedal_upshift_rpm``) or

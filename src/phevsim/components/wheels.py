@@ -1,4 +1,4 @@
-"""Wheels and tyres (SPEC §2): effective rolling radius per axle, rotational inertia per wheel
+"""Wheels and tyres (docs/spec.md §5): effective rolling radius per axle, rotational inertia per wheel
 assembly (tyre + wheel + brake disc). Converts axle torque to force and vehicle speed to wheel speed."""
 from typing import NamedTuple
 
