@@ -1,6 +1,6 @@
 """An equivalent-consumption minimisation strategy (ECMS): a plug-in supervisory controller.
 
-    phevsim run --controller examples/ecms.py --cycle udds --soc0 0.385
+    phevsim run --controller examples/ecms.py --cycle udds --set controller.mode=cs --soc0 0.385
 
 Each step the driver's demand at the wheels (the force the shipped controller's requests give) is
 shared between the engine and the rear motor. While the engine is locked to the wheels in charge

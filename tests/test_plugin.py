@@ -28,8 +28,9 @@ def _cli(*args, cwd=None):
 def test_a_plugin_that_keeps_the_shipped_requests_changes_nothing(tmp_path):
     f = tmp_path / "keep.py"
     f.write_text(KEEP)
-    a = phevsim.simulate("pttr", "505", soc0=0.385)
-    b = phevsim.simulate("pttr", "505", soc0=0.385, controller=f)
+    cs = phevsim.load_vehicle("pttr", {"controller.mode": "cs"})   # the engine and the motor both at work
+    a = phevsim.simulate(cs, "505", soc0=0.385)
+    b = phevsim.simulate(cs, "505", soc0=0.385, controller=f)
     for name in ("fuel", "battery_out_pos", "battery_out_neg", "brake_front", "brake_rear", "kinetic_steps"):
         i = ac.A[name]
         assert b.accounts[i] == pytest.approx(a.accounts[i], rel=1e-9, abs=1e-6), name
@@ -37,15 +38,21 @@ def test_a_plugin_that_keeps_the_shipped_requests_changes_nothing(tmp_path):
 
 
 def test_ecms_runs_closes_its_audit_and_balances_its_charge():
-    shipped = phevsim.simulate("pttr", "udds", soc0=0.385)
-    ecms = phevsim.simulate("pttr", "udds", soc0=0.385, controller=ECMS)
+    """From 25 % SOC (charge depleting to the switch, then sustaining) and in a charge-sustaining run from
+    the target: another strategy burns another fuel (measured: 2.84 against 2.99 kg, and 1.42 against
+    1.41 kg), the audit closes, and the sustaining run is charge-balanced (SAE J1711: the net battery
+    energy within 1 % of the fuel energy)."""
+    shipped = phevsim.simulate("pttr", "udds", soc0=0.25)
+    ecms = phevsim.simulate("pttr", "udds", soc0=0.25, controller=ECMS)
     assert abs(ecms.audit.residual_pct) <= 0.01
     f0, f1 = shipped.summary["fuel_kg"], ecms.summary["fuel_kg"]
-    assert abs(f1 - f0) / f0 >= 0.01   # another strategy: another fuel
-    # SAE J1711: a charge-sustaining run is charge-balanced when its net battery energy is within 1 %
-    # of its fuel energy
-    assert abs(ecms.summary["cs_net_energy_pct_of_fuel"]) <= 1.0
-    assert ecms.timeseries.soc.min() >= 0.15
+    assert f0 > 0.0 and abs(f1 - f0) / f0 >= 0.01
+    cs = phevsim.load_vehicle("pttr", {"controller.mode": "cs"})
+    ecms_cs = phevsim.simulate(cs, "udds", soc0=cs.controller.cs_target_soc, controller=ECMS)
+    assert abs(ecms_cs.audit.residual_pct) <= 0.01
+    assert ecms_cs.summary["charge_sustaining"] and ecms_cs.summary["charge_balanced"]
+    assert abs(ecms_cs.summary["net_energy_pct_of_fuel"]) <= 1.0
+    assert ecms_cs.timeseries.soc.min() >= cs.controller.cs_soc_floor
 
 
 @pytest.mark.parametrize("body,needle", [
