@@ -56,7 +56,7 @@ class BatteryConfig(Section):
     taper_soc_width: float = Field(0.03, gt=0, lt=0.5, description="current limits taper over this SOC near 0 and 1")
     bus_resistance_ohm: float = Field(0.0, ge=0, lt=1.0, description="pack-to-inverter wiring (HV bus I^2R losses)")
     rating_limit: bool = Field(False, description="derate the discharge current from peak to continuous after "
-                                                  "peak_duration_s at peak (SPEC §5)")
+                                                  "peak_duration_s at peak (docs/spec.md §8)")
     peak_duration_s: float = Field(10.0, gt=0, le=3600, description="time at the peak discharge current from "
                                                                    "cold before the rating limit derates")
 

@@ -25,7 +25,7 @@ class BrakesConfig(Section):
     front_share: float = Field(0.60, ge=0, le=1, description="share of friction force on the front axle")
     force_to_torque: bool = Field(True, description="convert force to wheel torque (thesis fix)")
     pedal_free_travel: float = Field(0.20, ge=0, lt=0.9, description="pedal travel before force builds")
-    split_from_load: bool = Field(False, description="front/rear split from the dynamic axle loads (SPEC §11) "
+    split_from_load: bool = Field(False, description="front/rear split from the dynamic axle loads (docs/spec.md: the complete model) "
                                                      "instead of front_share")
 
 

@@ -45,12 +45,12 @@ class MotorConfig(Section):
     iron_loss_coefficient: float = Field(0.095, ge=0, description="W / (rad/s)^1.5")
     windage_loss_coefficient: float = Field(7.6e-4, ge=0, description="W / (rad/s)^2")
     constant_loss_w: float = Field(200.0, ge=0)
-    use_loss_map: bool = Field(False, description="the loss model instead of the efficiency map (SPEC §4; "
+    use_loss_map: bool = Field(False, description="the loss model instead of the efficiency map (docs/spec.md §7; "
                                                   "efficiency_scale does not apply)")
     regen_cut_off_rpm: float = Field(200.0, ge=0, description="regeneration off below")
     regen_resume_rpm: float = Field(400.0, ge=0, description="regeneration back on above")
     rating_limit: bool = Field(False, description="derate from the peak to the continuous curve after "
-                                                  "peak_duration_s at peak (SPEC §4 future work)")
+                                                  "peak_duration_s at peak (docs/spec.md §7, complete model)")
     peak_duration_s: float = Field(30.0, gt=0, le=3600, description="time at peak torque from cold before "
                                                                    "the rating limit starts to derate")
 
