@@ -1,4 +1,5 @@
-"""Calibration of uncertain parameters against the measured figures of SPEC §12.
+"""Calibration of uncertain parameters against the measured figures of the car (the calibration set,
+read from the measured-figures file beside the presets: :mod:`phevsim.measured`).
 
 Every tuned value in the presets comes from a function here, which prints the figure, the value
 found and the residual; ``phevsim calibrate performance|eec`` runs them. The tuned values are then
@@ -9,13 +10,14 @@ from __future__ import annotations
 
 from scipy.optimize import brentq
 
+from . import measured
 from .errors import InputError
 from .performance import run_performance
 from .simulate import load_vehicle
 from .units import WH_PER_KWH, radps_to_rpm
 
-MEASURED_0_60_MOTOR_S = 11.3
-MEASURED_0_60_HYBRID_S = 6.4
+MEASURED_0_60_MOTOR_S = measured.value("accel_0_60_motor_s")
+MEASURED_0_60_HYBRID_S = measured.value("accel_0_60_hybrid_s")
 MOTOR_POWER_KW = 115.0
 ENVELOPE_PEAK_TORQUE_NM = 335.0 * 115.0 / 90.0   # HVH250 90 mm stack scaled to the 115 mm stack
 
@@ -59,11 +61,11 @@ def calibrate_performance(vehicle="thesis"):
 
 
 # ---- E&EC (issue #4) ------------------------------------------------------------------------------
-MEASURED_CD_WH_PER_MI_TRAILER = 523.1
-PROJECTED_CD_WH_PER_MI_NO_TRAILER = 434.7
-MEASURED_CD_RANGE_KM = 48.7
-MEASURED_CD_BATTERY_KWH = 15.85
-MEASURED_SOC_USED_PCT = (36.9, 38.9)
+MEASURED_CD_WH_PER_MI_TRAILER = measured.value("cd_battery_wh_per_mi")
+PROJECTED_CD_WH_PER_MI_NO_TRAILER = measured.value("cd_battery_wh_per_mi_no_trailer")
+MEASURED_CD_RANGE_KM = measured.value("cd_range_km")
+MEASURED_CD_BATTERY_KWH = measured.value("cd_battery_energy_kwh")
+MEASURED_SOC_USED_PCT = (measured.value("soc_used_period_1_pct"), measured.value("soc_used_period_2_pct"))
 
 
 def cd_drive():
@@ -107,14 +109,14 @@ def calibrate_motor_efficiency_scale(vehicle="thesis", overrides=None, lo=0.70, 
     return {"motor.efficiency_scale": sc, "cd_wh_per_mi": f(sc) + MEASURED_CD_WH_PER_MI_TRAILER}
 
 
-MEASURED_DYNO_COMBINED_EFFICIENCY = (0.80, 0.97)   # SPEC §12 motor dyno, motor + inverter
-DYNO_SPEEDS_RPM = (1000.0, 2000.0)
-DYNO_TORQUES_NM = (10.0, 30.0, 50.0, 70.0)
+MEASURED_DYNO_COMBINED_EFFICIENCY = measured.value("dyno_combined_efficiency")   # motor + inverter (lowest, highest)
+DYNO_SPEEDS_RPM = measured.value("dyno_speeds_rpm")
+DYNO_TORQUES_NM = measured.value("dyno_torques_nm")
 
 
 def dyno_point_efficiencies(vehicle="thesis", overrides=None) -> dict:
     """Combined motor + inverter efficiency at the dyno's operating points (1000 and 2000 rpm, 10-70 N m,
-    motoring; the maps are the same both ways), against the measured 80-97 % (SPEC §12). It is the
+    motoring; the maps are the same both ways), against the measured 80-97 %. It is the
     chain the simulation uses (motor.electrical_power, then inverter.dc_power: the interpolated map,
     or the loss model with ``motor.use_loss_map``)."""
     from .components import inverter, motor
@@ -422,30 +424,33 @@ def calibrate_complete(vehicle=CALIBRATED) -> dict:
 # The tuned-parameter table of the complete model: every parameter tuned against a measured figure (or
 # the dyno's range), its value in the preset, its plausible range, the figure, and the result now.
 # Ranges are quoted only with their source; otherwise "assumed" with the reasoning.
+_DYNO_LO, _DYNO_HI = (100 * x for x in MEASURED_DYNO_COMBINED_EFFICIENCY)
 TUNED_TABLE = (
     # (parameter, unit, plausible range, tuned to)  (the range's numbers: PLAUSIBLE below)
     ("motor.iron_loss_coefficient", "W/(rad/s)^1.5",
      "assumed 0.05-0.15: the loss model's iron term, with the copper, windage and (zero) standstill terms at "
      "their values",
-     "the motor dyno: combined motor + inverter efficiency 80-97 % at 1000 and 2000 rpm, 10-70 N m; the lowest "
-     "point on 80 %"),
+     f"the motor dyno: combined motor + inverter efficiency {_DYNO_LO:g}-{_DYNO_HI:g} % at "
+     f"{' and '.join(f'{x:g}' for x in DYNO_SPEEDS_RPM)} rpm, {min(DYNO_TORQUES_NM):g}-{max(DYNO_TORQUES_NM):g} N m; "
+     f"the lowest point on {_DYNO_LO:g} %"),
     ("motor.peak_torque_nm", "N m",
      "at most 428 N m: the motor family's 335 N m (90 mm stack) in proportion to the 115 mm stack; base speed "
      "follows at the inverter's 115 kW",
-     "0-60 mph, motor only: 11.3 s"),
+     f"0-60 mph, motor only: {MEASURED_0_60_MOTOR_S:g} s"),
     ("engine.torque_response_s", "s",
      "assumed 0.05-0.5 s: intake filling over a few engine cycles, the throttle's travel and a production "
      "calibration's tip-in torque ramp",
-     "0-60 mph, hybrid (sport mode): 6.4 s"),
+     f"0-60 mph, hybrid (sport mode): {MEASURED_0_60_HYBRID_S:g} s"),
     ("controller.regen_torque_fraction", "-",
      "0-1 (0: no regenerative braking; 1: the motor's whole generating curve first)",
-     "battery energy over the CD driving with the trailer: 523.1 Wh/mi"),
+     f"battery energy over the CD driving with the trailer: {MEASURED_CD_WH_PER_MI_TRAILER:g} Wh/mi"),
     ("trailer.delta_cda_m2", "m²",
      "assumed 0.1-0.6 m²: a small enclosed trailer behind a sedan",
-     "CD energy with / without the trailer on the same driving: 523.1 / 434.7 = 1.2034"),
+     f"CD energy with / without the trailer on the same driving: {MEASURED_CD_WH_PER_MI_TRAILER:g} / "
+     f"{PROJECTED_CD_WH_PER_MI_NO_TRAILER:g} = {MEASURED_CD_WH_PER_MI_TRAILER / PROJECTED_CD_WH_PER_MI_NO_TRAILER:.4f}"),
     ("battery.cell_capacity_ah", "Ah",
      "assumed 20.0-21.0 Ah: the cells' nominal 20 Ah, fresh cells up to 5 % above it",
-     "battery energy over the event's CD phase (100 % SOC to the switch): 15.85 kWh"),
+     f"battery energy over the event's CD phase (100 % SOC to the switch): {MEASURED_CD_BATTERY_KWH:g} kWh"),
 )
 PLAUSIBLE = {"motor.iron_loss_coefficient": (0.05, 0.15), "motor.peak_torque_nm": (300.0, 428.0),
              "engine.torque_response_s": (0.05, 0.5), "controller.regen_torque_fraction": (0.0, 1.0),
@@ -486,7 +491,7 @@ def tuned_parameter_rows(vehicle=CALIBRATED) -> list[dict]:
     """The tuned parameters of ``vehicle`` (the complete model): name, value, unit, plausible range, the
     figure tuned to, its measured target, the simulated result now and the residual."""
     from .config import _get_path
-    from .eec import EEC_DRIVER_SPEED_BIAS_PCT, MEASURED_DISTANCE_MI, run_eec
+    from .eec import EEC_DRIVER_SPEED_BIAS_PCT, EVENT_SCHEDULE_MI, MEASURED_DISTANCE_MI, run_eec
     veh = load_vehicle(vehicle)
     dyno = dyno_point_efficiencies(vehicle)
     t_m = zero_to_sixty("motor", {}, vehicle)
@@ -495,8 +500,9 @@ def tuned_parameter_rows(vehicle=CALIBRATED) -> list[dict]:
     w_nt = cd_wh_per_mi(vehicle, trailer=False)
     m, _ = run_eec(vehicle)
     results = {
-        "motor.iron_loss_coefficient": (0.80, dyno["min"], f"{100 * dyno['min']:.1f} % lowest, {100 * dyno['max']:.1f} % "
-                                        f"highest", 100 * (dyno["min"] - 0.80), "points"),
+        "motor.iron_loss_coefficient": (MEASURED_DYNO_COMBINED_EFFICIENCY[0], dyno["min"],
+                                        f"{100 * dyno['min']:.1f} % lowest, {100 * dyno['max']:.1f} % highest",
+                                        100 * (dyno["min"] - MEASURED_DYNO_COMBINED_EFFICIENCY[0]), "points"),
         "motor.peak_torque_nm": (MEASURED_0_60_MOTOR_S, t_m, f"{t_m:.2f} s", 100 * (t_m / MEASURED_0_60_MOTOR_S - 1), "%"),
         "engine.torque_response_s": (MEASURED_0_60_HYBRID_S, t_h, f"{t_h:.2f} s", 100 * (t_h / MEASURED_0_60_HYBRID_S - 1), "%"),
         "controller.regen_torque_fraction": (MEASURED_CD_WH_PER_MI_TRAILER, w_t, f"{w_t:.1f} Wh/mi",
@@ -517,7 +523,8 @@ def tuned_parameter_rows(vehicle=CALIBRATED) -> list[dict]:
     rows.append({"parameter": "driver.speed_bias_pct (the event's driver, eec.EEC_DRIVER_SPEED_BIAS_PCT)",
                  "value": EEC_DRIVER_SPEED_BIAS_PCT, "unit": "%", "kind": "tuned on thesis",
                  "plausible_range": "within the 2 mph trace band (at most -2.8 % at 70 mph)",
-                 "tuned_to": "distance driven on the event: 102.7 of its 103.7 scheduled miles (on thesis)",
+                 "tuned_to": f"distance driven on the event: {MEASURED_DISTANCE_MI:g} of its {EVENT_SCHEDULE_MI:g} "
+                             "scheduled miles (on thesis)",
                  "target": MEASURED_DISTANCE_MI, "simulated": m["distance_mi"], "result": f"{m['distance_mi']:.2f} mi",
                  "residual": 100 * (m["distance_mi"] / MEASURED_DISTANCE_MI - 1), "residual_unit": "%"})
     for path, unit, why in ASSUMED_TABLE:

@@ -108,8 +108,10 @@ def _depth(obj) -> int:
 
 
 def preset_names():
+    """The shipped presets: every ``presets/NAME.yaml`` but the measured figures (``*.measured.yaml``,
+    data of the car, read by :mod:`phevsim.measured`)."""
     return sorted(p.name[:-5] for p in resources.files("phevsim").joinpath(PRESET_DIR).iterdir()
-                  if p.name.endswith(".yaml"))
+                  if p.name.endswith(".yaml") and not p.name.endswith(".measured.yaml"))
 
 
 def _read_yaml(name_or_path: str) -> tuple[dict, str]:

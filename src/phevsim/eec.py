@@ -23,6 +23,7 @@ from __future__ import annotations
 
 
 from . import config as cfgmod
+from . import measured
 from .components.charger import ac_energy_j
 from .cycles import load_cycle
 from .errors import InputError
@@ -34,11 +35,11 @@ from .units import J_PER_KWH, J_PER_LGE, KWH_PER_LGE, MPH_TO_MPS, j_to_wh, km_to
 
 EEC_SOC0 = 1.0
 # The on-road driver's speed bias [%]: tuned (docs/calibration.md, `phevsim calibrate eec`) so that the
-# thesis drives the same share of its schedule as the measured vehicle drove of the event's:
-# 102.7 mi driven of 103.7 mi scheduled (SPEC §9, §12).
+# thesis drives the same share of its schedule as the measured vehicle drove of the event's (the
+# measured-figures file: distance_mi driven of event_schedule_mi scheduled).
 EEC_DRIVER_SPEED_BIAS_PCT = -0.95
-MEASURED_DISTANCE_MI = 102.7
-EVENT_SCHEDULE_MI = 103.7
+MEASURED_DISTANCE_MI = measured.value("distance_mi")
+EVENT_SCHEDULE_MI = measured.value("event_schedule_mi")
 
 
 def eec_vehicle(vehicle=cfgmod.DEFAULT_VEHICLE, overrides=None, trailer: bool = True) -> cfgmod.VehicleConfig:

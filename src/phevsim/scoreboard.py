@@ -1,5 +1,9 @@
-"""The validation scoreboard (SPEC §12, issue #5): every measured figure of the PTTR vehicle against
-the simulation, and the comparison of a simulation with a user's measured log.
+"""The validation scoreboard: every measured figure of the PTTR vehicle against the simulation, and
+the comparison of a simulation with a user's measured log.
+
+The measured values, their units, labels and sources are read from the measured-figures file beside
+the presets (``presets/pttr.measured.yaml``, :mod:`phevsim.measured`); this module says only how each
+figure is simulated.
 
 Figures and the simulation that gives each one (``FIGURES``; group in brackets):
 
@@ -16,7 +20,7 @@ Figures and the simulation that gives each one (``FIGURES``; group in brackets):
   ``charger.efficiency``), compared as they are set [parameter]
 
 Beside the figures, :func:`dyno_check` compares the motor + inverter maps with the motor dyno's
-measured combined efficiency (SPEC §12 text: 80-97 % at 1000 and 2000 rpm, 10-70 N m).
+measured combined efficiency (the measured-figures file: its range and its operating points).
 
 Error = simulated - measured (in the figure's unit; for SOC used that is percentage points),
 % error = (simulated - measured) / measured * 100 (``validation.compare_scalars``, the reference
@@ -31,6 +35,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
+from . import measured as measured_figures
 from .config import DEFAULT_VEHICLE
 from .errors import InputError
 from .units import mph_to_mps
@@ -45,32 +50,34 @@ class Figure:
     group: str              # performance | steady | eec | parameter
     source: str             # where the simulated value comes from
     points: bool = False    # a percentage (SOC used, efficiency): the error is in percentage points
+    reference: str = ""     # where the measured value comes from (the measured-figures file's source)
 
 
-FIGURES: tuple[Figure, ...] = (
-    Figure("accel_0_60_hybrid_s", "0-60 mph, hybrid (sport mode)", "s", 6.4, "performance",
-           "performance --mode hybrid: accel_0_60_mph_s"),
-    Figure("accel_0_60_motor_s", "0-60 mph, motor only", "s", 11.3, "performance",
-           "performance --mode motor: accel_0_60_mph_s"),
-    Figure("motor_speed_at_60_mph_rpm", "motor speed at 60 mph", "rpm", 5439.0, "steady",
-           "steady 60 mph run: 60 x motor rpm / mph"),
-    Figure("cd_range_km", "CD range (E&EC, trailer)", "km", 48.7, "eec", "eec: cd_range_km"),
-    Figure("cd_range_mi", "CD range (E&EC, trailer)", "mi", 30.3, "eec", "eec: cd_range_mi"),
-    Figure("cd_cs_switch_time_s", "CD -> CS switch", "s", 2986.0, "eec", "eec: cd_cs_switch_time_s"),
-    Figure("cd_battery_energy_kwh", "battery energy over CD", "kWh", 15.85, "eec",
-           "eec: cd_battery_energy_kwh"),
-    Figure("cd_battery_wh_per_mi", "battery energy over CD", "Wh/mi", 523.1, "eec",
-           "eec: cd_battery_wh_per_mi"),
-    Figure("soc_used_period_1_pct", "SOC used, period 1", "%", 36.9, "eec", "eec: soc_used_pct[0]",
-           points=True),
-    Figure("soc_used_period_2_pct", "SOC used, period 2", "%", 38.9, "eec", "eec: soc_used_pct[1]",
-           points=True),
-    Figure("distance_mi", "distance driven (E&EC)", "mi", 102.7, "eec", "eec: distance_mi"),
-    Figure("accessory_load_w", "accessory load (night)", "W", 1150.0, "parameter",
-           "parameter accessories.load_w"),
-    Figure("charger_efficiency_pct", "AC charging efficiency", "%", 73.0, "parameter",
-           "parameter charger.efficiency x 100", points=True),
+# (figure key, group, where the simulated value comes from, error in points); the measured value, its
+# unit and label are the measured-figures file's (phevsim.measured, presets/pttr.measured.yaml)
+_SIMULATED_BY = (
+    ("accel_0_60_hybrid_s", "performance", "performance --mode hybrid: accel_0_60_mph_s", False),
+    ("accel_0_60_motor_s", "performance", "performance --mode motor: accel_0_60_mph_s", False),
+    ("motor_speed_at_60_mph_rpm", "steady", "steady 60 mph run: 60 x motor rpm / mph", False),
+    ("cd_range_km", "eec", "eec: cd_range_km", False),
+    ("cd_range_mi", "eec", "eec: cd_range_mi", False),
+    ("cd_cs_switch_time_s", "eec", "eec: cd_cs_switch_time_s", False),
+    ("cd_battery_energy_kwh", "eec", "eec: cd_battery_energy_kwh", False),
+    ("cd_battery_wh_per_mi", "eec", "eec: cd_battery_wh_per_mi", False),
+    ("soc_used_period_1_pct", "eec", "eec: soc_used_pct[0]", True),
+    ("soc_used_period_2_pct", "eec", "eec: soc_used_pct[1]", True),
+    ("distance_mi", "eec", "eec: distance_mi", False),
+    ("accessory_load_w", "parameter", "parameter accessories.load_w", False),
+    ("charger_efficiency_pct", "parameter", "parameter charger.efficiency x 100", True),
 )
+
+
+def _figure(key: str, group: str, source: str, points: bool) -> Figure:
+    m = measured_figures.figure(key)
+    return Figure(key, m.label, m.unit, m.value, group, source, points, m.source)
+
+
+FIGURES: tuple[Figure, ...] = tuple(_figure(*row) for row in _SIMULATED_BY)
 FIGURE = {f.key: f for f in FIGURES}
 GROUPS = ("performance", "steady", "eec", "parameter")
 # what `--metrics` selects (the steady 60 mph run is part of the performance set: it is cheap)
@@ -206,9 +213,9 @@ def scoreboard_rows(values: dict, keys=None) -> list[dict]:
 
 
 def dyno_check(vehicle=DEFAULT_VEHICLE, overrides=None) -> dict | None:
-    """The motor dyno of SPEC §12 (text, not the figure table): the combined motor + inverter efficiency
-    of the vehicle's maps at the dyno's points (1000 and 2000 rpm, 10-70 N m) against the measured
-    80-97 %; ``inside``: how many of the points lie in that range. None without a motor."""
+    """The motor dyno: the combined motor + inverter efficiency of the vehicle's maps at the dyno's
+    operating points against the measured range (both from the measured-figures file); ``inside``: how
+    many of the points lie in that range. None without a motor."""
     from .calibration import dyno_point_efficiencies
     from .config import parse_overrides
     from .simulate import load_vehicle
@@ -224,7 +231,7 @@ def dyno_check(vehicle=DEFAULT_VEHICLE, overrides=None) -> dict | None:
 
 def run_scoreboard(vehicle=DEFAULT_VEHICLE, overrides=None, dt_s: float = 0.01, keep_results: bool = False,
                    eec_progress=None) -> tuple[list[dict], FigureRun]:
-    """Every SPEC §12 figure for one vehicle: (rows, FigureRun)."""
+    """Every measured figure for one vehicle: (rows, FigureRun)."""
     run = simulate_figures(vehicle, overrides, GROUPS, dt_s=dt_s, keep_results=keep_results,
                            eec_progress=eec_progress)
     return scoreboard_rows(run.values), run
