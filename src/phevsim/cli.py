@@ -585,14 +585,22 @@ def vehicle_fields(vehicle: str = typer.Option(cfgmod.DEFAULT_VEHICLE, "--vehicl
     for c in ("path", "unit", "range", "default", "value", "meaning"):
         t.add_column(c, overflow="fold")
 
-    def rng(r):
-        b = r["bounds"]
+    def bounds_text(b):
         lo = f"{'>' if 'gt' in b else '>='} {b.get('gt', b.get('ge'))}" if ("gt" in b or "ge" in b) else ""
         hi = f"{'<' if 'lt' in b else '<='} {b.get('lt', b.get('le'))}" if ("lt" in b or "le" in b) else ""
-        txt = ", ".join(x for x in (lo, hi) if x)
+        return ", ".join(x for x in (lo, hi) if x)
+
+    def rng(r):
+        txt = bounds_text(r["bounds"])
+        if r.get("item_bounds"):
+            txt = "each " + bounds_text(r["item_bounds"])
         if r["pattern"]:
             txt = r["pattern"].strip("^$").replace("|", ", ")
-        return txt or ("-" if not r["type"].startswith("one of") else r["type"])
+        if r.get("choices"):
+            txt = ", ".join(json.dumps(c) if isinstance(c, bool) else str(c) for c in r["choices"])
+        if not txt and r.get("max_length") is not None:
+            txt = f"at most {r['max_length']} characters"
+        return txt or "-"
 
     def short(x):
         txt = json.dumps(_clean(x)) if not isinstance(x, str) else x

@@ -41,8 +41,8 @@ from .schema import Section
 
 
 class VehicleConfig(Section):
-    name: str = "custom"
-    description: str = ""
+    name: str = Field("custom", min_length=1, max_length=200, description="the vehicle's name (results and tables)")
+    description: str = Field("", max_length=5000, description="what the vehicle is, in words")
     chassis: ChassisConfig = ChassisConfig()
     trailer: TrailerConfig = TrailerConfig()
     wheels: WheelsConfig = WheelsConfig()
@@ -64,7 +64,9 @@ class VehicleConfig(Section):
     thermal: ThermalConfig = ThermalConfig()
     driver: DriverConfig = DriverConfig()
     controller: ControllerConfig = ControllerConfig()
-    advancements: dict[str, bool] = Field(default_factory=dict)
+    advancements: dict[str, bool] = Field(
+        default_factory=dict, description="which model advancements are on: NAME or a tier's flag (all, "
+        "complete_model): true|false (`phevsim vehicle advancements`)", json_schema_extra={"unit": "-"})
 
     def advancement_on(self, name: str) -> bool:
         return adv.is_on(name, self.advancements)

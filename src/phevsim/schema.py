@@ -18,6 +18,10 @@ class Section(BaseModel):
 
 
 # ---- the parameter catalogue: every field of a section tree, with its unit, bounds and meaning ----
+# Every field of every section has a description, a unit (its name's suffix, an explicit
+# ``json_schema_extra={"unit": ...}``, "-" for a dimensionless one) and a range (bounds, a pattern, the
+# choices of a switch or a ``Literal``, each item's bounds for a list, a text's length);
+# tests/test_schema.py walks the catalogue and fails on a field without one.
 # units are in the field names (SI inside the model); the suffix says which, longest suffix first
 UNIT_SUFFIXES = (
     ("_rpm_per_sqrt_nm", "rpm/√(N m)"), ("_pct_per_mps", "%/(m/s)"), ("_w_per_nm2", "W/(N m)²"),
@@ -30,26 +34,83 @@ UNIT_SUFFIXES = (
 )
 
 
-def unit_of(name: str, field=None) -> str:
-    """The unit of a field: ``json_schema_extra={"unit": ...}`` if the field gives one, else the one its
-    name ends with (``mass_kg``: kg), else "-" (a ratio, a share, a count or a switch)."""
+# names whose last part says the value is dimensionless (a share, a ratio, an efficiency, a pedal position,
+# a span of SOC...): "-"; an explicit unit (``json_schema_extra={"unit": ...}``) wins over these
+DIMENSIONLESS_SUFFIXES = ("_coefficient", "efficiency", "_fraction", "_share", "_soc", "_scale", "_factor",
+                          "_exponent", "_duty", "_pedal", "ratio", "_band", "_width")
+
+
+def declared_unit(name: str, field=None) -> str | None:
+    """The unit a field declares: ``json_schema_extra={"unit": ...}`` if it gives one (``"-"``:
+    dimensionless), else the one its name ends with (``mass_kg``: kg; ``front_share``: -), else "-" for a
+    switch or a text (a bool, a str, a choice); None when nothing says it."""
     extra = getattr(field, "json_schema_extra", None) if field is not None else None
     if isinstance(extra, dict) and "unit" in extra:
         return extra["unit"]
     for suffix, unit in UNIT_SUFFIXES:
         if name.endswith(suffix):
             return unit
-    return "-"
+    if any(name.endswith(x) for x in DIMENSIONLESS_SUFFIXES):
+        return "-"
+    ann = getattr(field, "annotation", None)
+    if ann in (bool, str) or _choices(ann) is not None:
+        return "-"
+    return None
 
 
-def _bounds(field) -> dict:
+def unit_of(name: str, field=None) -> str:
+    """The unit of a field (:func:`declared_unit`), "-" when nothing declares one (a time-series channel
+    without a unit suffix)."""
+    u = declared_unit(name, field)
+    return "-" if u is None else u
+
+
+def _bound_keys(metadata) -> dict:
     out = {}
-    for m in getattr(field, "metadata", ()):
+    for m in metadata:
         for key in ("ge", "gt", "le", "lt"):
             v = getattr(m, key, None)
             if v is not None:
                 out[key] = v
     return out
+
+
+def _bounds(field) -> dict:
+    return _bound_keys(getattr(field, "metadata", ()))
+
+
+def _lengths(field) -> dict:
+    out = {}
+    for m in getattr(field, "metadata", ()):
+        for key in ("min_length", "max_length"):
+            v = getattr(m, key, None)
+            if v is not None:
+                out[key] = v
+    return out
+
+
+def _item_bounds(ann) -> dict:
+    """The bounds of each item of a ``list[Annotated[float, Field(...)]]`` field ({} otherwise)."""
+    import typing
+    if getattr(ann, "__origin__", None) is not list or not getattr(ann, "__args__", None):
+        return {}
+    item = ann.__args__[0]
+    if typing.get_origin(item) is typing.Annotated:
+        meta = []
+        for m in item.__metadata__:
+            meta.extend(getattr(m, "metadata", [m]))
+        return _bound_keys(meta)
+    return {}
+
+
+def _choices(ann) -> list | None:
+    """The allowed values of a switch (true, false) or a choice (``Literal``); None for a free field."""
+    import typing
+    if ann is bool:
+        return [True, False]
+    if getattr(ann, "__origin__", None) is typing.Literal:
+        return list(ann.__args__)
+    return None
 
 
 def _type_name(ann) -> str:
@@ -62,8 +123,11 @@ def _type_name(ann) -> str:
 
 def field_catalogue(model: type[Section], values: Section | None = None, prefix: str = "") -> list[dict]:
     """Every field of ``model`` and its nested sections, in order: ``path`` (section.field), ``type``,
-    ``unit``, ``bounds`` ({ge, gt, le, lt}), ``pattern`` (a string's allowed form), ``default`` (the
-    field's own), ``value`` (in ``values``, a resolved vehicle, if given) and ``description``."""
+    ``unit``, ``bounds`` ({ge, gt, le, lt}), ``pattern`` (a string's allowed form), ``choices`` (a
+    switch's or a choice's values; for ``advancements`` the names it takes), ``item_bounds`` (a list's
+    bounds on each item), ``min_length``/``max_length`` (a list's or a text's, when set), ``required``
+    (no default: a vehicle file without ``base:`` must give it), ``default`` (the field's own), ``value``
+    (in ``values``, a resolved vehicle, if given) and ``description``."""
     rows = []
     for name, f in model.model_fields.items():
         ann = f.annotation
@@ -77,7 +141,11 @@ def field_catalogue(model: type[Section], values: Section | None = None, prefix:
             default = default.model_dump(mode="json")
         pattern = next((getattr(m, "pattern", None) for m in f.metadata if getattr(m, "pattern", None)), None)
         row = {"path": path, "type": _type_name(ann), "unit": unit_of(name, f), "bounds": _bounds(f),
-               "pattern": pattern, "default": default, "description": f.description or ""}
+               "pattern": pattern, "choices": _choices(ann), "item_bounds": _item_bounds(ann), **_lengths(f),
+               "required": f.is_required(), "default": default, "description": f.description or ""}
+        if path == "advancements":   # its keys: an advancement's name or a tier's flag
+            from . import advancements as adv
+            row["choices"] = list(adv.GROUP_FLAGS) + list(adv.ADVANCEMENTS)
         if values is not None:
             row["value"] = sub
         rows.append(row)

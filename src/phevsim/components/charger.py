@@ -6,7 +6,8 @@ from ..schema import Section
 
 
 class ChargerConfig(Section):
-    power_kw: float = Field(3.3, gt=0)
+    power_kw: float = Field(3.3, gt=0,
+                            description="rated AC charging power at the wall")
     efficiency: float = Field(0.73, gt=0.3, le=1.0, description="AC wall to battery (measured)")
 
 

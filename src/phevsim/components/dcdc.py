@@ -14,7 +14,8 @@ from ..schema import Section
 
 
 class DcdcConfig(Section):
-    efficiency: float = Field(0.90, gt=0.3, le=1.0)
+    efficiency: float = Field(0.90, gt=0.3, le=1.0,
+                              description="high-voltage pack to 12 V efficiency")
 
 
 class AccessoriesConfig(Section):

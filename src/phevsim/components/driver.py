@@ -38,14 +38,21 @@ from ..schema import Section
 class DriverConfig(Section):
     kp_pct_per_mps: float = Field(50.0, ge=0, description="proportional gain on the present error")
     ki_pct_per_m: float = Field(0.3, ge=0, description="integral gain")
-    integral_limit_pct: float = Field(15.0, ge=0)
+    integral_limit_pct: float = Field(15.0, ge=0,
+                                      description="the integral term is held within plus or minus this")
     kp_lookahead_pct_per_mps: float = Field(100.0, ge=0, description="gain on the error lookahead_s ahead")
-    lookahead_s: float = Field(0.35, ge=0, lt=5)
-    speed_feedforward_pct_per_mps: float = Field(1.1, ge=0)
-    dead_zone_pct: float = Field(1.0, ge=0, lt=20)
-    pedal_full_travel_s: float = Field(0.3, gt=0, lt=5)
-    reset_integral_when_stopped: bool = True
-    hold_at_stop: bool = True
+    lookahead_s: float = Field(0.35, ge=0, lt=5,
+                               description="how far ahead the driver reads the target speed")
+    speed_feedforward_pct_per_mps: float = Field(1.1, ge=0,
+                                                 description="pedal command per unit of vehicle speed (a feed-forward of the road load)")
+    dead_zone_pct: float = Field(1.0, ge=0, lt=20,
+                                 description="pedal commands within plus or minus this are zero")
+    pedal_full_travel_s: float = Field(0.3, gt=0, lt=5,
+                                       description="time of the pedal's full travel (its rate limit)")
+    reset_integral_when_stopped: bool = Field(True,
+                                              description="reset the integral when the vehicle is stopped (off: when the target is zero)")
+    hold_at_stop: bool = Field(True,
+                               description="hold full brake at a stop while the target is zero lookahead_s ahead")
     anti_windup: bool = Field(
         True, description="conditional integration: I is held while the command is saturated (|u| >= 100 %) "
                           "and the error has the sign of u")

@@ -14,7 +14,8 @@ from ..schema import Section
 
 
 class InverterConfig(Section):
-    efficiency: float = Field(0.92, gt=0.3, le=1.0)
+    efficiency: float = Field(0.92, gt=0.3, le=1.0,
+                              description="DC to AC efficiency, the same both ways")
     loss_always_positive: bool = Field(True, description="losses added both ways (thesis fix)")
 
 

@@ -31,20 +31,31 @@ from ..units import RPM_TO_RADPS
 
 
 class MotorConfig(Section):
-    peak_torque_nm: float = Field(gt=0, lt=2000)
-    base_speed_rpm: float = Field(gt=100, lt=20000)
+    peak_torque_nm: float = Field(gt=0, lt=2000,
+                                  description="peak torque, constant up to base_speed_rpm (the peak curve)")
+    base_speed_rpm: float = Field(gt=100, lt=20000,
+                                  description="speed up to which the peak torque holds")
     torque_falloff_exponent: float = Field(1.0, ge=0.5, le=3.0, description="T ~ (base/w)^k above base")
     max_power_kw: float = Field(115.0, gt=0, description="inverter-limited peak mechanical power")
-    continuous_torque_nm: float = Field(288.0, gt=0)
-    continuous_power_kw: float = Field(95.0, gt=0)
-    max_speed_rpm: float = Field(12000.0, gt=1000)
-    inertia_kgm2: float = Field(0.069, ge=0, lt=2)
-    efficiency_scale: float = Field(0.92, gt=0.3, le=1.0)
+    continuous_torque_nm: float = Field(288.0, gt=0,
+                                        description="continuous torque rating (the curve rating_limit derates toward)")
+    continuous_power_kw: float = Field(95.0, gt=0,
+                                       description="continuous power rating (the curve rating_limit derates toward)")
+    max_speed_rpm: float = Field(12000.0, gt=1000,
+                                 description="no torque above this speed")
+    inertia_kgm2: float = Field(0.069, ge=0, lt=2,
+                                description="rotor inertia")
+    efficiency_scale: float = Field(0.92, gt=0.3, le=1.0,
+                                    description="the efficiency map is multiplied by this (not the loss model)")
     min_efficiency: float = Field(0.02, gt=0, lt=0.5, description="floor of the efficiency map")
-    copper_loss_w_per_nm2: float = Field(0.0667, ge=0)
-    iron_loss_coefficient: float = Field(0.095, ge=0, description="W / (rad/s)^1.5")
-    windage_loss_coefficient: float = Field(7.6e-4, ge=0, description="W / (rad/s)^2")
-    constant_loss_w: float = Field(200.0, ge=0)
+    copper_loss_w_per_nm2: float = Field(0.0667, ge=0,
+                                         description="loss model: copper losses k_cu T^2")
+    iron_loss_coefficient: float = Field(0.095, ge=0, description="loss model: iron losses k_fe omega^1.5",
+                                         json_schema_extra={"unit": "W/(rad/s)^1.5"})
+    windage_loss_coefficient: float = Field(7.6e-4, ge=0, description="loss model: windage losses k_w omega^2",
+                                            json_schema_extra={"unit": "W/(rad/s)²"})
+    constant_loss_w: float = Field(200.0, ge=0,
+                                   description="loss model: constant loss p0 at any speed and torque")
     use_loss_map: bool = Field(False, description="the loss model instead of the efficiency map (SPEC §4; "
                                                   "efficiency_scale does not apply)")
     regen_cut_off_rpm: float = Field(200.0, ge=0, description="regeneration off below")
