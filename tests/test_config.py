@@ -107,8 +107,9 @@ def _pttr_calibration_paths():
 
 
 def test_pttr_differs_from_thesis_in_the_complete_tier_and_its_own_calibration(thesis, pttr):
-    assert changed_paths(thesis, pttr) == COMPLETE_GOVERNED | _pttr_calibration_paths()
-    assert not (COMPLETE_GOVERNED & _pttr_calibration_paths())   # no value written twice
+    # pttr.yaml writes the complete tier's values with its advancements and its calibration, nothing else
+    assert changed_paths(thesis, pttr) == _pttr_calibration_paths()
+    assert COMPLETE_GOVERNED <= _pttr_calibration_paths()
 
 
 @pytest.mark.parametrize("name", REFERENCE)

@@ -4,8 +4,10 @@ A vehicle file is a YAML mapping of component sections (see ``VehicleConfig``). 
 another file or preset (``base: thesis``), and it says which advancements are on
 (``advancements: {all: true, brake_split: false}``). Resolution, later layers win:
 
-1. the base file (recursively), 2. the advancement table for every governed parameter that no file
-   sets explicitly, 3. the file's own values, 4. overrides (``--set section.field=value``).
+1. the base file (recursively), 2. the file's own values, 3. the parameters the advancements govern, by
+   the loading rule of :mod:`phevsim.advancements` (a value from a file other than the tier's two
+   presets stays; else the value with the advancement from its tier's preset when it is on, the value
+   without it when off), 4. overrides (``--set section.field=value``), which always win.
 """
 from __future__ import annotations
 
@@ -354,6 +356,26 @@ def _source(loc, overrides: dict, label: str, origins: dict | None = None) -> st
     return under.pop() if len(under) == 1 else label
 
 
+def _writer(path: str, origins: dict | None) -> str | None:
+    """The label of the file that wrote ``path`` itself (the last of its ``base:`` chain), None if unknown."""
+    if not origins or _key(path) not in origins:
+        return None
+    return origins[_key(path)].rsplit(": base: ", 1)[-1]
+
+
+def _apply_advancements(data: dict, flags: dict, label: str, origins: dict | None) -> None:
+    """Write every governed parameter by the loading rule (phevsim.advancements): a value given by a file
+    that is neither of its tier's two presets is explicit and stays; else the tier's with-preset's value
+    when the advancement is on, the value without it when off. (``--set`` values are written after.)"""
+    for name, a in adv.ADVANCEMENTS.items():
+        on = adv.is_on(name, flags)
+        tier_presets = {f"preset {p}" for p in adv.TIERS[a.tier][:2]}
+        for path in a.paths:
+            if _has_path(data, path) and _writer(path, origins) not in tier_presets:
+                continue
+            _set_path(data, path, a.with_(path) if on else a.without(path), label, origins)
+
+
 def resolve(data: dict, overrides: dict | None = None, label: str = "vehicle",
             origins: dict | None = None) -> VehicleConfig:
     """Apply advancements and overrides to a raw mapping and validate it. Errors name ``--set``, or the
@@ -373,12 +395,7 @@ def resolve(data: dict, overrides: dict | None = None, label: str = "vehicle",
             raise InputError(f"{src}: advancements.{name}: no such advancement")
         if not isinstance(val, bool):
             raise InputError(f"{src}: advancements.{name}: must be true or false, not {val!r}")
-    explicit = {p for p in adv.governed_paths() if _has_path(data, p)}
-    for name, a in adv.ADVANCEMENTS.items():
-        on = adv.is_on(name, flags)
-        for path, (without, with_) in a.params.items():
-            if path not in explicit:
-                _set_path(data, path, with_ if on else without, label, origins)
+    _apply_advancements(data, flags, label, origins)
     for path, value in overrides.items():
         if not path.startswith("advancements."):
             _set_path(data, path, value, "--set")
