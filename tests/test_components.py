@@ -13,7 +13,6 @@ from hypothesis import strategies as st
 import phevsim
 from phevsim.components import battery, brakes, chassis, dcdc, driver, engine, gearing, inverter, motor
 from phevsim.components import transmission, wheels
-from phevsim.components.transmission import TransmissionConfig
 from phevsim.units import J_PER_KWH, MPH_TO_MPS, RPM_TO_RADPS
 from phevsim.vehicle import build
 
@@ -33,7 +32,8 @@ def thesis(thesis_cfg):
     return build(thesis_cfg)
 
 
-_THESIS = build(phevsim.load_vehicle("thesis"))
+_THESIS_CFG = phevsim.load_vehicle("thesis")
+_THESIS = build(_THESIS_CFG)
 _ORIGINAL = build(phevsim.load_vehicle("original"))
 
 
@@ -230,7 +230,7 @@ def test_min_gear_time_blocks_shifts():
 
 def _isolated_kickdown_tr(**kw):
     """Thesis transmission whose ordinary down-shifts never fire, so a down-shift is a kick-down."""
-    cfg = TransmissionConfig(downshift_offset_mph=1000.0, **kw)
+    cfg = _THESIS_CFG.transmission.model_copy(update={"downshift_offset_mph": 1000.0, **kw})
     return transmission.pack(cfg, FD.ratio, R_F)
 
 
@@ -1260,7 +1260,7 @@ def test_sync_torques_pay_the_rotor_exactly(w0, dw, t_drive, t_max, dt, power_on
 def test_sync_speed_closes_the_gap_by_the_shift_end(t_in, w0, dw, floor, dt):
     """transmission.sync_speed: between the start speed (or the floor) and the new gear's speed, never
     beyond it; the gap closes evenly over the shift time left, so the last step of the shift arrives."""
-    tr = transmission.pack(TransmissionConfig(), 2.64, 0.3281)
+    tr = transmission.pack(_THESIS_CFG.transmission, 2.64, 0.3281)
     w_c = w0 + dw
     w = transmission.sync_speed(tr, t_in, w0, w_c, floor, dt)
     assert min(max(w0, floor), w_c) - 1e-9 <= w <= w_c + 1e-9
@@ -1351,7 +1351,7 @@ def test_an_upshift_inertia_phase_slows_the_engine_to_the_new_gear(t_in, w_c, dw
     """transmission.sync_speed going down (an upshift, w_coupled below the start): never below the new
     gear's speed nor the floor, at most the start unless the floor is above it; the gap closes evenly
     over the shift time left."""
-    tr = transmission.pack(TransmissionConfig(), 2.64, 0.3281)
+    tr = transmission.pack(_THESIS_CFG.transmission, 2.64, 0.3281)
     w0 = w_c + dw + 1e-6
     w = transmission.sync_speed(tr, t_in, w0, w_c, floor, dt)
     assert w >= max(w_c, floor) - 1e-9

@@ -161,7 +161,7 @@ def test_each_advancement_applies_alone_to_the_original(name, original):
         assert fv[path] == th, path
 
 
-SPEC_THESIS = {
+REFERENCE_THESIS = {
     "chassis.mass_kg": 2250.0, "trailer.mass_kg": 344.0, "chassis.rolling_coefficient": 0.010,
     "chassis.air_density_kgpm3": 1.225, "chassis.drag_coefficient": 0.295, "chassis.frontal_area_m2": 2.295,
     "wheels.front_radius_m": 0.3281, "wheels.rear_radius_m": 0.3262, "wheels.inertia_per_wheel_kgm2": 1.60,
@@ -173,7 +173,7 @@ SPEC_THESIS = {
     "driver.ki_pct_per_m": 0.3, "driver.pedal_full_travel_s": 0.3, "driver.integral_limit_pct": 15.0,
     "transmission.efficiency": 0.945, "dcdc.efficiency": 0.90,
 }
-SPEC_ORIGINAL = {
+REFERENCE_ORIGINAL = {
     "chassis.mass_kg": 2240.0, "trailer.mass_kg": 334.0, "wheels.front_radius_m": 0.343,
     "wheels.rear_radius_m": 0.343, "wheels.inertia_per_wheel_kgm2": 1.2, "brakes.max_force_n": 15600.0,
     "brakes.front_share": 1.0, "engine.inertia_kgm2": 0.10, "front_differential.efficiency": 0.99,
@@ -186,15 +186,15 @@ SPEC_ORIGINAL = {
 }
 
 
-@pytest.mark.parametrize("preset, table", [("thesis", SPEC_THESIS), ("original", SPEC_ORIGINAL)])
+@pytest.mark.parametrize("preset, table", [("thesis", REFERENCE_THESIS), ("original", REFERENCE_ORIGINAL)])
 def test_preset_values_match_the_spec(preset, table):
     f = flat(phevsim.load_vehicle(preset))
     wrong = {k: (f[k], v) for k, v in table.items() if f[k] != pytest.approx(v)}
-    assert not wrong, f"{preset}: (found, SPEC) {wrong}"
+    assert not wrong, f"{preset}: (found, reference) {wrong}"
 
 
 def test_rear_total_ratio_spec(thesis, original):
-    """SPEC §4: total 6.853 (thesis) vs 7.12 (original)."""
+    """The rear reduction: total 6.853 (thesis) vs 7.12 (original)."""
     assert thesis.reducer.ratio * thesis.rear_differential.ratio == pytest.approx(6.853, abs=0.005)
     assert original.reducer.ratio * original.rear_differential.ratio == pytest.approx(7.12, abs=0.005)
 
@@ -380,3 +380,111 @@ def test_the_field_catalogue_lists_every_parameter_with_its_unit_bounds_and_valu
     assert rows["wheels.inertia_per_wheel_kgm2"]["unit"] == "kg m²"
     assert rows["transmission.shift_map"]["type"].startswith("one of")
     assert unit_of("drag_coefficient") == "-"
+
+
+# ---- one source per value: complete thesis, presets naming their base, the table's values without ----
+def _own(name):
+    from phevsim import preset_files
+    return preset_files.own_values(name)
+
+
+def _own_paths(d, prefix=""):
+    out = {}
+    for k, v in d.items():
+        if isinstance(v, dict) and k != "advancements":
+            out.update(_own_paths(v, prefix + k + "."))
+        elif k != "base":
+            out[prefix + k] = v
+    return out
+
+
+def test_thesis_yaml_writes_every_value_of_the_thesis_vehicle(thesis):
+    own = _own("thesis")
+    assert "base" not in own
+    written = _own_paths(own)
+    unset = {p for p, v in flat(thesis).items() if v is None}          # optional fields left unset
+    assert set(flat(thesis)) - unset == set(written)
+    assert all(flat(thesis)[p] == v for p, v in written.items() if p != "advancements")
+
+
+@pytest.mark.parametrize("name", ["original", "pttr", "stock"])
+def test_a_derived_preset_names_its_base_and_writes_only_what_differs(name):
+    own = _own(name)
+    assert own["base"] in cfgmod.preset_names()
+    base = flat(phevsim.load_vehicle(own["base"]))
+    same = [p for p, v in _own_paths(own).items() if p not in META and base[p] == v]
+    assert same == []
+
+
+def test_the_table_holds_the_values_without_and_the_presets_the_values_with():
+    from phevsim import preset_files
+    for name, a in ADVANCEMENTS.items():
+        without_preset, with_preset, _ = cfgmod.adv.TIERS[a.tier]
+        for p in a.paths:
+            assert a.with_(p) == preset_files.own_value(with_preset, p), (name, p)
+            if a.tier == "reference":
+                assert isinstance(a.governs, dict) and a.without(p) == a.governs[p]
+            else:   # the complete tier's values without are thesis.yaml's own: the table lists only the paths
+                assert isinstance(a.governs, tuple) and a.without(p) == preset_files.own_value(without_preset, p)
+
+
+def test_the_loading_rule(tmp_path):
+    # off: the value without; a switch off on pttr gives thesis's value of a complete-tier parameter
+    assert phevsim.load_vehicle("pttr", ["advancements.hv_wiring=false"]).battery.bus_resistance_ohm == 0.0
+    # on where the tier's preset is not in the chain: its value from that preset
+    th = phevsim.load_vehicle("thesis", ["advancements.torque_converter=true"])
+    assert th.torque_converter.enabled is True
+    assert phevsim.load_vehicle("original", ["advancements.vehicle_mass=true"]).chassis.mass_kg == 2250.0
+    # a value of a file above the tier's presets wins whatever the switch
+    stock = phevsim.load_vehicle("stock", ["advancements.accessory_load=false"])
+    assert stock.accessories.load_w == 600.0
+    assert phevsim.load_vehicle("pttr", ["advancements.all=false"]).motor.peak_torque_nm == 383.26
+    f = write(tmp_path, "mine.yaml", "base: thesis\nchassis:\n  mass_kg: 2300\nadvancements:\n  vehicle_mass: false\n")
+    assert phevsim.load_vehicle(str(f)).chassis.mass_kg == 2300.0
+    g = write(tmp_path, "off.yaml", "base: pttr\nadvancements:\n  all: false\n  complete_model: false\n")
+    assert phevsim.load_vehicle(str(g)).chassis.mass_kg == 2240.0
+    assert phevsim.load_vehicle(str(g)).torque_converter.enabled is False
+    # --set wins over everything
+    assert phevsim.load_vehicle(str(f), ["chassis.mass_kg=2222"]).chassis.mass_kg == 2222.0
+
+
+def test_a_file_without_base_gives_every_required_field(tmp_path, thesis):
+    f = write(tmp_path, "bare.yaml", "name: bare\nchassis:\n  mass_kg: 1500\n")
+    with pytest.raises(InputError) as e:
+        phevsim.load_vehicle(str(f))
+    msg = str(e.value)
+    assert msg.startswith(f"{f}: missing required fields ") and "\n" not in msg
+    for p in ("chassis.drag_coefficient", "wheels.free_radius_m", "thermal.motor.heat_capacity_j_per_k",
+              "controller.mode", "rear_differential.ratio"):
+        assert p in msg
+    assert "chassis.mass_kg" not in msg.split(" (")[0]
+    # a parameter an advancement governs is not missing: the advancement's rule gives it
+    assert "wheels.front_radius_m" not in msg
+    # a base file that lacks them: the error names that file, not the one above it
+    top = write(tmp_path, "top.yaml", "base: bare.yaml\nname: top\n")
+    with pytest.raises(InputError, match=r"bare\.yaml: missing required fields"):
+        phevsim.load_vehicle(str(top))
+    # given every value (today's thesis as one file without base), it loads to the same vehicle
+    full = write(tmp_path, "full.yaml", cfgmod.dump_yaml(thesis))
+    assert phevsim.load_vehicle(str(full)) == thesis
+
+
+def test_defaults_are_neutral_or_required():
+    """A field with a default has its neutral value: a switch off, a zero loss, load, mass or band, a unit
+    scale or exponent, an unset optional value, or the normal choice; everything else is required."""
+    from phevsim.schema import field_catalogue
+    neutral_other = {"name": "custom", "description": "", "transmission.shift_map": "normal",
+                     "controller.regen_torque_fraction": 1.0, "advancements": {}}
+    for r in field_catalogue(cfgmod.VehicleConfig):
+        if r["required"] or r["path"] in neutral_other:
+            continue
+        d = r["default"]
+        if r["type"] == "bool":
+            assert d is False, r["path"]
+        elif r["path"].endswith(("_scale", "_exponent")):
+            assert d == 1.0, r["path"]
+        else:
+            assert d in (None, 0.0), r["path"]
+    req = set(cfgmod.required_paths())
+    assert {"chassis.mass_kg", "wheels.front_radius_m", "transmission.ratios", "motor.peak_torque_nm",
+            "battery.cell_capacity_ah"} <= req

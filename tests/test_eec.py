@@ -4,6 +4,7 @@ import json
 
 import pytest
 
+import phevsim
 from phevsim import units
 from phevsim.eec import four_cycle, run_eec
 from phevsim.metrics import utility_factor, uf_weighted
@@ -103,8 +104,7 @@ def test_utility_factor_curves():
 def test_energy_units():
     assert units.KWH_PER_LGE == pytest.approx(8.90, abs=0.005)
     # E85 as configured: about 6.33 kWh per litre, so the 34.2 L tank holds about 24.3 Lge
-    from phevsim.components.engine import FuelConfig
-    f = FuelConfig()
+    f = phevsim.load_vehicle("thesis").engine.fuel
     kwh_per_l = f.lower_heating_value_j_per_kg * f.density_kg_per_l / units.J_PER_KWH
     assert kwh_per_l == pytest.approx(6.33, abs=0.02)
     assert 34.2 * kwh_per_l / units.KWH_PER_LGE == pytest.approx(24.3, abs=0.1)

@@ -11,7 +11,6 @@ from hypothesis import strategies as st
 
 import phevsim
 from phevsim.components import torque_converter as tcm
-from phevsim.components.torque_converter import TorqueConverterConfig
 from phevsim.errors import InputError
 from phevsim.performance import run_performance
 from phevsim.units import RPM_TO_RADPS
@@ -34,7 +33,7 @@ def test_on_in_the_complete_model_and_the_stock_car_off_in_the_reference_models(
 
 
 def test_stall_torque_follows_the_capacity_factor():
-    cfg = TorqueConverterConfig()
+    cfg = phevsim.load_vehicle("stock").torque_converter
     t_p, tr = tcm.pump_torque(CV, 2000 * RPM_TO_RADPS, 0.0)
     assert t_p == pytest.approx((2000 / cfg.k_factor_rpm_per_sqrt_nm[0]) ** 2)
     assert tr == pytest.approx(cfg.torque_ratio[0])

@@ -60,7 +60,7 @@ def calibrate_performance(vehicle="thesis"):
                                    "residual_pct": 100 * (t_h / MEASURED_0_60_HYBRID_S - 1)}}
 
 
-# ---- E&EC (issue #4) ------------------------------------------------------------------------------
+# ---- E&EC -----------------------------------------------------------------------------------------
 MEASURED_CD_WH_PER_MI_TRAILER = measured.value("cd_battery_wh_per_mi")
 PROJECTED_CD_WH_PER_MI_NO_TRAILER = measured.value("cd_battery_wh_per_mi_no_trailer")
 MEASURED_CD_RANGE_KM = measured.value("cd_range_km")

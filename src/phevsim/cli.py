@@ -606,7 +606,8 @@ def vehicle_fields(vehicle: str = typer.Option(cfgmod.DEFAULT_VEHICLE, "--vehicl
         txt = json.dumps(_clean(x)) if not isinstance(x, str) else x
         return txt if len(txt) <= 40 else txt[:37] + "..."
     for r in rows:
-        t.add_row(r["path"], r["unit"], rng(r), short(r["default"]), short(r.get("value")), r["description"])
+        t.add_row(r["path"], r["unit"], rng(r), "required" if r.get("required") else short(r["default"]),
+                  short(r.get("value")), r["description"])
     Console(width=max(out.width, 160)).print(t) if not out.is_terminal else out.print(t)
 
 

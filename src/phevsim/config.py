@@ -45,27 +45,27 @@ from .schema import Section
 class VehicleConfig(Section):
     name: str = Field("custom", min_length=1, max_length=200, description="the vehicle's name (results and tables)")
     description: str = Field("", max_length=5000, description="what the vehicle is, in words")
-    chassis: ChassisConfig = ChassisConfig()
+    chassis: ChassisConfig
     trailer: TrailerConfig = TrailerConfig()
-    wheels: WheelsConfig = WheelsConfig()
-    brakes: BrakesConfig = BrakesConfig()
-    traction: TractionConfig = TractionConfig()
-    engine: EngineConfig = EngineConfig()
-    transmission: TransmissionConfig = TransmissionConfig()
-    torque_converter: TorqueConverterConfig = TorqueConverterConfig()
+    wheels: WheelsConfig
+    brakes: BrakesConfig
+    traction: TractionConfig
+    engine: EngineConfig
+    transmission: TransmissionConfig
+    torque_converter: TorqueConverterConfig
     front_differential: GearStageConfig
     motor: MotorConfig
-    inverter: InverterConfig = InverterConfig()
+    inverter: InverterConfig
     reducer: GearStageConfig
     rear_differential: GearStageConfig
-    battery: BatteryConfig = BatteryConfig()
-    dcdc: DcdcConfig = DcdcConfig()
-    accessories: AccessoriesConfig = AccessoriesConfig()
-    alternator: AlternatorConfig = AlternatorConfig()
-    charger: ChargerConfig = ChargerConfig()
-    thermal: ThermalConfig = ThermalConfig()
-    driver: DriverConfig = DriverConfig()
-    controller: ControllerConfig = ControllerConfig()
+    battery: BatteryConfig
+    dcdc: DcdcConfig
+    accessories: AccessoriesConfig
+    alternator: AlternatorConfig
+    charger: ChargerConfig
+    thermal: ThermalConfig
+    driver: DriverConfig
+    controller: ControllerConfig
     advancements: dict[str, bool] = Field(
         default_factory=dict, description="which model advancements are on: NAME or a tier's flag (all, "
         "complete_model): true|false (`phevsim vehicle advancements`)", json_schema_extra={"unit": "-"})
@@ -289,8 +289,8 @@ def parse_overrides(items) -> dict:
     return out
 
 
-def _format_validation(e: ValidationError, label: str) -> str:
-    err = e.errors()[0]
+def _format_validation(e: ValidationError, label: str, first: dict | None = None) -> str:
+    err = first or e.errors()[0]
     loc = ".".join(str(x) for x in err["loc"])
     msg = err["msg"]
     if err["type"] == "extra_forbidden":
@@ -400,13 +400,50 @@ def resolve(data: dict, overrides: dict | None = None, label: str = "vehicle",
         if not path.startswith("advancements."):
             _set_path(data, path, value, "--set")
     _fill_defaults(VehicleConfig, data)
+    missing = missing_required(VehicleConfig, data)
     try:
         cfg = VehicleConfig.model_validate(data)
     except ValidationError as e:
-        loc = e.errors()[0]["loc"]
-        raise InputError(_format_validation(e, _source(loc, overrides, label, origins))) from None
+        # an unknown field first (a misspelt name is also a missing one), then the missing ones, then the rest
+        unknown = [x for x in e.errors() if x["type"] == "extra_forbidden"]
+        if missing and not unknown:
+            raise InputError(f"{_root_file(label, origins)}: missing required field{'s' if len(missing) > 1 else ''} "
+                             f"{', '.join(missing)} (a vehicle file without base: gives every required field; "
+                             "`phevsim vehicle fields` lists them, or start from a preset with base: NAME)") from None
+        loc = (unknown or e.errors())[0]["loc"]
+        raise InputError(_format_validation(e, _source(loc, overrides, label, origins), first=(unknown or [None])[0])) \
+            from None
     _check_consistency(cfg, lambda *paths: _rule_source(paths, overrides, label, origins))
     return cfg
+
+
+def missing_required(model: type[Section], data, prefix: str = "") -> list[str]:
+    """The dotted paths of the required fields (no default) that ``data`` does not give, through the
+    nested sections (a missing required section counts each of its required fields)."""
+    out = []
+    data = data if isinstance(data, dict) else {}
+    for name, f in model.model_fields.items():
+        ann = f.annotation
+        sub = data.get(name)
+        if isinstance(ann, type) and issubclass(ann, Section) and (name in data or f.is_required()):
+            if name in data and not isinstance(sub, dict):
+                continue   # not a mapping: validation names it
+            out.extend(missing_required(ann, sub, f"{prefix}{name}."))
+        elif f.is_required() and name not in data:
+            out.append(prefix + name)
+    return out
+
+
+def required_paths() -> list[str]:
+    """Every field a vehicle file without ``base:`` must give (docs/model.md lists them)."""
+    return missing_required(VehicleConfig, {})
+
+
+def _root_file(label: str, origins: dict | None) -> str:
+    """The file at the bottom of the ``base:`` chain (the one without base), else ``label``."""
+    if not origins:
+        return label
+    return max(origins.values(), key=lambda o: o.count(": base: ")).rsplit(": base: ", 1)[-1]
 
 
 def _rule_source(paths, overrides: dict, label: str, origins: dict | None) -> str:

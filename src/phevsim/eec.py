@@ -1,4 +1,4 @@
-"""The on-road Emissions & Energy Consumption event (SPEC §9-§10; issue #4) and its metrics.
+"""The on-road Emissions & Energy Consumption event and its metrics.
 
 The event (cycle ``eec``): to-track, 3 city/highway periods, an 1083 s key-off soak, 4 periods,
 from-track; 10 875 s; started at 100 % SOC with the emissions trailer, CD until the SOC reaches the

@@ -20,9 +20,9 @@ from ..schema import Section
 
 
 class AlternatorConfig(Section):
-    efficiency: float = Field(0.60, gt=0.2, le=1.0,
+    efficiency: float = Field(gt=0.2, le=1.0,
                               description="shaft to 12 V electrical, belt included (typical 0.5-0.7)")
-    rated_output_w: float = Field(2100.0, gt=0, lt=20000,
+    rated_output_w: float = Field(gt=0, lt=20000,
                                   description="most it delivers (a 150 A, 14 V alternator); a larger load is not served")
 
 

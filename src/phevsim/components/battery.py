@@ -31,50 +31,50 @@ from ..units import C_PER_AH
 
 
 class BatteryConfig(Section):
-    cells_series: int = Field(103, ge=1, le=400,
+    cells_series: int = Field(ge=1, le=400,
                               description="cells in series", json_schema_extra={"unit": "-"})
-    cells_parallel: int = Field(3, ge=1, le=50,
+    cells_parallel: int = Field(ge=1, le=50,
                                 description="cells in parallel", json_schema_extra={"unit": "-"})
-    cell_capacity_ah: float = Field(20.0, gt=0, lt=500,
+    cell_capacity_ah: float = Field(gt=0, lt=500,
                                     description="capacity of one cell")
-    ocv_plateau_v: float = Field(3.28, gt=1, lt=5,
+    ocv_plateau_v: float = Field(gt=1, lt=5,
                                  description="cell open-circuit voltage at the plateau's middle (SOC 0.5)")
-    ocv_slope_v: float = Field(0.04, ge=0, lt=1,
+    ocv_slope_v: float = Field(ge=0, lt=1,
                                description="open-circuit voltage rise across the plateau from SOC 0 to 1")
-    ocv_low_knee_v: float = Field(0.35, ge=0, lt=2,
+    ocv_low_knee_v: float = Field(ge=0, lt=2,
                                   description="open-circuit voltage fall near empty (a_lo exp(-soc / w_lo))")
-    ocv_low_knee_width: float = Field(0.035, gt=0, lt=0.5,
+    ocv_low_knee_width: float = Field(gt=0, lt=0.5,
                                       description="SOC width w_lo of the knee near empty")
-    ocv_high_knee_v: float = Field(0.18, ge=0, lt=2,
+    ocv_high_knee_v: float = Field(ge=0, lt=2,
                                    description="open-circuit voltage rise near full (a_hi exp(-(1 - soc) / w_hi))")
-    ocv_high_knee_width: float = Field(0.025, gt=0, lt=0.5,
+    ocv_high_knee_width: float = Field(gt=0, lt=0.5,
                                        description="SOC width w_hi of the knee near full")
     ocv_step_v: float = Field(0.0, ge=0, lt=0.2, description="the step between the two plateaus (0: one plateau)")
-    ocv_step_soc: float = Field(0.65, gt=0.05, lt=0.95, description="the SOC of the step between the plateaus")
-    ocv_step_width: float = Field(0.03, gt=0.005, lt=0.3, description="the width of that step (logistic)")
-    cell_resistance_discharge_ohm: float = Field(0.0025, gt=0, lt=0.1,
+    ocv_step_soc: float = Field(gt=0.05, lt=0.95, description="the SOC of the step between the plateaus")
+    ocv_step_width: float = Field(gt=0.005, lt=0.3, description="the width of that step (logistic)")
+    cell_resistance_discharge_ohm: float = Field(gt=0, lt=0.1,
                                                  description="cell internal resistance r when discharging")
-    cell_resistance_charge_ohm: float = Field(0.0028, gt=0, lt=0.1,
+    cell_resistance_charge_ohm: float = Field(gt=0, lt=0.1,
                                               description="cell internal resistance r when charging")
-    resistance_low_soc_factor: float = Field(1.5, ge=0,
+    resistance_low_soc_factor: float = Field(0.0, ge=0,
                                              description="resistance rise near empty: R = r (1 + k_lo exp(-soc / w_r)), k_lo")
-    resistance_low_soc_width: float = Field(0.10, gt=0,
+    resistance_low_soc_width: float = Field(gt=0,
                                             description="SOC width w_r of the resistance rise near empty")
-    coulombic_efficiency: float = Field(0.99, gt=0.5, le=1.0,
+    coulombic_efficiency: float = Field(gt=0.5, le=1.0,
                                         description="charge efficiency of the cells, on charge and on discharge")
-    max_discharge_current_a: float = Field(600.0, gt=0, description="pack, peak (10 s; about 10 C)")
-    max_charge_current_a: float = Field(300.0, gt=0, description="pack, peak")
-    continuous_discharge_current_a: float = Field(300.0, gt=0,
+    max_discharge_current_a: float = Field(gt=0, description="pack, peak (10 s; about 10 C)")
+    max_charge_current_a: float = Field(gt=0, description="pack, peak")
+    continuous_discharge_current_a: float = Field(gt=0,
                                                   description="pack, continuous (the limit rating_limit derates toward)")
-    cell_voltage_min_v: float = Field(2.5, gt=0,
+    cell_voltage_min_v: float = Field(gt=0,
                                       description="lowest cell terminal voltage (limits the discharge power)")
-    cell_voltage_max_v: float = Field(3.65, gt=0,
+    cell_voltage_max_v: float = Field(gt=0,
                                       description="highest cell terminal voltage (limits the charge power)")
-    taper_soc_width: float = Field(0.03, gt=0, lt=0.5, description="current limits taper over this SOC near 0 and 1")
+    taper_soc_width: float = Field(gt=0, lt=0.5, description="current limits taper over this SOC near 0 and 1")
     bus_resistance_ohm: float = Field(0.0, ge=0, lt=1.0, description="pack-to-inverter wiring (HV bus I^2R losses)")
     rating_limit: bool = Field(False, description="derate the discharge current from peak to continuous after "
-                                                  "peak_duration_s at peak (SPEC §5)")
-    peak_duration_s: float = Field(10.0, gt=0, le=3600, description="time at the peak discharge current from "
+                                                  "peak_duration_s at peak")
+    peak_duration_s: float = Field(gt=0, le=3600, description="time at the peak discharge current from "
                                                                    "cold before the rating limit derates")
 
     @model_validator(mode="after")

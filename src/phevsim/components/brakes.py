@@ -21,12 +21,12 @@ from ..schema import Section
 
 
 class BrakesConfig(Section):
-    max_force_n: float = Field(20115.0, gt=0, description="total friction brake force at full pedal")
-    front_share: float = Field(0.60, ge=0, le=1, description="share of friction force on the front axle")
-    force_to_torque: bool = Field(True, description="convert force to wheel torque (thesis fix)")
-    pedal_free_travel: float = Field(0.20, ge=0, lt=0.9, description="pedal travel before force builds",
+    max_force_n: float = Field(gt=0, description="total friction brake force at full pedal")
+    front_share: float = Field(ge=0, le=1, description="share of friction force on the front axle")
+    force_to_torque: bool = Field(False, description="convert force to wheel torque (thesis fix)")
+    pedal_free_travel: float = Field(0.0, ge=0, lt=0.9, description="pedal travel before force builds",
                                      json_schema_extra={"unit": "-"})
-    split_from_load: bool = Field(False, description="front/rear split from the dynamic axle loads (SPEC §11) "
+    split_from_load: bool = Field(False, description="front/rear split from the dynamic axle loads "
                                                      "instead of front_share")
 
 

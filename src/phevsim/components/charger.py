@@ -6,9 +6,9 @@ from ..schema import Section
 
 
 class ChargerConfig(Section):
-    power_kw: float = Field(3.3, gt=0,
+    power_kw: float = Field(gt=0,
                             description="rated AC charging power at the wall")
-    efficiency: float = Field(0.73, gt=0.3, le=1.0, description="AC wall to battery (measured)")
+    efficiency: float = Field(gt=0.3, le=1.0, description="AC wall to battery (measured)")
 
 
 def ac_energy_j(cfg: ChargerConfig, battery_energy_j):

@@ -22,16 +22,16 @@ from ..schema import Section
 
 
 class ChassisConfig(Section):
-    mass_kg: float = Field(2250.0, gt=100, lt=20000, description="test mass of the vehicle")
-    rolling_coefficient: float = Field(0.010, ge=0, lt=0.1,
+    mass_kg: float = Field(gt=100, lt=20000, description="test mass of the vehicle")
+    rolling_coefficient: float = Field(ge=0, lt=0.1,
                                        description="rolling resistance coefficient of the car: rolling force / normal load")
-    air_density_kgpm3: float = Field(1.225, gt=0, lt=2,
+    air_density_kgpm3: float = Field(gt=0, lt=2,
                                      description="density of the ambient air (aerodynamic drag)")
-    drag_coefficient: float = Field(0.295, ge=0, lt=2,
+    drag_coefficient: float = Field(ge=0, lt=2,
                                     description="aerodynamic drag coefficient Cd (drag = 1/2 rho Cd A v^2)")
-    frontal_area_m2: float = Field(2.295, ge=0, lt=15,
+    frontal_area_m2: float = Field(ge=0, lt=15,
                                    description="frontal area A of the car (aerodynamic drag)")
-    gravity_mps2: float = Field(9.81, gt=0,
+    gravity_mps2: float = Field(gt=0,
                                 description="gravitational acceleration (weight, rolling resistance, grade)")
     parasitic_drag_n: float = Field(0.0, ge=0, lt=2000, description="constant drag of the parts turning with "
                                                                    "the wheels (bearings, brakes, driveline)")
@@ -39,12 +39,12 @@ class ChassisConfig(Section):
 
 class TrailerConfig(Section):
     enabled: bool = Field(False, description="tow the emissions trailer")
-    mass_kg: float = Field(344.0, ge=0, lt=5000,
+    mass_kg: float = Field(0.0, ge=0, lt=5000,
                            description="mass of the emissions trailer (counted when enabled)")
-    rolling_coefficient: float = Field(0.010, ge=0, lt=0.1,
+    rolling_coefficient: float = Field(0.0, ge=0, lt=0.1,
                                        description="rolling resistance coefficient of the trailer's tyres")
     delta_cda_m2: float = Field(0.0, ge=0, lt=5, description="added drag area Cd*A of the trailer")
-    include_in_inertia: bool = Field(True, description="trailer mass also in the inertia term (thesis fix)")
+    include_in_inertia: bool = Field(False, description="trailer mass also in the inertia term (thesis fix)")
 
 
 class Chassis(NamedTuple):

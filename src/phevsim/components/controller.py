@@ -64,39 +64,39 @@ CLOSED_THROTTLE = -1e9   # engine torque request: as low as the engine goes (the
 
 
 class ControllerConfig(Section):
-    mode: str = Field("auto", pattern="^(auto|cd|cs)$", description="auto: CD until cs_switch_soc, then CS")
-    cs_switch_soc: float = Field(0.20, ge=0, le=1,
+    mode: str = Field(pattern="^(auto|cd|cs)$", description="auto: CD until cs_switch_soc, then CS")
+    cs_switch_soc: float = Field(ge=0, le=1,
                                  description="auto mode switches from charge depleting to charge sustaining at this SOC")
-    cs_target_soc: float = Field(0.385, ge=0, le=1,
+    cs_target_soc: float = Field(ge=0, le=1,
                                  description="the SOC charge sustaining holds")
-    cs_charge_power_per_soc_w: float = Field(3.0e6, ge=0, description="charge (below the target) or discharge (above it) power per unit SOC error")
-    cs_max_charge_power_kw: float = Field(40.0, ge=0, description="charge power asked for in CS at most")
-    cs_max_discharge_power_kw: float = Field(40.0, ge=0, description="discharge power asked for in CS above the "
+    cs_charge_power_per_soc_w: float = Field(ge=0, description="charge (below the target) or discharge (above it) power per unit SOC error")
+    cs_max_charge_power_kw: float = Field(ge=0, description="charge power asked for in CS at most")
+    cs_max_discharge_power_kw: float = Field(ge=0, description="discharge power asked for in CS above the "
                                                                      "target at most (0: charge only)")
-    cs_min_charge_speed_mps: float = Field(3.0, ge=0,
+    cs_min_charge_speed_mps: float = Field(ge=0,
                                            description="in charge sustaining the pack is charged (or discharged toward the target) only above this speed")
-    cs_soc_floor: float = Field(0.15, ge=0.0, le=0.9, description="in CS the motor never drives the pack below "
+    cs_soc_floor: float = Field(ge=0.0, le=0.9, description="in CS the motor never drives the pack below "
                                                                   "this SOC", json_schema_extra={"unit": "-"})
-    cs_floor_band: float = Field(0.03, gt=0.0, le=0.3, description="the motor's propulsion fades out over this "
+    cs_floor_band: float = Field(gt=0.0, le=0.3, description="the motor's propulsion fades out over this "
                                                                    "much SOC above the floor")
-    cs_regen_band: float = Field(0.005, ge=0.0, le=0.5, description="in CS regeneration fades out over this much "
+    cs_regen_band: float = Field(0.0, ge=0.0, le=0.5, description="in CS regeneration fades out over this much "
                                  "SOC above the target (0: regenerate at any SOC)")
-    cs_assist_band: float = Field(0.005, ge=0.0, le=0.5, description="in CS the motor's assist beyond the SOC's own "
+    cs_assist_band: float = Field(0.0, ge=0.0, le=0.5, description="in CS the motor's assist beyond the SOC's own "
                                   "request fades out over this much SOC below the target (0: assist down to the floor)")
     cs_shift_torque_fill: bool = Field(False, description="in CS the motor fills the engine torque a shift cuts")
-    pedal_exponent: float = Field(1.46, ge=0.5, le=3.0, description="torque demand = accelerator^k x available (progressive pedal map; tuned)")
+    pedal_exponent: float = Field(1.0, ge=0.5, le=3.0, description="torque demand = accelerator^k x available (progressive pedal map; tuned)")
     regen_torque_fraction: float = Field(1.0, ge=0, le=1, description="share of the motor curve used to regenerate when braking")
-    creep_force_n: float = Field(500.0, ge=0,
+    creep_force_n: float = Field(0.0, ge=0,
                                  description="the motor's creep force at rest with the accelerator released and the brake off")
-    creep_speed_mps: float = Field(1.5, gt=0,
+    creep_speed_mps: float = Field(gt=0,
                                    description="the creep force fades out linearly up to this speed")
     sport_mode: bool = Field(False, description="start in sport mode (else enabled by the pedal pulse)")
-    sport_pulse_enable: bool = Field(True, description="a short accelerator pulse from rest enables sport mode")
-    sport_pulse_max_s: float = Field(1.5, gt=0, description="the pulse: pressed at most this long")
-    sport_pulse_max_speed_mps: float = Field(1.5, gt=0, description="the pulse: vehicle stays below this speed")
-    sport_pulse_min_pedal: float = Field(0.3, ge=0.0, lt=1.0, description="the pulse: the accelerator goes past "
+    sport_pulse_enable: bool = Field(False, description="a short accelerator pulse from rest enables sport mode")
+    sport_pulse_max_s: float = Field(gt=0, description="the pulse: pressed at most this long")
+    sport_pulse_max_speed_mps: float = Field(gt=0, description="the pulse: vehicle stays below this speed")
+    sport_pulse_min_pedal: float = Field(ge=0.0, lt=1.0, description="the pulse: the accelerator goes past "
                                          "this, a deliberate press (a converter's creep makes the driver touch it)")
-    motor_enabled: bool = Field(True, description="false: engine-only variant (motor never used)")
+    motor_enabled: bool = Field(description="false: engine-only variant (motor never used)")
 
     @model_validator(mode="after")
     def _soc_levels(self):

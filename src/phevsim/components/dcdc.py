@@ -14,14 +14,14 @@ from ..schema import Section
 
 
 class DcdcConfig(Section):
-    efficiency: float = Field(0.90, gt=0.3, le=1.0,
+    efficiency: float = Field(gt=0.3, le=1.0,
                               description="high-voltage pack to 12 V efficiency")
 
 
 class AccessoriesConfig(Section):
-    load_w: float = Field(1150.0, ge=0, lt=20000, description="average 12 V load (night, headlights on)")
+    load_w: float = Field(0.0, ge=0, lt=20000, description="average 12 V load (night, headlights on)")
     supply: Literal["dcdc", "alternator"] = Field(
-        "dcdc", description="dcdc: from the high-voltage pack; alternator: from the running engine (stock car)")
+        description="dcdc: from the high-voltage pack; alternator: from the running engine (stock car)")
 
 
 class Dcdc(NamedTuple):

@@ -36,28 +36,28 @@ from ..schema import Section
 
 
 class DriverConfig(Section):
-    kp_pct_per_mps: float = Field(50.0, ge=0, description="proportional gain on the present error")
-    ki_pct_per_m: float = Field(0.3, ge=0, description="integral gain")
-    integral_limit_pct: float = Field(15.0, ge=0,
+    kp_pct_per_mps: float = Field(ge=0, description="proportional gain on the present error")
+    ki_pct_per_m: float = Field(ge=0, description="integral gain")
+    integral_limit_pct: float = Field(ge=0,
                                       description="the integral term is held within plus or minus this")
-    kp_lookahead_pct_per_mps: float = Field(100.0, ge=0, description="gain on the error lookahead_s ahead")
-    lookahead_s: float = Field(0.35, ge=0, lt=5,
+    kp_lookahead_pct_per_mps: float = Field(0.0, ge=0, description="gain on the error lookahead_s ahead")
+    lookahead_s: float = Field(ge=0, lt=5,
                                description="how far ahead the driver reads the target speed")
-    speed_feedforward_pct_per_mps: float = Field(1.1, ge=0,
+    speed_feedforward_pct_per_mps: float = Field(0.0, ge=0,
                                                  description="pedal command per unit of vehicle speed (a feed-forward of the road load)")
-    dead_zone_pct: float = Field(1.0, ge=0, lt=20,
+    dead_zone_pct: float = Field(0.0, ge=0, lt=20,
                                  description="pedal commands within plus or minus this are zero")
-    pedal_full_travel_s: float = Field(0.3, gt=0, lt=5,
+    pedal_full_travel_s: float = Field(gt=0, lt=5,
                                        description="time of the pedal's full travel (its rate limit)")
-    reset_integral_when_stopped: bool = Field(True,
+    reset_integral_when_stopped: bool = Field(False,
                                               description="reset the integral when the vehicle is stopped (off: when the target is zero)")
-    hold_at_stop: bool = Field(True,
+    hold_at_stop: bool = Field(False,
                                description="hold full brake at a stop while the target is zero lookahead_s ahead")
     anti_windup: bool = Field(
-        True, description="conditional integration: I is held while the command is saturated (|u| >= 100 %) "
+        False, description="conditional integration: I is held while the command is saturated (|u| >= 100 %) "
                           "and the error has the sign of u")
-    stopped_speed_mps: float = Field(0.05, gt=0, lt=2, description="below this the vehicle counts as stopped")
-    hold_speed_mps: float = Field(0.5, ge=0, lt=5, description="the hold also engages below this speed")
+    stopped_speed_mps: float = Field(gt=0, lt=2, description="below this the vehicle counts as stopped")
+    hold_speed_mps: float = Field(ge=0, lt=5, description="the hold also engages below this speed")
     speed_bias_pct: float | None = Field(
         None, gt=-20, lt=20,
         description="the driver aims at (1 + bias/100) x the schedule; unset: 0, or the event's own "

@@ -46,13 +46,13 @@ FUEL_PROPERTY_TOLERANCE = 0.02
 class FuelConfig(Section):
     # fields that follow from another one when not given (config leaves them out of the defaults it fills in)
     DERIVED_FROM: ClassVar[dict] = {"lower_heating_value_j_per_kg": "name", "density_kg_per_l": "name"}
-    name: str = Field("E85", description="E85 or gasoline (E0) take their own heating value and density; "
+    name: str = Field(description="E85 or gasoline (E0) take their own heating value and density; "
                                          "another name needs both given",
                       min_length=1, max_length=80)
     lower_heating_value_j_per_kg: float | None = Field(None, gt=1e6, lt=60e6,
                                                        description="default: the named fuel's")
     density_kg_per_l: float | None = Field(None, gt=0.3, lt=1.2, description="default: the named fuel's")
-    tank_l: float = Field(34.2, gt=0, lt=1000, description="usable fuel tank volume")
+    tank_l: float = Field(gt=0, lt=1000, description="usable fuel tank volume")
 
     @model_validator(mode="before")
     @classmethod
@@ -79,36 +79,36 @@ class FuelConfig(Section):
 
 
 class EngineConfig(Section):
-    displacement_l: float = Field(2.4, gt=0.1, lt=10,
+    displacement_l: float = Field(gt=0.1, lt=10,
                                   description="swept volume (the fuel map's friction and pumping torques from their mean effective pressures)")
-    idle_speed_rpm: float = Field(750.0, gt=200, lt=2000,
+    idle_speed_rpm: float = Field(gt=200, lt=2000,
                                   description="idle speed")
-    max_speed_rpm: float = Field(6700.0, gt=2000, lt=12000, description="fuel cut-off (red line)")
-    wot_speed_rpm: list[Annotated[float, Field(gt=0, lt=20000)]] = Field([750, 1000, 2000, 3000, 4000, 4900, 5500, 6200, 6700],
+    max_speed_rpm: float = Field(gt=2000, lt=12000, description="fuel cut-off (red line)")
+    wot_speed_rpm: list[Annotated[float, Field(gt=0, lt=20000)]] = Field(
                                        description="speeds of the full-load (wide-open throttle) torque curve, rising", min_length=2)
-    wot_torque_nm: list[Annotated[float, Field(ge=0, lt=5000)]] = Field([160, 165, 190, 205, 220, 230, 225, 205, 185],
+    wot_torque_nm: list[Annotated[float, Field(ge=0, lt=5000)]] = Field(
                                        description="full-load brake torque at each of wot_speed_rpm", min_length=2)
-    inertia_kgm2: float = Field(0.25, ge=0, lt=5,
+    inertia_kgm2: float = Field(ge=0, lt=5,
                                 description="rotating inertia of the engine (crank, flywheel)")
-    launch_speed_rpm: float = Field(1000.0, gt=0, description="clutch-slip launch speed at full pedal (tuned)")
+    launch_speed_rpm: float = Field(gt=0, description="clutch-slip launch speed at full pedal (tuned)")
     torque_response_s: float = Field(0.0, ge=0.0, lt=2.0, description="time constant of the brake torque's rise "
                                      "toward a higher request (intake filling, throttle; 0: at once)")
     engine_braking: bool = Field(
         False, description="engine braking with deceleration fuel cut-off: a closed throttle in gear, clutch "
                            "locked, above fuel_cutoff_resume_rpm, cuts the fuel and the driveline turns the engine")
-    fuel_cutoff_resume_rpm: float = Field(1100.0, gt=0, lt=6000,
+    fuel_cutoff_resume_rpm: float = Field(gt=0, lt=6000,
                                           description="below this the fuel cut-off ends (engine_braking)")
-    efficiency_bound: bool = Field(True, description="report efficiency clipped to [0, 1] (thesis fix)")
+    efficiency_bound: bool = Field(False, description="report efficiency clipped to [0, 1] (thesis fix)")
     # Willans / MEP fuel-map model
-    indicated_efficiency: float = Field(0.425, gt=0.1, lt=0.6,
+    indicated_efficiency: float = Field(gt=0.1, lt=0.6,
                                         description="fuel map: indicated efficiency eta_i0 of the combustion")
-    heat_loss_coefficient: float = Field(0.12, ge=0, lt=0.5,
+    heat_loss_coefficient: float = Field(ge=0, lt=0.5,
                                          description="fuel map: heat-loss fall of the indicated efficiency, eta_i0 (1 - k_heat 1000/N), N in rpm")
-    enrichment_loss: float = Field(0.15, ge=0, lt=0.5,
+    enrichment_loss: float = Field(ge=0, lt=0.5,
                                    description="fuel map: indicated efficiency lost to full enrichment at wide-open throttle (k_rich)", json_schema_extra={"unit": "-"})
-    fmep_bar: list[Annotated[float, Field(gt=-10, lt=10)]] = Field([0.75, 0.08, 0.03], min_length=3, max_length=3, description="FMEP = c0 + c1 N + c2 N^2, N in krpm")
-    pmep_bar: float = Field(0.55, ge=0, lt=1.0, description="pumping MEP at closed throttle")
-    fuel: FuelConfig = FuelConfig()
+    fmep_bar: list[Annotated[float, Field(gt=-10, lt=10)]] = Field(min_length=3, max_length=3, description="FMEP = c0 + c1 N + c2 N^2, N in krpm")
+    pmep_bar: float = Field(ge=0, lt=1.0, description="pumping MEP at closed throttle")
+    fuel: FuelConfig
 
     @model_validator(mode="after")
     def _curve(self):

@@ -19,9 +19,9 @@ from ..schema import Section
 class GearStageConfig(Section):
     ratio: float = Field(gt=0, description="speed ratio input/output")
     efficiency: float = Field(gt=0, le=1, description="mechanical efficiency (0-1]")
-    reverse_flow_loss: bool = Field(True, description="losses also when back-driven (thesis fix)")
-    inertia_in_kgm2: float = Field(0.0, ge=0, description="inertia of the input-side gear")
-    inertia_out_kgm2: float = Field(0.0, ge=0, description="inertia of the output-side gear")
+    reverse_flow_loss: bool = Field(False, description="losses also when back-driven (thesis fix)")
+    inertia_in_kgm2: float = Field(ge=0, description="inertia of the input-side gear")
+    inertia_out_kgm2: float = Field(ge=0, description="inertia of the output-side gear")
 
 
 class GearStage(NamedTuple):

@@ -14,9 +14,9 @@ from ..schema import Section
 
 
 class InverterConfig(Section):
-    efficiency: float = Field(0.92, gt=0.3, le=1.0,
+    efficiency: float = Field(gt=0.3, le=1.0,
                               description="DC to AC efficiency, the same both ways")
-    loss_always_positive: bool = Field(True, description="losses added both ways (thesis fix)")
+    loss_always_positive: bool = Field(False, description="losses added both ways (thesis fix)")
 
 
 class Inverter(NamedTuple):

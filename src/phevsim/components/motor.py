@@ -36,33 +36,33 @@ class MotorConfig(Section):
     base_speed_rpm: float = Field(gt=100, lt=20000,
                                   description="speed up to which the peak torque holds")
     torque_falloff_exponent: float = Field(1.0, ge=0.5, le=3.0, description="T ~ (base/w)^k above base")
-    max_power_kw: float = Field(115.0, gt=0, description="inverter-limited peak mechanical power")
-    continuous_torque_nm: float = Field(288.0, gt=0,
+    max_power_kw: float = Field(gt=0, description="inverter-limited peak mechanical power")
+    continuous_torque_nm: float = Field(gt=0,
                                         description="continuous torque rating (the curve rating_limit derates toward)")
-    continuous_power_kw: float = Field(95.0, gt=0,
+    continuous_power_kw: float = Field(gt=0,
                                        description="continuous power rating (the curve rating_limit derates toward)")
-    max_speed_rpm: float = Field(12000.0, gt=1000,
+    max_speed_rpm: float = Field(gt=1000,
                                  description="no torque above this speed")
-    inertia_kgm2: float = Field(0.069, ge=0, lt=2,
+    inertia_kgm2: float = Field(ge=0, lt=2,
                                 description="rotor inertia")
-    efficiency_scale: float = Field(0.92, gt=0.3, le=1.0,
+    efficiency_scale: float = Field(1.0, gt=0.3, le=1.0,
                                     description="the efficiency map is multiplied by this (not the loss model)")
-    min_efficiency: float = Field(0.02, gt=0, lt=0.5, description="floor of the efficiency map")
-    copper_loss_w_per_nm2: float = Field(0.0667, ge=0,
+    min_efficiency: float = Field(gt=0, lt=0.5, description="floor of the efficiency map")
+    copper_loss_w_per_nm2: float = Field(ge=0,
                                          description="loss model: copper losses k_cu T^2")
-    iron_loss_coefficient: float = Field(0.095, ge=0, description="loss model: iron losses k_fe omega^1.5",
+    iron_loss_coefficient: float = Field(ge=0, description="loss model: iron losses k_fe omega^1.5",
                                          json_schema_extra={"unit": "W/(rad/s)^1.5"})
-    windage_loss_coefficient: float = Field(7.6e-4, ge=0, description="loss model: windage losses k_w omega^2",
+    windage_loss_coefficient: float = Field(ge=0, description="loss model: windage losses k_w omega^2",
                                             json_schema_extra={"unit": "W/(rad/s)²"})
-    constant_loss_w: float = Field(200.0, ge=0,
+    constant_loss_w: float = Field(0.0, ge=0,
                                    description="loss model: constant loss p0 at any speed and torque")
-    use_loss_map: bool = Field(False, description="the loss model instead of the efficiency map (SPEC §4; "
+    use_loss_map: bool = Field(False, description="the loss model instead of the efficiency map ("
                                                   "efficiency_scale does not apply)")
-    regen_cut_off_rpm: float = Field(200.0, ge=0, description="regeneration off below")
-    regen_resume_rpm: float = Field(400.0, ge=0, description="regeneration back on above")
+    regen_cut_off_rpm: float = Field(ge=0, description="regeneration off below")
+    regen_resume_rpm: float = Field(ge=0, description="regeneration back on above")
     rating_limit: bool = Field(False, description="derate from the peak to the continuous curve after "
-                                                  "peak_duration_s at peak (SPEC §4 future work)")
-    peak_duration_s: float = Field(30.0, gt=0, le=3600, description="time at peak torque from cold before "
+                                                  "peak_duration_s at peak")
+    peak_duration_s: float = Field(gt=0, le=3600, description="time at peak torque from cold before "
                                                                    "the rating limit starts to derate")
 
     @model_validator(mode="after")

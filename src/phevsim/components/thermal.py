@@ -29,37 +29,35 @@ class LumpConfig(Section):
     heat_capacity_j_per_k: float = Field(gt=0,
                                          description="heat capacity of the lump")
     conductance_w_per_k: float = Field(ge=0, description="to coolant at 100 % pump duty")
-    min_above_ambient_k: float = Field(5.0, ge=0,
+    min_above_ambient_k: float = Field(ge=0,
                                        description="the lump never cools below ambient plus this")
     derate_start_c: float = Field(description="the motor's torque derates above this temperature of the lump", gt=-40, lt=400)
     shutdown_c: float = Field(description="no motor torque at or above this temperature of the lump (until it is below derate_start_c)", gt=-40, lt=400)
-    soak_conductance_w_per_k: float = Field(5.0, ge=0, description="to ambient with everything off")
+    soak_conductance_w_per_k: float = Field(ge=0, description="to ambient with everything off")
 
 
 class ThermalConfig(Section):
-    enabled: bool = Field(True,
+    enabled: bool = Field(False,
                           description="model the motor's and inverter's temperatures and their torque derating")
-    ambient_c: float = Field(20.0, gt=-40, lt=60,
+    ambient_c: float = Field(gt=-40, lt=60,
                              description="ambient air temperature")
     initial_c: float | None = Field(None, gt=-40, lt=200, description="start temperature of all lumps (default ambient)")
-    motor: LumpConfig = LumpConfig(heat_capacity_j_per_k=20000.0, conductance_w_per_k=120.0,
-                                   derate_start_c=150.0, shutdown_c=170.0)
-    inverter: LumpConfig = LumpConfig(heat_capacity_j_per_k=6000.0, conductance_w_per_k=100.0,
-                                      derate_start_c=95.0, shutdown_c=105.0)
-    coolant_heat_capacity_j_per_k: float = Field(25000.0, gt=0,
+    motor: LumpConfig
+    inverter: LumpConfig
+    coolant_heat_capacity_j_per_k: float = Field(gt=0,
                                                  description="heat capacity of the coolant loop")
-    radiator_ua_w_per_k: list[Annotated[float, Field(ge=0, lt=100000)]] = Field([25.0, 250.0, 400.0, 600.0], min_length=4, max_length=4,
+    radiator_ua_w_per_k: list[Annotated[float, Field(ge=0, lt=100000)]] = Field(min_length=4, max_length=4,
                                              description="radiator conductance to ambient with the fan off and in states 1, 2, 3")
-    fan_on_c: list[Annotated[float, Field(gt=-40, lt=300)]] = Field([45.0, 55.0, 65.0], min_length=3, max_length=3,
+    fan_on_c: list[Annotated[float, Field(gt=-40, lt=300)]] = Field(min_length=3, max_length=3,
                                   description="coolant temperature of fan states 1, 2, 3")
-    pump_min_duty: float = Field(0.10, ge=0, le=1,
+    pump_min_duty: float = Field(ge=0, le=1,
                                  description="lowest duty of the feed and inverter pumps (their ramps start there)")
-    feed_pump_full_at_c: list[Annotated[float, Field(gt=-40, lt=400)]] = Field([40.0, 90.0], min_length=2, max_length=2,
+    feed_pump_full_at_c: list[Annotated[float, Field(gt=-40, lt=400)]] = Field(min_length=2, max_length=2,
                                              description="feed-pump duty ramps min -> 100 % over this motor temperature")
-    inverter_pump_full_at_c: list[Annotated[float, Field(gt=-40, lt=400)]] = Field([35.0, 70.0], min_length=2, max_length=2,
+    inverter_pump_full_at_c: list[Annotated[float, Field(gt=-40, lt=400)]] = Field(min_length=2, max_length=2,
                                                  description="inverter-pump duty ramps min -> 100 % over this inverter temperature")
-    scavenge_pump_duty: float = Field(0.10, ge=0, le=1, description="the scavenge pump runs at its minimum duty")
-    motor_cooled_by: str = Field("feed", pattern="^(feed|scavenge)$",
+    scavenge_pump_duty: float = Field(ge=0, le=1, description="the scavenge pump runs at its minimum duty")
+    motor_cooled_by: str = Field(pattern="^(feed|scavenge)$",
                                  description="the oil pump whose flow cools the motor: feed or scavenge")
 
 

@@ -49,26 +49,26 @@ NEWTON_TOL = 1e-10     # relative end-speed tolerance
 
 class TorqueConverterConfig(Section):
     enabled: bool = Field(False, description="a torque converter instead of the launch clutch (future work)")
-    speed_ratio: list[Annotated[float, Field(ge=0, le=1)]] = Field([0.0, 0.2, 0.4, 0.6, 0.7, 0.8, 0.85, 0.9, 0.95, 1.0],
+    speed_ratio: list[Annotated[float, Field(ge=0, le=1)]] = Field(
                                      description="turbine / pump speed ratios of the converter's characteristic, rising from 0 to 1", min_length=2)
-    torque_ratio: list[Annotated[float, Field(gt=0, lt=10)]] = Field([2.0, 1.82, 1.63, 1.43, 1.32, 1.2, 1.12, 1.05, 1.0, 1.0],
+    torque_ratio: list[Annotated[float, Field(gt=0, lt=10)]] = Field(
                                       description="torque multiplication (turbine / pump torque) at each speed_ratio", min_length=2)
-    k_factor_rpm_per_sqrt_nm: list[Annotated[float, Field(gt=0, lt=100000)]] = Field([150, 150, 152, 158, 165, 180, 195, 225, 300, 2000],
+    k_factor_rpm_per_sqrt_nm: list[Annotated[float, Field(gt=0, lt=100000)]] = Field(
                                                   description="capacity factor K = pump speed / sqrt(pump torque) at each speed_ratio", min_length=2)
-    lockup_min_gear: int = Field(3, ge=1, le=6,
+    lockup_min_gear: int = Field(ge=1, le=6,
                                  description="the lock-up clutch closes only in this gear or above", json_schema_extra={"unit": "-"})
-    lockup_speed_ratio: float = Field(0.85, gt=0.0, lt=1.0,
+    lockup_speed_ratio: float = Field(gt=0.0, lt=1.0,
                                       description="the lock-up clutch closes once the speed ratio is between this and 1")
-    lockup_max_pedal: float = Field(0.9, gt=0.0, le=1.0, description="the clutch opens above this accelerator")
-    lockup_pedal_band: float = Field(0.1, ge=0.0, lt=1.0,
+    lockup_max_pedal: float = Field(gt=0.0, le=1.0, description="the clutch opens above this accelerator")
+    lockup_pedal_band: float = Field(ge=0.0, lt=1.0,
                                      description="it closes again only below lockup_max_pedal minus this")
-    lockup_min_open_s: float = Field(1.0, ge=0.0, lt=30.0,
+    lockup_min_open_s: float = Field(ge=0.0, lt=30.0,
                                      description="once open, the clutch stays open at least this long")
-    unlock_speed_factor: float = Field(1.1, ge=1.0, lt=3.0,
+    unlock_speed_factor: float = Field(ge=1.0, lt=3.0,
                                        description="the clutch opens when the locked engine would turn slower than this x idle")
-    unlock_brake_pedal: float = Field(0.6, gt=0.0, le=1.0,
+    unlock_brake_pedal: float = Field(gt=0.0, le=1.0,
                                       description="the clutch opens with the brake pedal at or above this (a hard stop)")
-    coast_capacity_factor: float = Field(0.5, gt=0.0, le=1.0,
+    coast_capacity_factor: float = Field(gt=0.0, le=1.0,
                                          description="overrun (turbine faster than pump): the coast capacity's share "
                                                      "of the drive capacity at the mirrored speed ratio (assumed)")
 

@@ -42,16 +42,16 @@ from ..units import DEG_TO_RAD
 
 class TractionConfig(Section):
     enabled: bool = Field(False, description="limit each axle's force to mu x dynamic axle load")
-    friction_coefficient: float = Field(0.9, gt=0.05, lt=2.0,
+    friction_coefficient: float = Field(gt=0.05, lt=2.0,
                                         description="tyre-road friction coefficient mu (the grip limit mu x axle load)")
-    wheelbase_m: float = Field(2.737, gt=1.0, lt=6.0,
+    wheelbase_m: float = Field(gt=1.0, lt=6.0,
                                description="distance between the axles (weight transfer)")
-    cg_height_m: float = Field(0.56, gt=0.1, lt=2.0,
+    cg_height_m: float = Field(gt=0.1, lt=2.0,
                                description="height of the centre of gravity above the road (weight transfer)")
-    front_weight_fraction: float = Field(0.56, gt=0.1, lt=0.9, description="static share on the front axle")
+    front_weight_fraction: float = Field(gt=0.1, lt=0.9, description="static share on the front axle")
     pitch_gradient_deg_per_g: float = Field(0.0, ge=0.0, le=10.0, description="body pitch per g of "
                                             "deceleration (0: rigid); moves the centre of gravity")
-    slip_stiffness: float = Field(20.0, gt=2.0, lt=100.0, description="longitudinal slip stiffness per unit "
+    slip_stiffness: float = Field(gt=2.0, lt=100.0, description="longitudinal slip stiffness per unit "
                                   "load, dF_x/ds / F_z at zero slip (brush model; with the limit on)",
                                   json_schema_extra={"unit": "-"})
 

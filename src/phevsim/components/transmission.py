@@ -64,50 +64,50 @@ from ..units import MPH_TO_MPS, RPM_TO_RADPS
 
 
 class TransmissionConfig(Section):
-    ratios: list[Annotated[float, Field(gt=0, lt=20)]] = Field([4.58, 2.96, 1.91, 1.45, 1.00, 0.75],
+    ratios: list[Annotated[float, Field(gt=0, lt=20)]] = Field(
                                 description="gear ratios (input speed / output speed), 1st to top gear, falling", json_schema_extra={"unit": "-"}, min_length=1)
-    efficiency: float = Field(0.945, gt=0, le=1,
+    efficiency: float = Field(gt=0, le=1,
                               description="mechanical efficiency of the gearbox in every gear")
-    reverse_flow_loss: bool = Field(True,
+    reverse_flow_loss: bool = Field(False,
                                     description="losses also when back-driven (T_out = ratio T_in / efficiency)")
-    inertia_in_kgm2: float = Field(0.02, ge=0, description="input shaft and gears")
-    inertia_out_kgm2: float = Field(0.03, ge=0, description="output shaft and gears")
-    upshift_light_mph: list[Annotated[float, Field(gt=0, lt=300)]] = Field([12.0, 20.0, 28.0, 37.0, 45.0],
+    inertia_in_kgm2: float = Field(ge=0, description="input shaft and gears")
+    inertia_out_kgm2: float = Field(ge=0, description="output shaft and gears")
+    upshift_light_mph: list[Annotated[float, Field(gt=0, lt=300)]] = Field(
                                            description="the schedule's upshift speeds at light_pedal (1-2, 2-3, ...), one per upshift")
-    light_pedal: float = Field(0.25, ge=0, lt=1,
+    light_pedal: float = Field(ge=0, lt=1,
                                description="accelerator position (0-1) of the schedule's light-pedal line")
     upshift_pedal_exponent: float = Field(1.0, ge=0.5, le=5.0, description="the upshift speeds rise with x^p of "
                                           "the pedal's share x between light and full pedal (1: linear)")
-    full_pedal_upshift_rpm: float = Field(6500.0, gt=1000,
+    full_pedal_upshift_rpm: float = Field(gt=1000,
                                           description="normal map: the engine speed of an upshift at full pedal")
-    downshift_offset_mph: float = Field(4.0, ge=0,
+    downshift_offset_mph: float = Field(ge=0,
                                         description="a downshift comes this far below the upshift speed into the gear")
-    downshift_pedal_offset: float = Field(0.15, ge=0, lt=1, description="the downshift line at a pedal is the "
+    downshift_pedal_offset: float = Field(ge=0, lt=1, description="the downshift line at a pedal is the "
                                           "upshift line at this much less pedal (and downshift_offset_mph lower)",
                                           json_schema_extra={"unit": "-"})
-    kickdown_pedal: float = Field(0.90, gt=0, le=1.0,
+    kickdown_pedal: float = Field(gt=0, le=1.0,
                                   description="accelerator position (0-1) at or above which a kick-down drops gears")
-    kickdown_max_rpm: float = Field(5500.0, gt=1000,
+    kickdown_max_rpm: float = Field(gt=1000,
                                     description="a kick-down drops to the lowest gear whose engine speed stays below this")
-    min_gear_time_s: float = Field(1.0, ge=0,
+    min_gear_time_s: float = Field(ge=0,
                                    description="no shift within this time of the last one (but the over-speed upshift)")
-    shift_time_s: float = Field(0.5, ge=0, lt=3, description="shift execution: duration of a gear change")
-    shift_torque_cut: float = Field(0.9, ge=0, le=1, description="engine torque cut during a shift at full "
+    shift_time_s: float = Field(ge=0, lt=3, description="shift execution: duration of a gear change")
+    shift_torque_cut: float = Field(0.0, ge=0, le=1, description="engine torque cut during a shift at full "
                                                                  "pedal (0-1, tuned)", json_schema_extra={"unit": "-"})
-    shift_torque_cut_light: float = Field(0.3, ge=0, le=1, description="the cut at or below light_pedal "
+    shift_torque_cut_light: float = Field(0.0, ge=0, le=1, description="the cut at or below light_pedal "
                                                                        "(0-1, assumed)", json_schema_extra={"unit": "-"})
     shift_map: Literal["normal", "eco", "sport"] = Field("normal", description="the map of normal driving")
-    eco_upshift_scale: float = Field(0.85, gt=0.3, le=1.0, description="eco map: light-pedal upshift speeds "
+    eco_upshift_scale: float = Field(1.0, gt=0.3, le=1.0, description="eco map: light-pedal upshift speeds "
                                                                        "x this")
-    eco_full_pedal_upshift_rpm: float = Field(5500.0, gt=1000,
+    eco_full_pedal_upshift_rpm: float = Field(gt=1000,
                                               description="eco map: the engine speed of an upshift at full pedal")
-    sport_upshift_scale: float = Field(1.25, ge=1.0, lt=3.0, description="sport map: light-pedal upshift "
+    sport_upshift_scale: float = Field(1.0, ge=1.0, lt=3.0, description="sport map: light-pedal upshift "
                                                                        "speeds x this")
-    sport_full_pedal_upshift_rpm: float = Field(6500.0, gt=1000,
+    sport_full_pedal_upshift_rpm: float = Field(gt=1000,
                                                 description="sport map: the engine speed of an upshift at full pedal")
-    anti_hunting: bool = Field(True, description="shift-back guard: no schedule upshift into a gear the "
+    anti_hunting: bool = Field(False, description="shift-back guard: no schedule upshift into a gear the "
                                                  "schedule would leave again at the pedal it needs")
-    downshift_sync: bool = Field(True, description="a locked downshift spins the engine up to the new gear's "
+    downshift_sync: bool = Field(False, description="a locked downshift spins the engine up to the new gear's "
                                                    "speed over shift_time_s, paid by the engine's torque under "
                                                    "power and by the car's when coasting (off: it jumps there)")
     sport_follows_pedal: bool = Field(False, description="in sport mode the schedule reads the accelerator on the "

@@ -9,11 +9,11 @@ from ..schema import Section
 
 
 class WheelsConfig(Section):
-    front_radius_m: float = Field(0.3281, gt=0.1, lt=1.0, description="effective rolling radius, front")
-    rear_radius_m: float = Field(0.3262, gt=0.1, lt=1.0, description="effective rolling radius, rear")
-    free_radius_m: float = Field(0.3397, gt=0.1, lt=1.0, description="unloaded radius (reference only)")
-    inertia_per_wheel_kgm2: float = Field(1.60, ge=0, description="tyre + wheel + disc, each")
-    wheels_per_axle: int = Field(2, ge=1,
+    front_radius_m: float = Field(gt=0.1, lt=1.0, description="effective rolling radius, front")
+    rear_radius_m: float = Field(gt=0.1, lt=1.0, description="effective rolling radius, rear")
+    free_radius_m: float = Field(gt=0.1, lt=1.0, description="unloaded radius (reference only)")
+    inertia_per_wheel_kgm2: float = Field(ge=0, description="tyre + wheel + disc, each")
+    wheels_per_axle: int = Field(ge=1,
                                  description="wheels on each axle (their inertia adds up)", json_schema_extra={"unit": "-"})
 
 

@@ -1,4 +1,4 @@
-# phevsim preset "original": the team's first model, with its known mistakes (SPEC, "original").
+# phevsim preset "original": the team's first model, with its known mistakes.
 # It is the thesis preset with every advancement switched off - data only, no code branch.
 base: thesis
 name: original

@@ -39,5 +39,4 @@ rear_differential:
 accessories:
   supply: alternator
   load_w: 600           # assumed: the converted car's measured 1150 W less its added pumps, fans and controllers
-alternator:
-  efficiency: 0.60      # assumed: typical belt + alternator efficiency (0.5-0.7)
+# the alternator's own values (its efficiency, its rated output) are the parts' values in thesis.yaml

@@ -176,8 +176,8 @@ dcdc:
 accessories:
   load_w: 1150.0
   supply: dcdc
-alternator:
-  efficiency: 0.6
+alternator:                # used by the stock car (accessories.supply: alternator)
+  efficiency: 0.6          # assumed: typical belt + alternator efficiency (0.5-0.7)
   rated_output_w: 2100.0
 charger:
   power_kw: 3.3
