@@ -403,7 +403,9 @@ def test_thesis_yaml_writes_every_value_of_the_thesis_vehicle(thesis):
     assert "base" not in own
     written = _own_paths(own)
     unset = {p for p, v in flat(thesis).items() if v is None}          # optional fields left unset
-    assert set(flat(thesis)) - unset == set(written)
+    from phevsim.components.engine import FuelConfig
+    derived = {f"engine.fuel.{k}" for k in FuelConfig.DERIVED_FROM}   # they follow from the fuel's name
+    assert set(flat(thesis)) - unset - derived == set(written)
     assert all(flat(thesis)[p] == v for p, v in written.items() if p != "advancements")
 
 

@@ -40,7 +40,7 @@ def test_every_unit_is_declared_not_defaulted():
 
 def test_list_fields_bound_each_item():
     rows = {r["path"]: r for r in field_catalogue(VehicleConfig)}
-    assert rows["transmission.ratios"]["item_bounds"] == {"gt": 0, "lt": 20}
+    assert rows["transmission.ratios"]["item_bounds"] == {"gt": 0}
     assert rows["transmission.ratios"]["unit"] == "-"
     assert rows["engine.wot_torque_nm"]["unit"] == "N m" and rows["engine.wot_torque_nm"]["item_bounds"]["ge"] == 0
     with pytest.raises(Exception):

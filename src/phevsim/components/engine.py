@@ -84,9 +84,9 @@ class EngineConfig(Section):
     idle_speed_rpm: float = Field(gt=200, lt=2000,
                                   description="idle speed")
     max_speed_rpm: float = Field(gt=2000, lt=12000, description="fuel cut-off (red line)")
-    wot_speed_rpm: list[Annotated[float, Field(gt=0, lt=20000)]] = Field(
+    wot_speed_rpm: list[Annotated[float, Field(gt=0)]] = Field(
                                        description="speeds of the full-load (wide-open throttle) torque curve, rising", min_length=2)
-    wot_torque_nm: list[Annotated[float, Field(ge=0, lt=5000)]] = Field(
+    wot_torque_nm: list[Annotated[float, Field(ge=0)]] = Field(
                                        description="full-load brake torque at each of wot_speed_rpm", min_length=2)
     inertia_kgm2: float = Field(ge=0, lt=5,
                                 description="rotating inertia of the engine (crank, flywheel)")
@@ -106,7 +106,7 @@ class EngineConfig(Section):
                                          description="fuel map: heat-loss fall of the indicated efficiency, eta_i0 (1 - k_heat 1000/N), N in rpm")
     enrichment_loss: float = Field(ge=0, lt=0.5,
                                    description="fuel map: indicated efficiency lost to full enrichment at wide-open throttle (k_rich)", json_schema_extra={"unit": "-"})
-    fmep_bar: list[Annotated[float, Field(gt=-10, lt=10)]] = Field(min_length=3, max_length=3, description="FMEP = c0 + c1 N + c2 N^2, N in krpm")
+    fmep_bar: list[Annotated[float, Field(gt=-1000, lt=1000)]] = Field(min_length=3, max_length=3, description="FMEP = c0 + c1 N + c2 N^2, N in krpm")
     pmep_bar: float = Field(ge=0, lt=1.0, description="pumping MEP at closed throttle")
     fuel: FuelConfig
 

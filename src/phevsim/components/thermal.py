@@ -31,8 +31,8 @@ class LumpConfig(Section):
     conductance_w_per_k: float = Field(ge=0, description="to coolant at 100 % pump duty")
     min_above_ambient_k: float = Field(ge=0,
                                        description="the lump never cools below ambient plus this")
-    derate_start_c: float = Field(description="the motor's torque derates above this temperature of the lump", gt=-40, lt=400)
-    shutdown_c: float = Field(description="no motor torque at or above this temperature of the lump (until it is below derate_start_c)", gt=-40, lt=400)
+    derate_start_c: float = Field(description="the motor's torque derates above this temperature of the lump", gt=-273.15)
+    shutdown_c: float = Field(description="no motor torque at or above this temperature of the lump (until it is below derate_start_c)", gt=-273.15)
     soak_conductance_w_per_k: float = Field(ge=0, description="to ambient with everything off")
 
 
@@ -46,15 +46,15 @@ class ThermalConfig(Section):
     inverter: LumpConfig
     coolant_heat_capacity_j_per_k: float = Field(gt=0,
                                                  description="heat capacity of the coolant loop")
-    radiator_ua_w_per_k: list[Annotated[float, Field(ge=0, lt=100000)]] = Field(min_length=4, max_length=4,
+    radiator_ua_w_per_k: list[Annotated[float, Field(ge=0)]] = Field(min_length=4, max_length=4,
                                              description="radiator conductance to ambient with the fan off and in states 1, 2, 3")
-    fan_on_c: list[Annotated[float, Field(gt=-40, lt=300)]] = Field(min_length=3, max_length=3,
+    fan_on_c: list[Annotated[float, Field(gt=-273.15)]] = Field(min_length=3, max_length=3,
                                   description="coolant temperature of fan states 1, 2, 3")
     pump_min_duty: float = Field(ge=0, le=1,
                                  description="lowest duty of the feed and inverter pumps (their ramps start there)")
-    feed_pump_full_at_c: list[Annotated[float, Field(gt=-40, lt=400)]] = Field(min_length=2, max_length=2,
+    feed_pump_full_at_c: list[Annotated[float, Field(gt=-273.15)]] = Field(min_length=2, max_length=2,
                                              description="feed-pump duty ramps min -> 100 % over this motor temperature")
-    inverter_pump_full_at_c: list[Annotated[float, Field(gt=-40, lt=400)]] = Field(min_length=2, max_length=2,
+    inverter_pump_full_at_c: list[Annotated[float, Field(gt=-273.15)]] = Field(min_length=2, max_length=2,
                                                  description="inverter-pump duty ramps min -> 100 % over this inverter temperature")
     scavenge_pump_duty: float = Field(ge=0, le=1, description="the scavenge pump runs at its minimum duty")
     motor_cooled_by: str = Field(pattern="^(feed|scavenge)$",

@@ -51,9 +51,9 @@ class TorqueConverterConfig(Section):
     enabled: bool = Field(False, description="a torque converter instead of the launch clutch (future work)")
     speed_ratio: list[Annotated[float, Field(ge=0, le=1)]] = Field(
                                      description="turbine / pump speed ratios of the converter's characteristic, rising from 0 to 1", min_length=2)
-    torque_ratio: list[Annotated[float, Field(gt=0, lt=10)]] = Field(
+    torque_ratio: list[Annotated[float, Field(gt=0)]] = Field(
                                       description="torque multiplication (turbine / pump torque) at each speed_ratio", min_length=2)
-    k_factor_rpm_per_sqrt_nm: list[Annotated[float, Field(gt=0, lt=100000)]] = Field(
+    k_factor_rpm_per_sqrt_nm: list[Annotated[float, Field(gt=0)]] = Field(
                                                   description="capacity factor K = pump speed / sqrt(pump torque) at each speed_ratio", min_length=2)
     lockup_min_gear: int = Field(ge=1, le=6,
                                  description="the lock-up clutch closes only in this gear or above", json_schema_extra={"unit": "-"})

@@ -64,7 +64,7 @@ from ..units import MPH_TO_MPS, RPM_TO_RADPS
 
 
 class TransmissionConfig(Section):
-    ratios: list[Annotated[float, Field(gt=0, lt=20)]] = Field(
+    ratios: list[Annotated[float, Field(gt=0)]] = Field(
                                 description="gear ratios (input speed / output speed), 1st to top gear, falling", json_schema_extra={"unit": "-"}, min_length=1)
     efficiency: float = Field(gt=0, le=1,
                               description="mechanical efficiency of the gearbox in every gear")
@@ -72,7 +72,7 @@ class TransmissionConfig(Section):
                                     description="losses also when back-driven (T_out = ratio T_in / efficiency)")
     inertia_in_kgm2: float = Field(ge=0, description="input shaft and gears")
     inertia_out_kgm2: float = Field(ge=0, description="output shaft and gears")
-    upshift_light_mph: list[Annotated[float, Field(gt=0, lt=300)]] = Field(
+    upshift_light_mph: list[Annotated[float, Field(gt=0)]] = Field(
                                            description="the schedule's upshift speeds at light_pedal (1-2, 2-3, ...), one per upshift")
     light_pedal: float = Field(ge=0, lt=1,
                                description="accelerator position (0-1) of the schedule's light-pedal line")

@@ -59,9 +59,7 @@ engine:
   fmep_bar: [0.75, 0.08, 0.03]
   pmep_bar: 0.55
   fuel:
-    name: E85
-    lower_heating_value_j_per_kg: 29000000.0
-    density_kg_per_l: 0.786
+    name: E85              # its heating value and density follow from the name (29.0 MJ/kg, 0.786 kg/L)
     tank_l: 34.2
 transmission:
   ratios: [4.58, 2.96, 1.91, 1.45, 1.0, 0.75]
