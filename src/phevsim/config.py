@@ -4,8 +4,10 @@ A vehicle file is a YAML mapping of component sections (see ``VehicleConfig``). 
 another file or preset (``base: thesis``), and it says which advancements are on
 (``advancements: {all: true, brake_split: false}``). Resolution, later layers win:
 
-1. the base file (recursively), 2. the advancement table for every governed parameter that no file
-   sets explicitly, 3. the file's own values, 4. overrides (``--set section.field=value``).
+1. the base file (recursively), 2. the file's own values, 3. the parameters the advancements govern, by
+   the loading rule of :mod:`phevsim.advancements` (a value from a file other than the tier's two
+   presets stays; else the value with the advancement from its tier's preset when it is on, the value
+   without it when off), 4. overrides (``--set section.field=value``), which always win.
 """
 from __future__ import annotations
 
@@ -41,30 +43,32 @@ from .schema import Section
 
 
 class VehicleConfig(Section):
-    name: str = "custom"
-    description: str = ""
-    chassis: ChassisConfig = ChassisConfig()
+    name: str = Field("custom", min_length=1, max_length=200, description="the vehicle's name (results and tables)")
+    description: str = Field("", max_length=5000, description="what the vehicle is, in words")
+    chassis: ChassisConfig
     trailer: TrailerConfig = TrailerConfig()
-    wheels: WheelsConfig = WheelsConfig()
-    brakes: BrakesConfig = BrakesConfig()
-    traction: TractionConfig = TractionConfig()
-    engine: EngineConfig = EngineConfig()
-    transmission: TransmissionConfig = TransmissionConfig()
-    torque_converter: TorqueConverterConfig = TorqueConverterConfig()
+    wheels: WheelsConfig
+    brakes: BrakesConfig
+    traction: TractionConfig
+    engine: EngineConfig
+    transmission: TransmissionConfig
+    torque_converter: TorqueConverterConfig
     front_differential: GearStageConfig
     motor: MotorConfig
-    inverter: InverterConfig = InverterConfig()
+    inverter: InverterConfig
     reducer: GearStageConfig
     rear_differential: GearStageConfig
-    battery: BatteryConfig = BatteryConfig()
-    dcdc: DcdcConfig = DcdcConfig()
-    accessories: AccessoriesConfig = AccessoriesConfig()
-    alternator: AlternatorConfig = AlternatorConfig()
-    charger: ChargerConfig = ChargerConfig()
-    thermal: ThermalConfig = ThermalConfig()
-    driver: DriverConfig = DriverConfig()
-    controller: ControllerConfig = ControllerConfig()
-    advancements: dict[str, bool] = Field(default_factory=dict)
+    battery: BatteryConfig
+    dcdc: DcdcConfig
+    accessories: AccessoriesConfig
+    alternator: AlternatorConfig
+    charger: ChargerConfig
+    thermal: ThermalConfig
+    driver: DriverConfig
+    controller: ControllerConfig
+    advancements: dict[str, bool] = Field(
+        default_factory=dict, description="which model advancements are on: NAME or a tier's flag (all, "
+        "complete_model): true|false (`phevsim vehicle advancements`)", json_schema_extra={"unit": "-"})
 
     def advancement_on(self, name: str) -> bool:
         return adv.is_on(name, self.advancements)
@@ -108,8 +112,10 @@ def _depth(obj) -> int:
 
 
 def preset_names():
+    """The shipped presets: every ``presets/NAME.yaml`` but the measured figures (``*.measured.yaml``,
+    data of the car, read by :mod:`phevsim.measured`)."""
     return sorted(p.name[:-5] for p in resources.files("phevsim").joinpath(PRESET_DIR).iterdir()
-                  if p.name.endswith(".yaml"))
+                  if p.name.endswith(".yaml") and not p.name.endswith(".measured.yaml"))
 
 
 def _read_yaml(name_or_path: str) -> tuple[dict, str]:
@@ -283,8 +289,8 @@ def parse_overrides(items) -> dict:
     return out
 
 
-def _format_validation(e: ValidationError, label: str) -> str:
-    err = e.errors()[0]
+def _format_validation(e: ValidationError, label: str, first: dict | None = None) -> str:
+    err = first or e.errors()[0]
     loc = ".".join(str(x) for x in err["loc"])
     msg = err["msg"]
     if err["type"] == "extra_forbidden":
@@ -350,6 +356,26 @@ def _source(loc, overrides: dict, label: str, origins: dict | None = None) -> st
     return under.pop() if len(under) == 1 else label
 
 
+def _writer(path: str, origins: dict | None) -> str | None:
+    """The label of the file that wrote ``path`` itself (the last of its ``base:`` chain), None if unknown."""
+    if not origins or _key(path) not in origins:
+        return None
+    return origins[_key(path)].rsplit(": base: ", 1)[-1]
+
+
+def _apply_advancements(data: dict, flags: dict, label: str, origins: dict | None) -> None:
+    """Write every governed parameter by the loading rule (phevsim.advancements): a value given by a file
+    that is neither of its tier's two presets is explicit and stays; else the tier's with-preset's value
+    when the advancement is on, the value without it when off. (``--set`` values are written after.)"""
+    for name, a in adv.ADVANCEMENTS.items():
+        on = adv.is_on(name, flags)
+        tier_presets = {f"preset {p}" for p in adv.TIERS[a.tier][:2]}
+        for path in a.paths:
+            if _has_path(data, path) and _writer(path, origins) not in tier_presets:
+                continue
+            _set_path(data, path, a.with_(path) if on else a.without(path), label, origins)
+
+
 def resolve(data: dict, overrides: dict | None = None, label: str = "vehicle",
             origins: dict | None = None) -> VehicleConfig:
     """Apply advancements and overrides to a raw mapping and validate it. Errors name ``--set``, or the
@@ -369,23 +395,55 @@ def resolve(data: dict, overrides: dict | None = None, label: str = "vehicle",
             raise InputError(f"{src}: advancements.{name}: no such advancement")
         if not isinstance(val, bool):
             raise InputError(f"{src}: advancements.{name}: must be true or false, not {val!r}")
-    explicit = {p for p in adv.governed_paths() if _has_path(data, p)}
-    for name, a in adv.ADVANCEMENTS.items():
-        on = adv.is_on(name, flags)
-        for path, (without, with_) in a.params.items():
-            if path not in explicit:
-                _set_path(data, path, with_ if on else without, label, origins)
+    _apply_advancements(data, flags, label, origins)
     for path, value in overrides.items():
         if not path.startswith("advancements."):
             _set_path(data, path, value, "--set")
     _fill_defaults(VehicleConfig, data)
+    missing = missing_required(VehicleConfig, data)
     try:
         cfg = VehicleConfig.model_validate(data)
     except ValidationError as e:
-        loc = e.errors()[0]["loc"]
-        raise InputError(_format_validation(e, _source(loc, overrides, label, origins))) from None
+        # an unknown field first (a misspelt name is also a missing one), then the missing ones, then the rest
+        unknown = [x for x in e.errors() if x["type"] == "extra_forbidden"]
+        if missing and not unknown:
+            raise InputError(f"{_root_file(label, origins)}: missing required field{'s' if len(missing) > 1 else ''} "
+                             f"{', '.join(missing)} (a vehicle file without base: gives every required field; "
+                             "`phevsim vehicle fields` lists them, or start from a preset with base: NAME)") from None
+        loc = (unknown or e.errors())[0]["loc"]
+        raise InputError(_format_validation(e, _source(loc, overrides, label, origins), first=(unknown or [None])[0])) \
+            from None
     _check_consistency(cfg, lambda *paths: _rule_source(paths, overrides, label, origins))
     return cfg
+
+
+def missing_required(model: type[Section], data, prefix: str = "") -> list[str]:
+    """The dotted paths of the required fields (no default) that ``data`` does not give, through the
+    nested sections (a missing required section counts each of its required fields)."""
+    out = []
+    data = data if isinstance(data, dict) else {}
+    for name, f in model.model_fields.items():
+        ann = f.annotation
+        sub = data.get(name)
+        if isinstance(ann, type) and issubclass(ann, Section) and (name in data or f.is_required()):
+            if name in data and not isinstance(sub, dict):
+                continue   # not a mapping: validation names it
+            out.extend(missing_required(ann, sub, f"{prefix}{name}."))
+        elif f.is_required() and name not in data:
+            out.append(prefix + name)
+    return out
+
+
+def required_paths() -> list[str]:
+    """Every field a vehicle file without ``base:`` must give (docs/model.md lists them)."""
+    return missing_required(VehicleConfig, {})
+
+
+def _root_file(label: str, origins: dict | None) -> str:
+    """The file at the bottom of the ``base:`` chain (the one without base), else ``label``."""
+    if not origins:
+        return label
+    return max(origins.values(), key=lambda o: o.count(": base: ")).rsplit(": base: ", 1)[-1]
 
 
 def _rule_source(paths, overrides: dict, label: str, origins: dict | None) -> str:
