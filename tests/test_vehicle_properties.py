@@ -260,6 +260,9 @@ def _loss_rows_with_fix(cfg):
     return skip
 
 
+SURPLUS_TOL_KWH = 1e-6   # 3.6 J (the audit's floor, check_audit): what one direction of a row may give beyond what it takes (above)
+
+
 def check_losses(r):
     cfg = r.vehicle
     all_on = all(cfg.advancement_on(n) for n in ADVANCEMENTS)
@@ -271,11 +274,13 @@ def check_losses(r):
             continue
         scale = abs(row["in_pos_kwh"]) + abs(row["in_neg_kwh"])
         assert row["loss_kwh"] >= -1e-9 * max(1.0, scale), row
-        for k, flow in (("efficiency_driving", row["in_pos_kwh"]), ("efficiency_backdriven", row["out_neg_kwh"])):
-            # (an efficiency of a few joules is the round-off of a step's mean speeds: the open converter's
-            # law holds at the step's end, its power is booked at the mean; its loss, above, is what must hold)
-            if row[k] is not None and abs(flow) > 1e-6:
-                assert -1e-9 <= row[k] <= 1.0 + 1e-9, (k, row)
+        # each direction on its own: what comes out is at most what went in, to the round-off of a step's
+        # mean speeds (the open converter's law holds at the step's end, its powers are booked at the mean;
+        # a slip that reverses within a step books a few millijoules the wrong way, a surplus that vanishes
+        # as the step shrinks: test_converter_slip_reversal_surplus_vanishes_with_the_step)
+        for k, e_in, e_out in (("driving", row["in_pos_kwh"], row["out_pos_kwh"]),
+                               ("backdriven", -row["out_neg_kwh"], -row["in_neg_kwh"])):
+            assert e_out - e_in <= SURPLUS_TOL_KWH + 1e-9 * abs(e_in), (k, row)
     assert a["battery_internal_loss_kwh"] >= -1e-12
     # (the shift inertia exchange is not a loss: it is < 0 when the effective mass grows, e.g. the
     # clutch locking brings the idling engine's inertia into the chassis, docs/model.md)
@@ -432,6 +437,8 @@ def test_random_vehicles_keep_the_invariants(veh, cycle, soc0, dt):
 
 
 @_settings(100)
+@example(veh=("stock", {"controller.mode": "cs"}), segments=((1, 0.0, 0.0), (1, 12.0, 0.0), (1, 0.0, 0.0625)),
+         soc0=0.0, dt=0.02)
 @given(veh=vehicles(), segments=random_segments, soc0=soc0s, dt=dts)
 def test_random_cycles_keep_the_invariants(veh, segments, soc0, dt):
     note(f"cycle {segments}, soc0 {soc0!r}, dt {dt}")
@@ -494,3 +501,23 @@ def test_no_energy_from_nowhere_at_the_pack_limits(veh, cycle, soc0, dt):
 def test_engine_stays_below_its_red_line(veh, cycle, soc0, dt):
     note(f"cycle {cycle}, soc0 {soc0!r}, dt {dt}")
     check_engine_red_line(run(load(*veh), make_cycle(cycle), soc0, dt))
+
+
+def test_converter_slip_reversal_surplus_vanishes_with_the_step():
+    """The open converter's torque is solved at the step's end speeds and its powers booked at the mean; where
+    the slip reverses within a step (coasting to a stop, the car slowing faster than the free-revving engine)
+    the backdriven direction books a little more out than in. A discretisation error, not a source: it falls
+    faster than the step (about dt^2.5) and is gone at 5 ms, while the converter's loss stays the same."""
+    cfg = load("stock", {"controller.mode": "cs"})
+    cyc = make_cycle(((1, 0.0, 0.0), (1, 12.0, 0.0), (1, 0.0, 0.0625)))
+    surplus_j, loss_j = [], []
+    for dt in (0.04, 0.02, 0.01, 0.005):
+        row = next(x for x in run(cfg, cyc, 0.0, dt).audit.as_dict()["components"] if x["component"] == "clutch")
+        surplus_j.append((row["out_neg_kwh"] - row["in_neg_kwh"]) * 3.6e6)
+        loss_j.append(row["loss_kwh"] * 3.6e6)
+    msg = f"surplus J {surplus_j}, loss J {loss_j}"
+    assert surplus_j[0] > 0.0, msg   # the reproduction still reverses its slip within a step
+    assert all(b < 0.5 * a for a, b in zip(surplus_j, surplus_j[1:]) if a > 0.0), msg
+    assert surplus_j[-1] <= 1e-3, msg
+    assert max(loss_j) - min(loss_j) < 0.01 * max(loss_j), msg
+    assert max(surplus_j) < SURPLUS_TOL_KWH * 3.6e6, msg
