@@ -20,7 +20,7 @@ COMPARED = ["sample", *UDDS_STUDY["inputs"], *UDDS_STUDY["outputs"], "status"]
 def client():
     """Two single-threaded in-process workers: the same dask pipeline without starting processes."""
     from distributed import Client, LocalCluster
-    from phevsim.studies.runner import QUIET_SCHEDULER
+    from phevsim.studies.cluster import QUIET_SCHEDULER
     cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None,
                            scheduler_kwargs=QUIET_SCHEDULER)
     c = Client(cluster)

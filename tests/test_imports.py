@@ -99,34 +99,10 @@ def test_the_cycle_finder_names_a_cycle():
     assert find_cycles({"a": {"b"}, "b": set()}) == []
 
 
-# Imports of the studies' modules that still close a cycle among them (the analyses and their plots,
-# the runner and its analyses, the runner and the calibration it hands a calibration study to), left
-# to the studies' own restructuring. Every other cycle fails the test below, and so does an entry
-# here that no longer exists (remove it).
-KNOWN_STUDIES_EDGES = {("phevsim.studies.plots", "phevsim.studies.analysis"),
-                       ("phevsim.studies.analysis", "phevsim.studies.runner"),
-                       ("phevsim.studies.runner", "phevsim.studies.calibrate")}
-
-
 def test_no_import_cycle_in_the_package():
-    graph = import_graph()
-    for a, b in KNOWN_STUDIES_EDGES:
-        graph[a] = graph[a] - {b}
-    cycles = find_cycles(graph)
+    """Counting the imports inside functions: every module's imports form a graph without a cycle."""
+    cycles = find_cycles(import_graph())
     assert not cycles, "import cycles: " + "; ".join(" -> ".join(c) for c in cycles)
-
-
-def test_the_known_studies_imports_still_exist_and_still_close_a_cycle():
-    graph = import_graph()
-    for a, b in sorted(KNOWN_STUDIES_EDGES):
-        assert b in graph[a], f"{a} no longer imports {b}: remove it from KNOWN_STUDIES_EDGES"
-        seen, todo = set(), [b]   # a cycle through a -> b: a way back from b to a
-        while todo:
-            v = todo.pop()
-            if v not in seen:
-                seen.add(v)
-                todo.extend(graph[v])
-        assert a in seen, f"{a} -> {b} closes no cycle: remove it from KNOWN_STUDIES_EDGES"
 
 
 @pytest.fixture

@@ -194,8 +194,8 @@ def test_an_existing_study_folder_is_kept_unless_resume_or_force(client, tmp_pat
 
 
 def test_a_worker_of_another_phevsim_is_refused(client, tmp_path, monkeypatch):  # noqa: F811
-    from phevsim.studies import runner
-    monkeypatch.setattr(runner, "_worker_version", lambda: "0.0.1+another")
+    from phevsim.studies import cluster
+    monkeypatch.setattr(cluster, "_worker_version", lambda: "0.0.1+another")
     with pytest.raises(StudyError, match=r"runs phevsim 0\.0\.1\+another, but this client runs 0\.1\.0\+"):
         run_study(copy.deepcopy(UDDS_STUDY), client=client, out=tmp_path / "o")
     assert not list((tmp_path / "o" / "parts").glob("part-*"))

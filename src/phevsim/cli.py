@@ -13,9 +13,10 @@ from rich.table import Table
 from . import advancements as adv
 from . import config as cfgmod
 from . import cycles as cycmod
-from .cli_common import (API_FLAGS, FaultOpt, JsonOpt, SetOpt, VehicleOpt, _clean, app, check_new_file,  # noqa: F401
+from .cli_common import (API_FLAGS, FaultOpt, JsonOpt, SetOpt, VehicleOpt, app, check_new_file,  # noqa: F401
                          cli_message, emit_json, err, fmt, guarded, out, print_warnings, vehicle_app)
 from .errors import InputError
+from .jsonsafe import clean
 from .performance import LAUNCH_TARGET_MPH, LAUNCH_TARGET_RANGE_MPH
 from .report import EEC_ROWS, PERF_ROWS, SUMMARY_ROWS  # noqa: F401  (the rows of the tables below)
 from .simulate import load_vehicle, simulate
@@ -420,7 +421,7 @@ def calibrate(what: str = typer.Argument(..., help="pttr | table | performance |
     if as_json:
         emit_json(result)
     else:
-        out.print_json(json.dumps(_clean(result)))
+        out.print_json(json.dumps(clean(result)))
 
 
 @vehicle_app.command("fields")
@@ -463,7 +464,7 @@ def vehicle_fields(vehicle: str = typer.Option(cfgmod.DEFAULT_VEHICLE, "--vehicl
         return txt or "-"
 
     def short(x):
-        txt = json.dumps(_clean(x)) if not isinstance(x, str) else x
+        txt = json.dumps(clean(x)) if not isinstance(x, str) else x
         return txt if len(txt) <= 40 else txt[:37] + "..."
     for r in rows:
         t.add_row(r["path"], r["unit"], rng(r), "required" if r.get("required") else short(r["default"]),

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import functools
 import json
-import math
 import re
 import sys
 from pathlib import Path
@@ -17,6 +16,7 @@ from rich.console import Console
 
 from . import config as cfgmod
 from .errors import InputError, SimulationError
+from .jsonsafe import clean
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False, rich_markup_mode=None,
                   help="phevsim: forward-looking PHEV simulator (PTTR reference vehicle).")
@@ -27,24 +27,8 @@ out = Console() if sys.stdout.isatty() else Console(width=120)
 err = Console(stderr=True)
 
 
-def _clean(obj):
-    """JSON-safe: floats that are not finite become null."""
-    if isinstance(obj, dict):
-        return {k: _clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    if hasattr(obj, "item") and not isinstance(obj, (str, bytes)):
-        try:
-            return _clean(obj.item())
-        except (ValueError, AttributeError):
-            pass
-    return obj
-
-
 def emit_json(obj):
-    sys.stdout.write(json.dumps(_clean(obj), indent=2) + "\n")
+    sys.stdout.write(json.dumps(clean(obj), indent=2) + "\n")
 
 
 # the Python API's argument names and the flags the commands give them by (errors name the flag)

@@ -7,8 +7,9 @@
 
 docs/studies.md describes the study file, the results folder and every analysis.
 """
-from .runner import StudyResult, run_study, version_fingerprint
+from .cluster import version_fingerprint
+from .runner import run_study
 from .spec import Study, StudyError, load_study
-from .storage import load_results
+from .storage import StudyResult, load_results
 
 __all__ = ["run_study", "load_study", "load_results", "Study", "StudyResult", "StudyError", "version_fingerprint"]

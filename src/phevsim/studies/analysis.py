@@ -25,14 +25,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..jsonsafe import clean
 from .spec import Study
+from .storage import ok_values
 
 CONVERGENCE_STEPS = (10, 20, 50, 100, 200, 500, 1000, 2000, 5000, 10000, 20000, 50000, 100000)
-
-
-def ok_values(table: pd.DataFrame, col: str) -> np.ndarray:
-    v = table.loc[table["status"] == "ok", col].to_numpy(dtype=float)
-    return v[np.isfinite(v)]
 
 
 def _stats(x: np.ndarray, percentiles) -> dict:
@@ -180,8 +177,7 @@ def run_analyses(study: Study, table: pd.DataFrame, unit, out_dir) -> tuple[dict
     if "pareto" in study.analyses and complete:
         res["pareto"] = pareto(table, study)
         files.append(_csv(pd.DataFrame(res["pareto"]["front"]), out_dir / "pareto_front.csv"))
-    from .runner import _clean
-    (out_dir / "analysis.json").write_text(json.dumps(_clean(res), indent=2) + "\n", encoding="utf-8")
+    (out_dir / "analysis.json").write_text(json.dumps(clean(res), indent=2) + "\n", encoding="utf-8")
     files.append(out_dir / "analysis.json")
     pngs = plots.write_plots(study, table, res, out_dir / "plots")
     files.extend(pngs)

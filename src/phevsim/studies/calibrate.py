@@ -62,7 +62,7 @@ def _groups(keys) -> tuple:
 
 def evaluate_figures(payload: dict, client_version: str, values: dict) -> dict:
     """A worker task: the simulated figures of the vehicle with ``values`` as overrides."""
-    from .runner import VersionMismatch, _worker_name, _worker_version
+    from .cluster import VersionMismatch, _worker_name, _worker_version
     mine = _worker_version()
     if mine != client_version:
         raise VersionMismatch(f"worker {_worker_name()} runs phevsim {mine}, the client {client_version}")
@@ -127,7 +127,9 @@ def run_calibration(study: Study, workers=None, scheduler=None, out=None, force:
     from scipy.optimize import differential_evolution
 
     from ..scoreboard import FIGURE
-    from .runner import StudyResult, _clean, check_workers, default_out, open_client, version_fingerprint
+    from ..jsonsafe import clean
+    from .cluster import check_workers, open_client, version_fingerprint
+    from .storage import StudyResult, default_out
     from .storage import ANALYSIS, CAL_EVALUATIONS, CAL_VEHICLE, atomic_parquet, atomic_text, clear_folder, holds_results
     c = study.spec.calibrate
     paths = list(c.parameters)
@@ -175,7 +177,7 @@ def run_calibration(study: Study, workers=None, scheduler=None, out=None, force:
         check_workers(client)
 
         def run_on_cluster(values_list):
-            from .runner import VersionMismatch
+            from .cluster import VersionMismatch
             futs = client.map(evaluate_figures, [payload] * len(values_list), [mine] * len(values_list),
                               values_list, pure=False)
             try:
@@ -253,7 +255,7 @@ def run_calibration(study: Study, workers=None, scheduler=None, out=None, force:
     atomic_text(veh_path, vehicle_yaml(study, fitted, veh_path))
     cfgmod.load_vehicle_config(str(veh_path))   # the file the CLI will read: checked now
     ana_dir.mkdir(exist_ok=True)
-    atomic_text(ana_dir / "calibration.json", json.dumps(_clean(summary), indent=2) + "\n")
+    atomic_text(ana_dir / "calibration.json", json.dumps(clean(summary), indent=2) + "\n")
     pd.DataFrame(par_rows).to_csv(ana_dir / "calibration.csv", index=False)
     pd.DataFrame(fig_rows).to_csv(ana_dir / "figures.csv", index=False)
     table = pd.DataFrame(evals)

@@ -7,6 +7,7 @@ import numpy as np
 import pandas as pd
 
 from .spec import Study
+from .storage import ok_values
 
 MAX_PANELS = 6
 
@@ -61,7 +62,6 @@ def sweep(study: Study, table: pd.DataFrame, path: Path) -> Path | None:
 
 
 def mc_histograms(study: Study, table: pd.DataFrame, mc: dict, path: Path) -> Path:
-    from .analysis import ok_values
     plt = _plt()
     outs = study.outputs[:MAX_PANELS * 2]
     ncol = min(3, len(outs))

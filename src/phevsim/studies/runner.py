@@ -19,73 +19,20 @@
 """
 from __future__ import annotations
 
-import hashlib
 import json
-import logging
 import math
-import os
-import socket
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import pandas as pd
 
-from .. import __version__
 from ..errors import InputError
+from ..jsonsafe import clean
+from .cluster import VersionMismatch, _worker_name, _worker_version, check_workers, open_client, version_fingerprint
 from .samplers import design as make_design
 from .samplers import sample_count
 from .spec import Study, StudyError, load_study
-from .storage import SUMMARY, Store
-
-_FINGERPRINT: str | None = None
-# the local scheduler's status server on a free loopback port, no dashboard (not the shared 8787)
-QUIET_SCHEDULER = {"dashboard": False, "dashboard_address": "127.0.0.1:0"}
-
-
-def version_fingerprint() -> str:
-    """phevsim's version and a hash of every file of the installed package (code, presets, cycles): two
-    processes with the same fingerprint compute the same results."""
-    global _FINGERPRINT
-    if _FINGERPRINT is None:
-        root = Path(__file__).resolve().parent.parent
-        h = hashlib.sha1(__version__.encode())
-        for p in sorted(root.rglob("*")):
-            if p.is_file() and "__pycache__" not in p.parts and p.suffix in (".py", ".yaml", ".csv", ".json"):
-                h.update(p.relative_to(root).as_posix().encode())
-                h.update(p.read_bytes())
-        _FINGERPRINT = f"{__version__}+{h.hexdigest()[:12]}"
-    return _FINGERPRINT
-
-
-def _worker_version() -> str:
-    return version_fingerprint()
-
-
-def _worker_name() -> str:
-    try:
-        from distributed import get_worker
-        return get_worker().address
-    except (ImportError, ValueError):
-        return f"{socket.gethostname()}:{os.getpid()}"
-
-
-class VersionMismatch(RuntimeError):
-    pass
-
-
-def _warm_worker(client_version: str, compile_kernel: bool) -> dict:
-    """On a worker: its phevsim fingerprint and, if it matches, the kernel loaded (a 1 s run)."""
-    v = _worker_version()
-    if v == client_version and compile_kernel:
-        import numpy as np
-
-        from ..cycles import Cycle
-        from ..simulate import load_vehicle, simulate
-        simulate(load_vehicle("thesis"), Cycle("warm", np.array([0.0, 1.0]), np.array([0.0, 1.0])), dt_s=0.1,
-                 summary_only=True)
-    return {"version": v, "pid": os.getpid(), "host": socket.gethostname()}
-
+from .storage import SUMMARY, Store, StudyResult, default_out
 
 _CONTEXTS: dict = {}
 
@@ -110,76 +57,6 @@ def run_batch(payload: dict, client_version: str, rows: list) -> list[dict]:
                "run_time_s": time.perf_counter() - t0, "worker": worker}
         out.append(rec)
     return out
-
-
-@dataclass
-class StudyResult:
-    """A finished (or, if interrupted, partial) study: its table, analyses and folder."""
-    study: Study
-    table: pd.DataFrame
-    out_dir: Path
-    computed: int = 0            # samples run by this call
-    reused: int = 0              # samples found finished in the folder (resume)
-    failed: int = 0
-    elapsed_s: float = 0.0
-    compute_s: float = 0.0       # from the first batch sent to the last part written
-    workers: int = 0
-    analyses: dict = field(default_factory=dict)
-    files: list = field(default_factory=list)
-
-    def as_dict(self) -> dict:
-        return {"study": self.study.spec.name, "out": str(self.out_dir), "samples": int(len(self.table)),
-                "computed": self.computed, "reused": self.reused, "failed": self.failed,
-                "elapsed_s": self.elapsed_s, "compute_s": self.compute_s, "workers": self.workers,
-                "samples_per_s": (self.computed / self.compute_s) if self.compute_s > 0 else None,
-                "analyses": self.analyses, "files": [str(f) for f in self.files]}
-
-
-def default_out(study: Study) -> Path:
-    return Path("results") / study.spec.name
-
-
-def open_client(workers: int | None = None, scheduler: str | None = None, processes: bool = True):
-    """(client, cluster, n_workers): a LocalCluster of ``workers`` single-threaded processes, or a client
-    of the scheduler at ``scheduler``."""
-    from distributed import Client, LocalCluster
-    if scheduler is not None:
-        if workers is not None:
-            raise StudyError("--workers and --scheduler: the cluster at --scheduler has its own workers")
-        try:
-            client = Client(scheduler, timeout="15s")
-        except (OSError, TimeoutError, ValueError) as e:
-            raise StudyError(f"--scheduler {scheduler}: cannot reach a dask scheduler there ({e})") from None
-        try:
-            client.wait_for_workers(1, timeout=60)
-        except TimeoutError:
-            client.close()
-            raise StudyError(f"--scheduler {scheduler}: no worker joined the scheduler within 60 s") from None
-        return client, None, len(client.scheduler_info()["workers"])
-    n = workers if workers is not None else (os.cpu_count() or 1)
-    if n < 1:
-        raise StudyError(f"--workers {n}: at least 1")
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes, dashboard_address=None,
-                           scheduler_kwargs=QUIET_SCHEDULER, silence_logs=logging.ERROR)
-    return Client(cluster), cluster, n
-
-
-def check_workers(client, compile_kernel: bool = True) -> dict:
-    """Every worker's fingerprint must be the client's (else StudyError naming the worker); each then
-    loads the kernel once."""
-    mine = version_fingerprint()
-    try:
-        infos = client.run(_warm_worker, mine, compile_kernel)
-    except Exception as e:   # a worker without phevsim cannot even receive the check
-        raise StudyError(f"the workers could not run phevsim's check ({type(e).__name__}: "
-                         f"{' '.join(str(e).split())}): start them from the same phevsim installation as the client") from None
-    if not infos:
-        raise StudyError("the cluster has no worker")
-    for addr, info in infos.items():
-        if info["version"] != mine:
-            raise StudyError(f"worker {addr} on {info['host']} runs phevsim {info['version']}, but this client runs "
-                             f"{mine}: start the workers from the same phevsim installation as the client")
-    return infos
 
 
 def batch_size_for(study: Study, n_todo: int, n_workers: int) -> int:
@@ -260,7 +137,7 @@ def run_study(source, samples: int | None = None, workers: int | None = None, sc
                       compute_s=compute_s, workers=n_workers)
     from .analysis import run_analyses
     res.analyses, res.files = run_analyses(study, table, unit, store.analysis_dir)
-    (out_dir / SUMMARY).write_text(json.dumps(_clean(res.as_dict()), indent=2) + "\n", encoding="utf-8")
+    (out_dir / SUMMARY).write_text(json.dumps(clean(res.as_dict()), indent=2) + "\n", encoding="utf-8")
     return res
 
 
@@ -304,18 +181,3 @@ def _run_batches(client, study: Study, des: pd.DataFrame, store: Store, todo: li
                 if not f.done():
                     f.cancel()
     return computed, failed
-
-
-def _clean(obj):
-    if isinstance(obj, dict):
-        return {str(k): _clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    if hasattr(obj, "item") and not isinstance(obj, (str, bytes)):
-        try:
-            return _clean(obj.item())
-        except (ValueError, AttributeError):
-            pass
-    return obj

@@ -38,6 +38,7 @@ import json
 import os
 import shutil
 import uuid
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -45,7 +46,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from .spec import StudyError
+from .spec import Study, StudyError
 
 META = "_study.json"
 DESIGN = "_design.parquet"
@@ -346,3 +347,35 @@ def load_results(out_dir) -> pd.DataFrame:
         raise StudyError(f"{d}: no results yet" if (d / META).exists() or (d / OLD_META).exists()
                          else f"{d}: holds no study results (no {RESULTS}, no {PARTS}/)")
     return df
+
+
+def ok_values(table: pd.DataFrame, col: str) -> np.ndarray:
+    v = table.loc[table["status"] == "ok", col].to_numpy(dtype=float)
+    return v[np.isfinite(v)]
+
+
+@dataclass
+class StudyResult:
+    """A finished (or, if interrupted, partial) study: its table, analyses and folder."""
+    study: Study
+    table: pd.DataFrame
+    out_dir: Path
+    computed: int = 0            # samples run by this call
+    reused: int = 0              # samples found finished in the folder (resume)
+    failed: int = 0
+    elapsed_s: float = 0.0
+    compute_s: float = 0.0       # from the first batch sent to the last part written
+    workers: int = 0
+    analyses: dict = field(default_factory=dict)
+    files: list = field(default_factory=list)
+
+    def as_dict(self) -> dict:
+        return {"study": self.study.spec.name, "out": str(self.out_dir), "samples": int(len(self.table)),
+                "computed": self.computed, "reused": self.reused, "failed": self.failed,
+                "elapsed_s": self.elapsed_s, "compute_s": self.compute_s, "workers": self.workers,
+                "samples_per_s": (self.computed / self.compute_s) if self.compute_s > 0 else None,
+                "analyses": self.analyses, "files": [str(f) for f in self.files]}
+
+
+def default_out(study: Study) -> Path:
+    return Path("results") / study.spec.name
