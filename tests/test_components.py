@@ -1382,3 +1382,26 @@ def test_an_upshift_inertia_phase_passes_the_rotor_energy_to_the_wheels():
     for i in ups:
         drop = w[i] - w[i + 50]
         assert drop > 500.0 and np.max(-np.diff(w[i:i + 52])) < 0.1 * drop
+
+
+_PTTR = build(phevsim.load_vehicle("pttr"))   # the motor's loss model: generating power rises, then falls with torque
+
+
+@PROPS
+@given(w=st.floats(1.0, 3000 * RPM_TO_RADPS, **finite), p_chg=st.floats(0.0, 60000.0, **finite),
+       soc=st.floats(0.5, 1.0, **finite))
+def test_the_generating_limit_never_gives_the_pack_more_than_it_takes(w, p_chg, soc):
+    """Every generating torque up to the controller's limit charges the pack within its charge power: at
+    low speed a moderate torque returns more than a high one (the copper loss), so the limit is the first
+    crossing, not the torque at the end of the curve (a full pack braking slowly, once beyond its limit)."""
+    from phevsim.components import controller
+    mo, inv, ba, dc = _PTTR.motor, _PTTR.inverter, _PTTR.battery, _PTTR.dcdc
+    _, t_gen = controller.motor_torque_limits(mo, inv, ba, dc, soc, w, 0.0, 1.0)
+    _, p_max = battery.power_limits(ba, soc)
+    for t in np.linspace(0.0, t_gen, 41):
+        p_in = -inverter.dc_power(inv, motor.electrical_power(mo, w, -t))
+        assert p_in <= p_max * (1 + 1e-6) + 1e-6, (t, p_in, p_max)
+    assume(p_chg >= 0.0)
+    t_lim = controller._torque_within_power(mo, inv, w, motor.max_torque(mo, w), p_chg, -1.0)
+    for t in np.linspace(0.0, t_lim, 41):
+        assert -inverter.dc_power(inv, motor.electrical_power(mo, w, -t)) <= p_chg * (1 + 1e-6) + 1e-6

@@ -447,6 +447,8 @@ def test_random_cycles_keep_the_invariants(veh, segments, soc0, dt):
 
 
 @_settings(60)
+@example(veh=("thesis", {"battery.bus_resistance_ohm": 0.0, "motor.use_loss_map": True, "controller.mode": "auto",
+                         "chassis.mass_kg": 2472.0}), cycle="descent", soc0=1.0, dt=0.005)
 @given(veh=vehicles(presets=["thesis", "original"]), cycle=st.sampled_from(["descent", "hill8", "stop_and_go", "ramps"]),
        soc0=edge_soc0s, dt=dts)
 def test_soc_edges_keep_the_invariants(veh, cycle, soc0, dt):

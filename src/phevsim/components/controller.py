@@ -211,6 +211,39 @@ def _bus_power(mo, inv, w, t, sign):
 
 
 @kernel_inline
+def _generating_torque_within_power(mo, inv, w, t_max, p_max):
+    """The largest generating torque in [0, t_max] below which the pack is never given more than p_max [W],
+    where the power at t_max itself is within it. Generating, the power the bus receives rises with the
+    torque and then falls (the copper loss grows with its square: at low speed a high torque returns less
+    than a moderate one), so a torque between may give more than either end: a ternary search finds the
+    most the bus receives (the power is concave in the torque); if that is within p_max, all of [0, t_max]
+    is, else the first crossing below it, by bisection."""
+    lo, hi = 0.0, t_max
+    for _ in range(40):
+        a = lo + (hi - lo) / 3.0
+        b = hi - (hi - lo) / 3.0
+        if _bus_power(mo, inv, w, a, -1.0) >= _bus_power(mo, inv, w, b, -1.0):
+            hi = b
+        else:
+            lo = a
+        if hi - lo < 1e-6:
+            break
+    t_peak = 0.5 * (lo + hi)
+    if _bus_power(mo, inv, w, t_peak, -1.0) <= p_max:
+        return t_max
+    lo, hi = 0.0, t_peak
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        if _bus_power(mo, inv, w, mid, -1.0) <= p_max:
+            lo = mid
+        else:
+            hi = mid
+        if hi - lo < 1e-6:
+            break
+    return lo
+
+
+@kernel_inline
 def _torque_within_power(mo, inv, w, t_max, p_max, sign):
     """The largest torque in [0, t_max] whose bus power stays within p_max [W]: a few proportional steps
     (exact where the power is proportional to torque), then bisection on [0, t] if they have not
@@ -219,6 +252,8 @@ def _torque_within_power(mo, inv, w, t_max, p_max, sign):
     for _ in range(3):
         p = _bus_power(mo, inv, w, t, sign)
         if p <= p_max or p <= 0.0:
+            if sign < 0.0 and t == t_max and t_max * w / inv.efficiency > p_max:
+                return _generating_torque_within_power(mo, inv, w, t_max, p_max)
             return t
         t *= p_max / p
     if _bus_power(mo, inv, w, t, sign) <= p_max:
