@@ -409,7 +409,7 @@ def test_thesis_yaml_writes_every_value_of_the_thesis_vehicle(thesis):
     assert all(flat(thesis)[p] == v for p, v in written.items() if p != "advancements")
 
 
-@pytest.mark.parametrize("name", ["original", "pttr", "stock"])
+@pytest.mark.parametrize("name", ["original", "pttr", "stock", "series"])
 def test_a_derived_preset_names_its_base_and_writes_only_what_differs(name):
     own = _own(name)
     assert own["base"] in cfgmod.preset_names()

@@ -1,7 +1,7 @@
 """Charge sustaining that sustains, whatever the switches (docs/model.md, "Supervisory controller").
 
-Hypothesis draws a preset (pttr, stock, thesis; not original: it reproduces a model with known
-faults), the switches of the complete model and the shift logic, and a cycle (UDDS, HWFET, US06, or
+Hypothesis draws a preset (pttr, stock, thesis and the series hybrid; not original: it reproduces a
+model with known faults), the switches of the complete model and the shift logic, and a cycle (UDDS, HWFET, US06, or
 the on-road event's charge-sustaining part: periods 3-7, the soak and the drive back, with the
 emissions trailer). Every run must keep two properties:
 
@@ -26,7 +26,7 @@ from phevsim.eec import eec_vehicle
 from phevsim.metrics import net_energy_change_kwh
 
 _N = int(os.environ.get("PHEVSIM_PROP_EXAMPLES", "0") or 0)
-PRESETS = ["pttr", "stock", "thesis"]
+PRESETS = ["pttr", "stock", "thesis", "series"]
 NEC_LIMIT_PCT = 1.0
 DT_S = 0.02   # converged for energy (docs/model.md, time step); keeps the campaign short
 

@@ -11,7 +11,7 @@ def _has_range(row) -> bool:
     return bool(row["bounds"] or row["pattern"] or row["choices"] or row["item_bounds"] or row.get("max_length"))
 
 
-@pytest.mark.parametrize("vehicle", ["pttr", "thesis", "original", "stock"])
+@pytest.mark.parametrize("vehicle", ["pttr", "thesis", "original", "stock", "series"])
 def test_every_field_has_description_unit_and_range(vehicle):
     rows = field_catalogue(VehicleConfig, config.load_vehicle_config(vehicle))
     assert len(rows) > 200

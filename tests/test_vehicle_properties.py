@@ -122,7 +122,7 @@ random_segments = st.lists(
     min_size=2, max_size=6).map(tuple)
 
 # ------------------------------------------------------------------------------------------- vehicles
-PRESETS = ["thesis", "original", "stock", "pttr"]
+PRESETS = ["thesis", "original", "stock", "pttr", "series"]
 soc0s = st.one_of(st.floats(0.0, 1.0, **finite), st.floats(0.17, 0.23, **finite), st.floats(0.97, 1.0, **finite),
                   st.sampled_from([0.0, 0.2, 0.2 + 1e-9, 0.9, 1.0]))
 dts = st.sampled_from([0.005, 0.01, 0.02, 0.05])

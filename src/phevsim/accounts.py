@@ -35,6 +35,8 @@ ACCOUNTS = [
     "parasitic",
     # tyres: the slip power of the driven tyres (traction.slip_ratio; with the traction limit on)
     "tyre_slip",
+    # series hybrid (generator.enabled): the engine's shaft power into the generator, and its output to the bus
+    "generator_in", "generator_out",
 ]
 A = {name: i for i, name in enumerate(ACCOUNTS)}
 N_ACCOUNTS = len(ACCOUNTS)
@@ -48,6 +50,7 @@ CHANNELS = [
     "accessory_power_kw", "motor_temp_c", "inverter_temp_c", "coolant_temp_c", "feed_pump_duty",
     "scavenge_pump_duty", "inverter_pump_duty", "fan_state", "motor_derate", "motor_available",
     "sport_mode", "converter_locked", "motor_overload", "battery_overload", "engine_coupled",
+    "generator_power_kw",
 ]
 C = {name: i for i, name in enumerate(CHANNELS)}
 N_CHANNELS = len(CHANNELS)
@@ -131,6 +134,8 @@ A_WIRING_LOSS_DISCHARGING = 73
 A_WIRING_LOSS_CHARGING = 74
 A_PARASITIC = 75
 A_TYRE_SLIP = 76
+A_GENERATOR_IN = 77
+A_GENERATOR_OUT = 78
 C_TIME_S = 0
 C_TARGET_SPEED_MPS = 1
 C_SPEED_MPS = 2
@@ -176,6 +181,7 @@ C_CONVERTER_LOCKED = 41
 C_MOTOR_OVERLOAD = 42
 C_BATTERY_OVERLOAD = 43
 C_ENGINE_COUPLED = 44
+C_GENERATOR_POWER_KW = 45
 
 
 def _check():

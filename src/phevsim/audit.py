@@ -75,6 +75,8 @@ class Audit:
                     k("rear_diff_out_neg")),
             FlowRow("dcdc", k("dcdc_in"), 0.0, k("accessories") - k("alternator_out"), 0.0),
             FlowRow("alternator", k("alternator_in"), 0.0, k("alternator_out"), 0.0),
+            # a series hybrid's generator (with its inverter): the engine's shaft power in, the bus out
+            FlowRow("generator", k("generator_in"), 0.0, k("generator_out"), 0.0),
             # the driven tyres: in, the driveline's positive work at the wheels; out, what reaches the car
             FlowRow("tyres", k("tractive_pos"), 0.0, k("tractive_pos") - k("tyre_slip"), 0.0),
         ]

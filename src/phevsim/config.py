@@ -27,6 +27,7 @@ from .components.chassis import ChassisConfig, TrailerConfig
 from .components.charger import ChargerConfig
 from .components.controller import ControllerConfig
 from .components.alternator import AlternatorConfig
+from .components.generator import GeneratorConfig
 from .components.dcdc import AccessoriesConfig, DcdcConfig
 from .components.driver import DriverConfig
 from .components.engine import EngineConfig
@@ -62,6 +63,7 @@ class VehicleConfig(Section):
     dcdc: DcdcConfig
     accessories: AccessoriesConfig
     alternator: AlternatorConfig
+    generator: GeneratorConfig = GeneratorConfig()
     charger: ChargerConfig
     thermal: ThermalConfig
     driver: DriverConfig
@@ -465,6 +467,20 @@ def _check_consistency(cfg: VehicleConfig, source) -> None:
         raise InputError(f"{label}: accessories.supply: 'alternator' needs the engine running whenever the key is "
                          f"on, but controller.mode is {cfg.controller.mode!r} (its CD phase is electric only, "
                          "engine off); use controller.mode 'cs' or supply 'dcdc'")
+    if cfg.generator.enabled:
+        if cfg.generator.max_power_kw <= 0.0:
+            raise InputError(f"{source('generator.max_power_kw', 'generator.enabled')}: generator.max_power_kw is 0 "
+                             "but generator.enabled is true: a series hybrid's generator needs a rating above 0")
+        unset = [f"generator.{n}" for n in cfg.generator.NEEDED_WHEN_ENABLED if getattr(cfg.generator, n) is None]
+        if unset:
+            raise InputError(f"{source(*unset, 'generator.enabled')}: generator.enabled is true but "
+                             f"{', '.join(unset)} {'is' if len(unset) == 1 else 'are'} not given: a series hybrid's "
+                             "generator needs them")
+        if cfg.accessories.supply != "dcdc" or not cfg.controller.motor_enabled:
+            label = source("generator.enabled", "accessories.supply", "controller.motor_enabled")
+            raise InputError(f"{label}: generator.enabled (a series hybrid) needs the rear motor "
+                             "(controller.motor_enabled true) and the accessories on the pack (accessories.supply "
+                             "'dcdc'): its engine drives only the generator")
     for name in ("full_pedal_upshift_rpm", "eco_full_pedal_upshift_rpm", "sport_full_pedal_upshift_rpm"):
         rpm = getattr(cfg.transmission, name)
         if rpm > cfg.engine.max_speed_rpm:

@@ -21,7 +21,7 @@ import numpy as np
 
 from . import accounts as ac
 from . import layout
-from .components import alternator, battery, brakes, chassis, controller, dcdc, driver, engine, gearing, inverter
+from .components import alternator, battery, brakes, chassis, controller, dcdc, driver, engine, gearing, generator, inverter
 from .components import motor
 from .components import rating, thermal, torque_converter, traction, transmission
 from .interp import lookup1
@@ -66,8 +66,8 @@ RECORD_STATE = (
 )
 STATE_GROUPS = (("chassis", chassis.STATE), ("battery", battery.STATE), ("motor", motor.STATE),
                 ("engine", engine.STATE), ("transmission", transmission.STATE),
-                ("torque_converter", torque_converter.STATE), ("controller", controller.STATE), ("fault", FAULT_STATE), ("trace", TRACE_STATE),
-                ("record", RECORD_STATE))
+                ("torque_converter", torque_converter.STATE), ("controller", controller.STATE),
+                ("generator", generator.STATE), ("fault", FAULT_STATE), ("trace", TRACE_STATE), ("record", RECORD_STATE))
 LOOP_STATE = layout.state_dtype(STATE_GROUPS)
 
 
@@ -582,24 +582,97 @@ def mean_speed_powers(en, tr, fd, red, rd, r_f, r_r, ks, acc, v_avg, path_gear, 
 
 
 @kernel_inline
-def electrical(mo, inv, ba, dc, al, th, ks, acc, th_s, key_on, motor_ok, rating_m, w_m_a, t_m, p_m, p_alt_in, p_acc, dt, out, row):
-    """The high-voltage bus: motor and inverter, the accessories' supply (DC/DC or alternator), the pack
-    (current, terminal voltage, losses, SOC), the ratings' states and the thermal system; books the
-    electrical accounts. Returns (motor electrical power, inverter DC power, pack terminal power, current)."""
+def genset(gn, en, mo, inv, ba, dc, ct, ks, acc, engine_on, motor_ok, w_m_a, t_m, p_acc, dt, out, row):
+    """A series hybrid's engine and generator (components/generator.py): the power follower's request,
+    the engine's speed toward its operating line, its torque (the generator's and its rotor's), the
+    fuel; books the engine's, the rotor's and the generator's accounts and writes the engine's channels.
+    Returns (the generator's power onto the bus, the fuel power)."""
+    w0 = ks.generator_speed_radps
+    if not engine_on:
+        if w0 > 0.0:   # stopped: the rotor's energy leaves with it (as at a decoupling)
+            e_rot = engine.rotor_energy(en, w0)
+            acc[ac.A_ENGINE_ROTOR_TRANSFERS] -= e_rot
+            acc[ac.A_SHIFT_EXCHANGE] += e_rot
+        ks.generator_speed_radps = 0.0
+        if row >= 0:
+            out[row, ac.C_GENERATOR_POWER_KW] = 0.0
+        return 0.0, 0.0
+    if w0 <= 0.0:   # started: the rotor turns at idle (as the parallel car's starts)
+        w0 = en.idle_radps
+        e_rot = engine.rotor_energy(en, w0)
+        acc[ac.A_ENGINE_ROTOR_TRANSFERS] += e_rot
+        acc[ac.A_SHIFT_EXCHANGE] -= e_rot
+    soc = ks.battery_soc
+    p_elec = motor.electrical_power(mo, w_m_a, t_m) if motor_ok else 0.0
+    p_demand = inverter.dc_power(inv, p_elec) + dcdc.input_power(dc, p_acc)
+    _, p_charge = battery.power_limits(ba, soc, ks.battery_rating)
+    p_take = max(min(p_demand + generator.CHARGE_MARGIN * p_charge, gn.max_power_w), 0.0)   # what the bus takes
+    p_sh = generator.shaft_power(gn, generator.power_request(gn, p_demand, generator.CHARGE_MARGIN * p_charge, soc,
+                                                             ct.cs_target_soc))
+    p_sh_cap = generator.shaft_power(gn, p_take)
+    step = gn.rate_radps2 * dt
+    w1 = min(max(w0 + min(max(generator.line_speed(gn, p_sh) - w0, -step), step), en.idle_radps), en.max_radps)
+    j_dt = en.inertia_kgm2 / dt
+    for _ in range(3):   # the rotor's acceleration within the full load; its slowing within what the
+        w_a = 0.5 * (w0 + w1)   # closed-throttle engine and the generator (as far as the bus takes it) absorb
+        t_max = engine.max_torque(en, w_a)
+        t_floor = engine.min_torque(en, w_a) - p_sh_cap / w_a
+        t_acc = j_dt * (w1 - w0)
+        if t_acc > t_max:
+            w1 = w0 + max(t_max, 0.0) / j_dt
+        elif t_acc < t_floor:
+            w1 = w0 + min(t_floor, 0.0) / j_dt
+        else:
+            break
+    w_a = 0.5 * (w0 + w1)
+    t_acc = j_dt * (w1 - w0)
+    # the generator's torque: the request, more while the rotor slows faster than the engine's friction
+    # takes, within the full load
+    t_gen = max(p_sh / w_a, engine.min_torque(en, w_a) - t_acc)
+    t_gen = min(t_gen, max(engine.max_torque(en, w_a) - t_acc, 0.0))
+    t_own = t_gen + t_acc
+    p_gen_sh = t_gen * w_a
+    p_gen = generator.bus_power(gn, p_gen_sh)
+    mdot = engine.fuel_rate(en, w_a, t_own)
+    p_fuel = mdot * en.lhv_j_per_kg
+    acc[ac.A_FUEL] += p_fuel * dt
+    acc[ac.A_FUEL_KG] += mdot * dt
+    _book(acc, ac.A_ENGINE_OUT_POS, ac.A_ENGINE_OUT_NEG, t_own * w_a, dt)
+    acc[ac.A_ENGINE_ROTOR_STEPS] += t_acc * w_a * dt
+    acc[ac.A_GENERATOR_IN] += p_gen_sh * dt
+    acc[ac.A_GENERATOR_OUT] += p_gen * dt
+    ks.generator_speed_radps = w1
+    if row >= 0:
+        out[row, ac.C_ENGINE_SPEED_RPM] = w_a / RPM_TO_RADPS
+        out[row, ac.C_ENGINE_TORQUE_NM] = t_own
+        out[row, ac.C_ENGINE_POWER_KW] = t_own * w_a * 1e-3
+        out[row, ac.C_FUEL_RATE_GPS] = mdot * 1e3
+        out[row, ac.C_ENGINE_EFFICIENCY] = engine.efficiency(en, t_own * w_a, p_fuel)
+        out[row, ac.C_GENERATOR_POWER_KW] = p_gen * 1e-3
+    return p_gen, p_fuel
+
+
+@kernel_inline
+def electrical(mo, inv, ba, dc, al, th, ks, acc, th_s, key_on, motor_ok, rating_m, w_m_a, t_m, p_m, p_alt_in, p_acc, p_gen,
+               dt, out, row):
+    """The high-voltage bus: motor and inverter, the accessories' supply (DC/DC or alternator), a series
+    hybrid's generator (``p_gen`` onto the bus), the pack (current, terminal voltage, losses, SOC), the
+    ratings' states and the thermal system; books the electrical accounts. Returns (motor electrical
+    power, pack terminal power, current)."""
     soc = ks.battery_soc
     h_b = ks.battery_rating
     p_elec = motor.electrical_power(mo, w_m_a, t_m) if motor_ok else 0.0   # (off: the inverter draws nothing)
     p_dc = inverter.dc_power(inv, p_elec)
     p_avail, _ = battery.power_limits(ba, soc, h_b)
-    if t_m == 0.0 and p_dc > 0.0 and p_dc > p_avail:
+    if t_m == 0.0 and p_dc > 0.0 and p_dc - p_gen > p_avail:
         p_elec = 0.0   # an empty pack cannot pay the idle motor's no-load loss: the inverter idles off
         p_dc = 0.0
     if al.enabled:
         p_acc = alternator.output_power(al, p_alt_in)   # what the alternator delivers
     p_dcdc = dcdc.input_power(dc, p_acc)
-    if dc.from_pack and p_dc + p_dcdc > p_avail:
-        p_dcdc, p_acc = dcdc.brownout(dc, p_dcdc, p_avail, p_dc)
-    i_b, clipped = battery.current(ba, soc, p_dc + p_dcdc, h_b)
+    if dc.from_pack and p_dc - p_gen + p_dcdc > p_avail:
+        p_dcdc, p_acc = dcdc.brownout(dc, p_dcdc, p_avail, p_dc - p_gen)
+    i_b, clipped = battery.current(ba, soc, p_dc + p_dcdc - p_gen, h_b)
     v_b = battery.terminal_voltage(ba, soc, i_b)
     p_b = v_b * i_b                              # at the pack's terminals
     loss_w = battery.wiring_loss_power(ba, i_b)  # the HV wiring's, between the pack and the bus
@@ -632,7 +705,7 @@ def electrical(mo, inv, ba, dc, al, th, ks, acc, th_s, key_on, motor_ok, rating_
     if clipped:
         acc[ac.A_BATTERY_CLIPPED_S] += dt
         # the pack could not deliver what the bus drew: booked, so the audit shows it
-        acc[ac.A_BATTERY_UNSERVED] += (p_dc + p_dcdc - (p_b - loss_w)) * dt
+        acc[ac.A_BATTERY_UNSERVED] += (p_dc + p_dcdc - p_gen - (p_b - loss_w)) * dt
     if row >= 0:
         out[row, ac.C_MOTOR_ELEC_POWER_KW] = p_elec * 1e-3
         out[row, ac.C_INVERTER_DC_POWER_KW] = p_dc * 1e-3
@@ -735,6 +808,8 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
     ch, wh, br, en, tr, cv = veh.chassis, veh.wheels, veh.brakes, veh.engine, veh.transmission, veh.torque_converter
     fd, mo, inv, red, rd = veh.front_differential, veh.motor, veh.inverter, veh.reducer, veh.rear_differential
     ba, dc, al, th, dr, ct, tc = veh.battery, veh.dcdc, veh.alternator, veh.thermal, veh.driver, veh.controller, veh.traction
+    gn = veh.generator
+    series = gn.enabled   # a series hybrid: the engine drives the generator, never the wheels
     r_f, r_r = wh.front_radius_m, wh.rear_radius_m
     rear_ratio = red.ratio * rd.ratio
     for k in range(k_start, k_end):
@@ -749,17 +824,18 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
         accel, brake = driver.step(dr, dr_s, vt, vt_ahead, v, dt, c_hold[ic] > 0)
         mode, sport, engine_on, motor_ok, derate, w_m, w_m_mean, rating_m = supervisor(
             ct, mo, th, r_r, rear_ratio, ks, ct_s, th_s, t, key, accel, fault_on, dt, out, row)
-        gear, sync_ok = gear_selection(tr, cv, fd, en, ct, r_f, ks, ct_s, accel, sport, engine_on, shifter, dt,
+        drives = engine_on and not series   # the engine drives the front axle
+        gear, sync_ok = gear_selection(tr, cv, fd, en, ct, r_f, ks, ct_s, accel, sport, drives, shifter, dt,
                                        out, row)
         w_tr_out, w_tri, w_e, locked, converting, sync, w_sync0, w_coupled = engine_coupling(
-            tr, cv, fd, en, r_f, ks, gear, accel, brake, engine_on, sync_ok, dt, out, row)
+            tr, cv, fd, en, r_f, ks, gear, accel, brake, drives, sync_ok, dt, out, row)
         t_e_req, t_m_req, f_fric, t_alt, p_acc = torque_requests(
-            veh, tr, cv, en, dc, al, ks, ct_s, ci, co, cm, mode, accel, brake, key, shifter, gear, engine_on, motor_ok, derate, w_m,
-            w_m_mean, w_e, w_tri, locked, converting, sync, dt)
+            veh, tr, cv, en, dc, al, ks, ct_s, ci, co, cm, controller.MODE_CD if series else mode, accel, brake, key,
+            shifter, gear, drives, motor_ok, derate, w_m, w_m_mean, w_e, w_tri, locked, converting, sync, dt)
         if PLUGIN and ks.controller_error > 0:
             return ERR_CONTROLLER, t
         w_e, w_e0, t_e, t_e_own, t_tri, path_gear, slipping, t_cmd, overrun, w_pump_prev = engine_path(
-            tr, cv, en, fd, r_f, ks, gear, accel, engine_on, t_e_req, t_alt, w_e, w_tri, locked, converting, sync, w_sync0,
+            tr, cv, en, fd, r_f, ks, gear, accel, drives, t_e_req, t_alt, w_e, w_tri, locked, converting, sync, w_sync0,
             w_coupled, dt)
         t_m = 0.0
         if motor_ok:
@@ -772,10 +848,13 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
         v_new, v_avg, m_eff = chassis_step(ch, wh, tr, en, fd, red, rd, mo, ks, acc, grade, gear, locked, f_front, f_rear, f_slip, f_bf, f_br,
                                            dt, out, row)
         w_m_a, p_m, p_fuel, p_alt_in = mean_speed_powers(
-            en, tr, fd, red, rd, r_f, r_r, ks, acc, v_avg, path_gear, engine_on, locked, converting, slipping, w_e0, w_e, w_pump_prev,
+            en, tr, fd, red, rd, r_f, r_r, ks, acc, v_avg, path_gear, drives, locked, converting, slipping, w_e0, w_e, w_pump_prev,
             t_e, t_e_own, t_alt, t_tri, t_tr_out, t_fd_out, t_m, t_red_out, t_rd_out, dt, out, row)
+        p_gen = 0.0
+        if series:
+            p_gen, p_fuel = genset(gn, en, mo, inv, ba, dc, ct, ks, acc, engine_on, motor_ok, w_m_a, t_m, p_acc, dt, out, row)
         p_elec, p_b, i_b = electrical(mo, inv, ba, dc, al, th, ks, acc, th_s, key != controller.KEY_OFF, motor_ok, rating_m, w_m_a,
-                                      t_m, p_m, p_alt_in, p_acc, dt, out, row)
+                                      t_m, p_m, p_alt_in, p_acc, p_gen, dt, out, row)
         mode_books(acc, mode, engine_on, fault_on, accel, brake, v_avg, p_b, p_fuel, dt)
         trace_statistics(ks, acc, mode, v, vt, vt_ahead, dt)
         ks.chassis_distance_m += v_avg * dt

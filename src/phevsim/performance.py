@@ -203,6 +203,9 @@ def run_performance(vehicle=DEFAULT_VEHICLE, mode: str = "hybrid", overrides=Non
     veh = load_vehicle(vehicle, overrides)
     if mode == "motor" and not veh.controller.motor_enabled:
         raise InputError(f"--mode motor: vehicle {veh.name!r} has no motor (controller.motor_enabled false)")
+    if mode == "engine" and veh.generator.enabled:
+        raise InputError(f"--mode engine: vehicle {veh.name!r} is a series hybrid (generator.enabled): its engine "
+                         "never drives the wheels; use --mode hybrid or motor")
     veh = load_vehicle(veh, ov) if ov else veh
     res = simulate(veh, cyc, dt_s=dt_s, output_dt_s=dt_s, soc0=soc0)
     figs = measure(res)

@@ -321,7 +321,8 @@ def simulate(vehicle=cfgmod.DEFAULT_VEHICLE, cycle="udds", dt_s: float = 0.01, o
     first[ac.C_SOC] = soc0
     for ch in ("accel_pedal", "brake_pedal", "engine_torque_nm", "engine_power_kw", "fuel_rate_gps",
                "motor_torque_nm", "motor_mech_power_kw", "motor_elec_power_kw", "inverter_dc_power_kw",
-               "battery_power_kw", "battery_current_a", "friction_brake_force_n", "front_force_n", "rear_force_n"):
+               "battery_power_kw", "battery_current_a", "friction_brake_force_n", "front_force_n", "rear_force_n",
+               "generator_power_kw"):
         first[ac.C[ch]] = 0.0
     soc_out = rec[:n_out, ac.C_SOC]
     off = np.flatnonzero((soc_out < -SOC_TOLERANCE) | (soc_out > 1.0 + SOC_TOLERANCE))

@@ -4,8 +4,8 @@ from typing import NamedTuple
 
 from pydantic import BaseModel
 
-from .components import (alternator, battery, brakes, chassis, controller, dcdc, driver, engine, gearing, inverter, motor,
-                         thermal, torque_converter, traction, transmission, wheels)
+from .components import (alternator, battery, brakes, chassis, controller, dcdc, driver, engine, gearing, generator,
+                         inverter, motor, thermal, torque_converter, traction, transmission, wheels)
 from .config import VehicleConfig
 
 
@@ -28,6 +28,7 @@ class Vehicle(NamedTuple):
     thermal: thermal.Thermal
     driver: driver.Driver
     controller: controller.Controller
+    generator: generator.Generator
 
 
 class PackCache:
@@ -82,4 +83,5 @@ def build(cfg: VehicleConfig, cache: PackCache | None = None) -> Vehicle:
         p(thermal.pack, cfg.thermal),
         p(driver.pack, cfg.driver),
         p(controller.pack, cfg.controller),
+        p(generator.pack, cfg.generator, cfg.engine, cfg.battery),
     )

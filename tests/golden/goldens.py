@@ -35,7 +35,7 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 DATA = HERE / "data" / "goldens.bin.xz"
 
-PRESETS = ("pttr", "thesis", "original", "stock")
+PRESETS = ("pttr", "thesis", "original", "stock", "series")
 CYCLES = ("505", "udds", "hwfet", "us06")
 MODES = ("hybrid", "motor", "engine")
 DTS = (0.01, 0.1)
@@ -49,10 +49,13 @@ def cases(presets=PRESETS):
     import phevsim
     out = []
     for p in presets:
-        has_motor = phevsim.load_vehicle(p).controller.motor_enabled
+        veh = phevsim.load_vehicle(p)
+        has_motor = veh.controller.motor_enabled
+        series = veh.generator.enabled   # (its engine never drives the wheels: no engine-only launch)
         for dt in DTS:
             out += [(p, f"cycle:{c}", dt) for c in CYCLES]
-            out += [(p, f"performance:{m}", dt) for m in MODES if m != "motor" or has_motor]
+            out += [(p, f"performance:{m}", dt) for m in MODES
+                    if (m != "motor" or has_motor) and (m != "engine" or not series)]
             out.append((p, "eec", dt))
     return out
 

@@ -177,6 +177,9 @@ accessories:
 alternator:                # used by the stock car (accessories.supply: alternator)
   efficiency: 0.6          # assumed: typical belt + alternator efficiency (0.5-0.7)
   rated_output_w: 2100.0
+generator:                 # none: the engine drives the front axle (the series preset turns it on)
+  enabled: false
+  max_power_kw: 0.0
 charger:
   power_kw: 3.3
   efficiency: 0.73
