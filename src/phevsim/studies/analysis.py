@@ -66,21 +66,29 @@ def monte_carlo(table: pd.DataFrame, outputs, percentiles=(5.0, 50.0, 95.0)) -> 
     return res
 
 
+def _sample_ordered(table: pd.DataFrame, study: Study):
+    """What SALib's estimators take: (the input names, their unit problem, the number of rows, and per
+    output (name, its values in sample order, how many samples failed or gave no value))."""
+    from .samplers import unit_problem
+    names = study.input_paths
+    t = table.sort_values("sample")
+    failed = (t["status"] != "ok").to_numpy()
+    per_output = []
+    for o in study.outputs:
+        y = t[o].to_numpy(dtype=float)
+        per_output.append((o, y, int((~np.isfinite(y) | failed).sum())))
+    return names, unit_problem(len(names), names), len(t), per_output
+
+
 def sobol(table: pd.DataFrame, study: Study, seed: int = 0) -> dict:
     """{output: {inputs, S1, S1_conf, ST, ST_conf}} (or {error}) from the Saltelli sample."""
     from SALib.analyze import sobol as salib_sobol
-
-    from .samplers import unit_problem
-    names = study.input_paths
-    problem = unit_problem(len(names), names)
-    t = table.sort_values("sample")
+    names, problem, n_rows, per_output = _sample_ordered(table, study)
     res = {}
-    for o in study.outputs:
-        y = t[o].to_numpy(dtype=float)
-        bad = int((~np.isfinite(y) | (t["status"] != "ok").to_numpy()).sum())
-        expected = (len(names) + 2) * max(1, len(t) // (len(names) + 2))
+    for o, y, bad in per_output:
+        expected = (len(names) + 2) * max(1, n_rows // (len(names) + 2))
         if bad or len(y) != expected:
-            res[o] = {"error": f"{bad} of {len(t)} samples failed or gave no value: the Sobol' estimators "
+            res[o] = {"error": f"{bad} of {n_rows} samples failed or gave no value: the Sobol' estimators "
                                "need every sample of the Saltelli design" if bad else
                                f"{len(y)} rows is not a whole Saltelli design"}
             continue
@@ -97,17 +105,11 @@ def sobol(table: pd.DataFrame, study: Study, seed: int = 0) -> dict:
 
 def morris(table: pd.DataFrame, study: Study, unit: np.ndarray, seed: int = 0) -> dict:
     from SALib.analyze import morris as salib_morris
-
-    from .samplers import unit_problem
-    names = study.input_paths
-    problem = unit_problem(len(names), names)
-    t = table.sort_values("sample")
+    names, problem, n_rows, per_output = _sample_ordered(table, study)
     res = {}
-    for o in study.outputs:
-        y = t[o].to_numpy(dtype=float)
-        bad = int((~np.isfinite(y) | (t["status"] != "ok").to_numpy()).sum())
+    for o, y, bad in per_output:
         if bad:
-            res[o] = {"error": f"{bad} of {len(t)} samples failed or gave no value: Morris' trajectories need "
+            res[o] = {"error": f"{bad} of {n_rows} samples failed or gave no value: Morris' trajectories need "
                                "every sample"}
             continue
         si = salib_morris.analyze(problem, unit, y, num_levels=study.spec.sampling.levels, seed=seed)

@@ -27,6 +27,22 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
+def _grid(n: int, max_cols: int, panel_w: float, panel_h: float):
+    """A figure of ``n`` panels, ``max_cols`` a row at most: (figure, the panels in order)."""
+    ncol = min(max_cols, n)
+    nrow = int(np.ceil(n / ncol))
+    fig, axes = _plt().subplots(nrow, ncol, figsize=(panel_w * ncol, panel_h * nrow), squeeze=False)
+    panels = [axes[k // ncol][k % ncol] for k in range(nrow * ncol)]
+    for ax in panels[n:]:   # the last row's empty places
+        ax.axis("off")
+    return fig, panels[:n]
+
+
+def _finish(fig, title: str, path: Path) -> Path:
+    fig.suptitle(title, fontsize=10)
+    return _save(fig, path)
+
+
 def _numeric(table: pd.DataFrame, col: str) -> bool:
     return pd.api.types.is_numeric_dtype(table[col]) and not pd.api.types.is_bool_dtype(table[col])
 
@@ -62,13 +78,9 @@ def sweep(study: Study, table: pd.DataFrame, path: Path) -> Path | None:
 
 
 def mc_histograms(study: Study, table: pd.DataFrame, mc: dict, path: Path) -> Path:
-    plt = _plt()
     outs = study.outputs[:MAX_PANELS * 2]
-    ncol = min(3, len(outs))
-    nrow = int(np.ceil(len(outs) / ncol))
-    fig, axes = plt.subplots(nrow, ncol, figsize=(4.2 * ncol, 3.0 * nrow), squeeze=False)
-    for k, o in enumerate(outs):
-        ax = axes[k // ncol][k % ncol]
+    fig, panels = _grid(len(outs), 3, 4.2, 3.0)
+    for ax, o in zip(panels, outs):
         x = ok_values(table, o)
         r = mc[o]
         if len(x):
@@ -80,20 +92,13 @@ def mc_histograms(study: Study, table: pd.DataFrame, mc: dict, path: Path) -> Pa
             ax.legend(fontsize=7)
         ax.set_title(o, fontsize=8)
         ax.tick_params(labelsize=7)
-    for k in range(len(outs), nrow * ncol):
-        axes[k // ncol][k % ncol].axis("off")
-    fig.suptitle(f"{study.spec.name}: distributions (dashed: the outer percentiles)", fontsize=10)
-    return _save(fig, path)
+    return _finish(fig, f"{study.spec.name}: distributions (dashed: the outer percentiles)", path)
 
 
 def mc_convergence(study: Study, mc: dict, path: Path) -> Path:
-    plt = _plt()
     outs = study.outputs[:MAX_PANELS * 2]
-    ncol = min(3, len(outs))
-    nrow = int(np.ceil(len(outs) / ncol))
-    fig, axes = plt.subplots(nrow, ncol, figsize=(4.2 * ncol, 3.0 * nrow), squeeze=False)
-    for k, o in enumerate(outs):
-        ax = axes[k // ncol][k % ncol]
+    fig, panels = _grid(len(outs), 3, 4.2, 3.0)
+    for ax, o in zip(panels, outs):
         conv = [c for c in mc[o]["convergence"] if c["mean"] is not None]
         if conv:
             n = [c["n"] for c in conv]
@@ -109,22 +114,15 @@ def mc_convergence(study: Study, mc: dict, path: Path) -> Path:
         ax.set_xlabel("samples", fontsize=8)
         ax.tick_params(labelsize=7)
         ax.grid(alpha=0.3)
-    for k in range(len(outs), nrow * ncol):
-        axes[k // ncol][k % ncol].axis("off")
-    fig.suptitle(f"{study.spec.name}: convergence of the mean with the sample count", fontsize=10)
-    return _save(fig, path)
+    return _finish(fig, f"{study.spec.name}: convergence of the mean with the sample count", path)
 
 
 def sobol_bars(study: Study, si: dict, path: Path) -> Path | None:
     outs = [o for o in study.outputs if "S1" in si.get(o, {})][:MAX_PANELS * 2]
     if not outs:
         return None
-    plt = _plt()
-    ncol = min(2, len(outs))
-    nrow = int(np.ceil(len(outs) / ncol))
-    fig, axes = plt.subplots(nrow, ncol, figsize=(5.5 * ncol, 3.2 * nrow), squeeze=False)
-    for k, o in enumerate(outs):
-        ax = axes[k // ncol][k % ncol]
+    fig, panels = _grid(len(outs), 2, 5.5, 3.2)
+    for ax, o in zip(panels, outs):
         r = si[o]
         x = np.arange(len(r["inputs"]))
         ax.bar(x - 0.2, r["S1"], 0.4, yerr=r["S1_conf"], label="first order S1", capsize=2)
@@ -134,22 +132,15 @@ def sobol_bars(study: Study, si: dict, path: Path) -> Path | None:
         ax.axhline(0, color="k", lw=0.6)
         ax.legend(fontsize=7)
         ax.tick_params(labelsize=7)
-    for k in range(len(outs), nrow * ncol):
-        axes[k // ncol][k % ncol].axis("off")
-    fig.suptitle(f"{study.spec.name}: Sobol' indices (95 % confidence)", fontsize=10)
-    return _save(fig, path)
+    return _finish(fig, f"{study.spec.name}: Sobol' indices (95 % confidence)", path)
 
 
 def morris_scatter(study: Study, mo: dict, path: Path) -> Path | None:
     outs = [o for o in study.outputs if "mu_star" in mo.get(o, {})][:MAX_PANELS * 2]
     if not outs:
         return None
-    plt = _plt()
-    ncol = min(2, len(outs))
-    nrow = int(np.ceil(len(outs) / ncol))
-    fig, axes = plt.subplots(nrow, ncol, figsize=(5.0 * ncol, 3.4 * nrow), squeeze=False)
-    for k, o in enumerate(outs):
-        ax = axes[k // ncol][k % ncol]
+    fig, panels = _grid(len(outs), 2, 5.0, 3.4)
+    for ax, o in zip(panels, outs):
         r = mo[o]
         ax.errorbar(r["mu_star"], r["sigma"], xerr=r["mu_star_conf"], fmt="o", ms=4, capsize=2)
         for name, x, y in zip(r["inputs"], r["mu_star"], r["sigma"]):
@@ -159,10 +150,7 @@ def morris_scatter(study: Study, mo: dict, path: Path) -> Path | None:
         ax.set_title(o, fontsize=8)
         ax.grid(alpha=0.3)
         ax.tick_params(labelsize=7)
-    for k in range(len(outs), nrow * ncol):
-        axes[k // ncol][k % ncol].axis("off")
-    fig.suptitle(f"{study.spec.name}: Morris screening", fontsize=10)
-    return _save(fig, path)
+    return _finish(fig, f"{study.spec.name}: Morris screening", path)
 
 
 def pareto_plot(study: Study, table: pd.DataFrame, pa: dict, path: Path) -> Path:
