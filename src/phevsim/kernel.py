@@ -196,9 +196,9 @@ def gear_selection(tr, cv, fd, en, ct, r_f, ks, ct_s, accel, sport, engine_on, s
 @kernel_inline
 def engine_coupling(tr, cv, fd, en, r_f, ks, gear, accel, brake, engine_on, sync_ok, dt, out, row):
     """How the running engine meets the driveline this step: the converter's lock-up, the launch clutch,
-    a gear change's synchronisation. Returns (transmission output speed, input speed, engine speed for
-    the requests, locked, converting, synchronising, the engine's speed at the step's start if
-    synchronising, the new gear's coupled speed)."""
+    a gear change's synchronisation. Returns (transmission input speed, engine speed for the requests,
+    locked, converting, synchronising, the engine's speed at the step's start if synchronising, the new
+    gear's coupled speed)."""
     w_tr_out = ks.chassis_speed_mps / r_f * fd.ratio
     cv_locked = ks.torque_converter_locked
     w_pump = ks.torque_converter_pump_radps
@@ -245,7 +245,7 @@ def engine_coupling(tr, cv, fd, en, r_f, ks, gear, accel, brake, engine_on, sync
     if row >= 0:
         out[row, ac.C_CONVERTER_LOCKED] = 1.0 if (cv.enabled and cv_locked) else 0.0
         out[row, ac.C_ENGINE_COUPLED] = 1.0 if locked else 0.0
-    return w_tr_out, w_tri, w_e, locked, converting, sync, w_sync0, w_coupled
+    return w_tri, w_e, locked, converting, sync, w_sync0, w_coupled
 
 
 @kernel_inline
@@ -827,7 +827,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
         drives = engine_on and not series   # the engine drives the front axle
         gear, sync_ok = gear_selection(tr, cv, fd, en, ct, r_f, ks, ct_s, accel, sport, drives, shifter, dt,
                                        out, row)
-        w_tr_out, w_tri, w_e, locked, converting, sync, w_sync0, w_coupled = engine_coupling(
+        w_tri, w_e, locked, converting, sync, w_sync0, w_coupled = engine_coupling(
             tr, cv, fd, en, r_f, ks, gear, accel, brake, drives, sync_ok, dt, out, row)
         t_e_req, t_m_req, f_fric, t_alt, p_acc = torque_requests(
             veh, tr, cv, en, dc, al, ks, ct_s, ci, co, cm, controller.MODE_CD if series else mode, accel, brake, key,

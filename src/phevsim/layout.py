@@ -38,8 +38,3 @@ def initial_state(groups, dtype: np.dtype | None = None, **values) -> np.recarra
         rec[0][k] = v
     return rec
 
-
-def describe(groups) -> list[dict]:
-    """The declared state, one dict per field (for the docs and the tests)."""
-    return [{"field": f"{comp}_{name}", "type": np.dtype(typ).name, "initial": init, "description": doc}
-            for comp, decl in groups for name, typ, init, doc in decl]
