@@ -16,7 +16,7 @@ from phevsim.components import transmission, wheels
 from phevsim.units import J_PER_KWH, MPH_TO_MPS, RPM_TO_RADPS
 from phevsim.vehicle import build
 
-PROPS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+PROPS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 FEW = settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 finite = dict(allow_nan=False, allow_infinity=False)
@@ -143,8 +143,7 @@ def test_shift_schedule_hysteresis_small_speed_drop(v, pedal, g0, frac):
     """In a gear reached past its upshift speed, a speed drop smaller than the down-shift offset
     does not shift back down (the band between the up- and down-shift lines)."""
     g = _drive_schedule(TR, g0, v, pedal, steps=40)[-1]
-    if g <= 1 or v <= transmission.upshift_speed(TR, g - 1, pedal):
-        return
+    assume(g > 1 and v > transmission.upshift_speed(TR, g - 1, pedal))
     v2 = v - frac * TR.down_offset_mps
     assert set(_drive_schedule(TR, g, v2, pedal, steps=12)) == {g}
 

@@ -264,13 +264,13 @@ def torque_requests(veh, tr, cv, en, dc, al, ks, ct_s, ci, co, cm, mode, accel, 
     if converting and shifting and not shift_up:
         k_shift = 1.0   # (a downshift through the open converter flares the engine uncut)
     e_locked = locked or (sync and not shift_up)
-    t_e_req, t_m_req, f_fric = controller.split(veh, ct_s, mode, accel, brake, ks.chassis_speed_mps,
-                                                ks.battery_soc, key, shifter, gear, w_e, w_m, motor_ok, derate,
-                                                w_m_mean, e_locked, ks.battery_rating, cv_tr, k_shift, converting)
+    t_e_req, t_m_req, f_fric, t_mot_max, t_gen_max = controller.split(
+        veh, ct_s, mode, accel, brake, ks.chassis_speed_mps, ks.battery_soc, key, shifter, gear, w_e, w_m, motor_ok,
+        derate, w_m_mean, e_locked, ks.battery_rating, cv_tr, k_shift, converting)
     if PLUGIN:
         t_e_req, t_m_req, f_fric = plugin_requests(veh, ks, ct_s, ci, co, cm, mode, accel, brake, key, shifter,
-                                                   gear, engine_on, locked, converting, motor_ok, derate, w_e,
-                                                   w_m, w_m_mean, cv_tr, k_shift, t_e_req, t_m_req, f_fric, dt)
+                                                   gear, engine_on, locked, converting, motor_ok, t_mot_max,
+                                                   t_gen_max, w_e, w_m, cv_tr, k_shift, t_e_req, t_m_req, f_fric, dt)
     t_e_req = engine.torque_response(en, t_e_req, ks.engine_torque_nm if engine_on else 0.0, dt)
     ks.engine_torque_nm = max(t_e_req, 0.0) if engine_on else 0.0   # the air path's torque (spark cuts act on top)
     # the alternator's load (a conventional vehicle's 12 V supply) on the running engine
@@ -283,20 +283,15 @@ def torque_requests(veh, tr, cv, en, dc, al, ks, ct_s, ci, co, cm, mode, accel, 
 
 @kernel_inline
 def plugin_requests(veh, ks, s, ci, co, cm, mode, accel, brake, key, shifter, gear, engine_on, locked,
-                    converting, motor_ok, derate, w_e, w_m, w_m_mean, cv_tr, k_shift, t_e_req, t_m_req, f_fric, dt):
+                    converting, motor_ok, t_mot_max, t_gen_max, w_e, w_m, cv_tr, k_shift, t_e_req, t_m_req, f_fric, dt):
     """A plug-in controller's step: its inputs filled, ``control`` called, its outputs checked (a non-finite
     one stops the run: ``ks.controller_error``) and held within the limits it was given. Returns its
-    (engine torque, motor torque, friction brake force)."""
-    ct, mo, ba, dc, en = veh.controller, veh.motor, veh.battery, veh.dcdc, veh.engine
+    (engine torque, motor torque, friction brake force); ``t_mot_max``, ``t_gen_max``: the motor's limits the
+    shipped controller's requests were held within (controller.split)."""
+    ct, en = veh.controller, veh.engine
     i = ci[0]
     o = co[0]
     soc = ks.battery_soc
-    p_aux = dcdc.input_power(dc, dcdc.accessory_power(dc, key != controller.KEY_OFF))
-    t_mot_max, t_gen_max = controller.motor_torque_limits(mo, veh.inverter, ba, dc, soc, max(w_m, w_m_mean), p_aux, derate,
-                                               ks.battery_rating)
-    if not motor_ok:
-        t_mot_max = 0.0
-        t_gen_max = 0.0
     i.time_s = ks.controller_t_s
     i.dt_s = dt
     i.accel_pedal = accel

@@ -406,8 +406,9 @@ def assist_fade(ct, soc):
 def split(veh, s, mode, accel, brake, v, soc, key, shifter, gear, w_engine, w_motor, motor_ok, derate,
           w_motor_mean=-1.0, engine_locked=False, battery_h=0.0, engine_tr=1.0, shift_factor=1.0,
           engine_creeps=False):
-    """Torque requests for this step: (engine torque, motor torque, friction brake force [N]) of the vehicle
-    ``veh`` (its packed components: vehicle.Vehicle).
+    """Torque requests for this step: (engine torque, motor torque, friction brake force [N], and the motor's
+    motoring and generating limits they were held within [N m]) of the vehicle ``veh`` (its packed
+    components: vehicle.Vehicle).
     ``w_motor_mean``: the motor speed expected over the step (for its battery-power limit; default: w_motor).
     ``engine_locked``: the running engine is coupled to the wheels (gear engaged, clutch locked); with
     engine braking (``engine.engine_braking``) a closed throttle then asks for :data:`CLOSED_THROTTLE`
@@ -493,7 +494,7 @@ def split(veh, s, mode, accel, brake, v, soc, key, shifter, gear, w_engine, w_mo
     t_motor = motor_torque_for_force(rd, rr, r_rear, f_motor)
     if t_mot_max < 0.0 and motor_ok:   # (an empty pack: the motor generates its own no-load loss)
         t_motor = min(t_motor, t_mot_max)
-    return t_engine, t_motor, f_friction
+    return t_engine, t_motor, f_friction, t_mot_max, t_gen_max
 
 
 # ---- the plug-in controller's interface (phevsim.plugin; docs/controllers.md)
