@@ -424,15 +424,25 @@ def calibrate(what: str = typer.Argument(..., help="pttr | table | performance |
         out.print_json(json.dumps(clean(result)))
 
 
+# the presets' columns in docs/parameters.md: the default vehicle, the reference model, then the others
+PRESET_ORDER = ("pttr", "thesis", "original", "stock", "series")
+
+
 @vehicle_app.command("fields")
 @guarded
 def vehicle_fields(vehicle: str = typer.Option(cfgmod.DEFAULT_VEHICLE, "--vehicle", "-v",
                                                help="the vehicle whose values are listed beside the defaults"),
                    set_: Optional[List[str]] = SetOpt,
                    section: Optional[str] = typer.Option(None, "--section", help="only this section (e.g. motor)"),
+                   markdown: bool = typer.Option(False, "--markdown", help="every preset's values side by side as "
+                                                                          "Markdown tables (docs/parameters.md)"),
                    as_json: bool = JsonOpt):
     """Every vehicle parameter: path, unit, allowed range, default, the vehicle's value and meaning."""
-    from .schema import field_catalogue
+    from .schema import field_catalogue, parameter_tables, range_text, value_text
+    if markdown:   # the tables of docs/parameters.md: every preset's values side by side
+        names = sorted(cfgmod.preset_names(), key=lambda n: (PRESET_ORDER.index(n) if n in PRESET_ORDER else 99, n))
+        typer.echo(parameter_tables(cfgmod.VehicleConfig, {n: load_vehicle(n) for n in names}), nl=False)
+        return
     v = load_vehicle(vehicle, set_)
     rows = field_catalogue(cfgmod.VehicleConfig, v)
     if section is not None:
@@ -445,30 +455,9 @@ def vehicle_fields(vehicle: str = typer.Option(cfgmod.DEFAULT_VEHICLE, "--vehicl
     t = Table(title=f"vehicle parameters ({v.name}'s values; --set PATH=VALUE changes one)")
     for c in ("path", "unit", "range", "default", "value", "meaning"):
         t.add_column(c, overflow="fold")
-
-    def bounds_text(b):
-        lo = f"{'>' if 'gt' in b else '>='} {b.get('gt', b.get('ge'))}" if ("gt" in b or "ge" in b) else ""
-        hi = f"{'<' if 'lt' in b else '<='} {b.get('lt', b.get('le'))}" if ("lt" in b or "le" in b) else ""
-        return ", ".join(x for x in (lo, hi) if x)
-
-    def rng(r):
-        txt = bounds_text(r["bounds"])
-        if r.get("item_bounds"):
-            txt = "each " + bounds_text(r["item_bounds"])
-        if r["pattern"]:
-            txt = r["pattern"].strip("^$").replace("|", ", ")
-        if r.get("choices"):
-            txt = ", ".join(json.dumps(c) if isinstance(c, bool) else str(c) for c in r["choices"])
-        if not txt and r.get("max_length") is not None:
-            txt = f"at most {r['max_length']} characters"
-        return txt or "-"
-
-    def short(x):
-        txt = json.dumps(clean(x)) if not isinstance(x, str) else x
-        return txt if len(txt) <= 40 else txt[:37] + "..."
     for r in rows:
-        t.add_row(r["path"], r["unit"], rng(r), "required" if r.get("required") else short(r["default"]),
-                  short(r.get("value")), r["description"])
+        t.add_row(r["path"], r["unit"], range_text(r), "required" if r.get("required") else value_text(r["default"]),
+                  value_text(r.get("value")), r["description"])
     Console(width=max(out.width, 160)).print(t) if not out.is_terminal else out.print(t)
 
 

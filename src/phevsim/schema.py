@@ -150,3 +150,51 @@ def field_catalogue(model: type[Section], values: Section | None = None, prefix:
             row["value"] = sub
         rows.append(row)
     return rows
+
+
+def _bounds_text(b: dict) -> str:
+    lo = f"{'>' if 'gt' in b else '>='} {b.get('gt', b.get('ge'))}" if ("gt" in b or "ge" in b) else ""
+    hi = f"{'<' if 'lt' in b else '<='} {b.get('lt', b.get('le'))}" if ("lt" in b or "le" in b) else ""
+    return ", ".join(x for x in (lo, hi) if x)
+
+
+def range_text(row: dict) -> str:
+    """A catalogue row's allowed values in words: bounds, each item's bounds, a pattern or the choices."""
+    import json
+    txt = _bounds_text(row["bounds"])
+    if row.get("item_bounds"):
+        txt = "each " + _bounds_text(row["item_bounds"])
+    if row["pattern"]:
+        txt = row["pattern"].strip("^$").replace("|", ", ")
+    if row.get("choices"):
+        txt = ", ".join(json.dumps(c) if isinstance(c, bool) else str(c) for c in row["choices"])
+    if not txt and row.get("max_length") is not None:
+        txt = f"at most {row['max_length']} characters"
+    return txt or "-"
+
+
+def value_text(x, width: int = 40) -> str:
+    """A field's value as the tables print it (JSON, cut to ``width`` characters)."""
+    import json
+
+    from .jsonsafe import clean
+    txt = json.dumps(clean(x)) if not isinstance(x, str) else x
+    return txt if len(txt) <= width else txt[:width - 3] + "..."
+
+
+def parameter_tables(model: type[Section], vehicles: dict) -> str:
+    """Markdown: one table per section of ``model`` (its fields' unit, range, default or "required", each
+    of ``vehicles``' values ({name: resolved config}) and meaning), as docs/parameters.md carries them."""
+    rows = field_catalogue(model)
+    values = {name: {r["path"]: r.get("value") for r in field_catalogue(model, v)} for name, v in vehicles.items()}
+    out, section = [], None
+    cols = ["field", "unit", "range", "default", *vehicles, "meaning"]
+    for r in rows:
+        sec = r["path"].split(".")[0] if "." in r["path"] else "vehicle"
+        if sec != section:
+            section = sec
+            out += ["", f"### `{sec}`", "", "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+        cells = [f"`{r['path']}`", r["unit"], range_text(r), "required" if r["required"] else value_text(r["default"]),
+                 *(value_text(values[n][r["path"]]) for n in vehicles), r["description"]]
+        out.append("| " + " | ".join(c.replace("|", "\\|").replace("\n", " ") for c in cells) + " |")
+    return "\n".join(out).strip() + "\n"
