@@ -174,6 +174,8 @@ def test_fuzz_performance_events_state_their_grip(veh, mode, dt):
     preset, ov = veh
     if preset == "stock" and mode == "hybrid":
         mode = "engine"
+    if preset == "series" and mode == "engine":   # (its engine never drives the wheels: refused)
+        mode = "hybrid"
     try:
         figs, res = run_performance(load(preset, ov), mode, dt_s=dt)
     except InputError as e:

@@ -4,7 +4,7 @@ import pytest
 
 import phevsim
 from phevsim.simulate import RunCache
-from phevsim.vehicle import PackCache, build
+from phevsim.vehicle import PackCache, Vehicle, build
 
 
 @pytest.mark.parametrize("vehicle,cycle,soc0", [("thesis", "udds", None), ("stock", "hwfet", None),
@@ -19,7 +19,8 @@ def test_summary_only_equals_the_full_run(vehicle, cycle, soc0):
         assert fast.timeseries is None
         assert fast.summary == full.summary
         assert fast.audit.as_dict() == full.audit.as_dict()
-    assert cache.packs.hits >= 18 and cache.packs.misses == 18
+    n_sections = len(Vehicle._fields)   # each packed once, then taken from the cache
+    assert cache.packs.hits >= n_sections and cache.packs.misses == n_sections
 
 
 def test_a_cache_shared_by_samples_that_differ_gives_each_its_own_summary():

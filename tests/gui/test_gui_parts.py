@@ -125,10 +125,10 @@ COMPONENT_NODES = {"engine": ("engine", "engine (dragged)"), "clutch": ("clutch"
                    "inverter": ("inverter", "inverter (back-driven)"), "motor": ("motor", "motor (generating)"),
                    "reducer": ("reducer", "reducer (back-driven)"),
                    "rear_differential": ("rear differential", "rear differential (back-driven)"),
-                   "dcdc": ("DC-DC",), "alternator": ("alternator",), "tyres": ("tyres",)}
+                   "dcdc": ("DC-DC",), "alternator": ("alternator",), "generator": ("generator",), "tyres": ("tyres",)}
 
 
-@pytest.mark.parametrize("vehicle,soc0", [("thesis", 0.25), ("stock", None)])
+@pytest.mark.parametrize("vehicle,soc0", [("thesis", 0.25), ("stock", None), ("series", 0.2)])
 def test_sankey_books_every_loss_and_balances_the_bus(sim, vehicle, soc0):
     a = sim(vehicle, "udds", 0.01, soc0).audit.as_dict()
     links = F.sankey_links(a, floor_kwh=0.0)

@@ -295,6 +295,21 @@ def motor_map(df, cfg, output_dt_s: float, title=None) -> go.Figure:
 
 # ------------------------------------------------------------------------------------------ energy audit
 
+def _road_links(add, road: dict):
+    """The road load at the wheels and the net change of the car's kinetic and potential energy."""
+    for key, name in (("aero_kwh", "aerodynamic drag"), ("rolling_kwh", "rolling resistance"),
+                      ("parasitic_kwh", "parasitic drag")):
+        add("wheels", name, road.get(key, 0.0), "sink")
+    add("wheels", "friction brakes", road.get("brake_front_kwh", 0.0) + road.get("brake_rear_kwh", 0.0), "sink")
+    add("wheels", "losses", road.get("shift_inertia_exchange_kwh", 0.0), "loss")
+    pot = road.get("grade_pos_kwh", 0.0) + road.get("grade_neg_kwh", 0.0)
+    kin = road.get("kinetic_change_kwh", 0.0)
+    add("wheels", "potential energy gained", pot, "sink")
+    add("potential energy released", "wheels", -pot, "source")
+    add("wheels", "kinetic energy gained", kin, "sink")
+    add("kinetic energy released", "wheels", -kin, "source")
+
+
 def sankey_links(audit: dict, floor_kwh: float = 1e-6) -> list[tuple[str, str, float, str]]:
     """The energy audit as flows [(from node, to node, kWh, kind)] over the whole run, ``kind`` one of
     source, driving, back-driven, loss, sink. Driving flows go from fuel and the pack's released
@@ -318,6 +333,7 @@ def sankey_links(audit: dict, floor_kwh: float = 1e-6) -> list[tuple[str, str, f
     eng, clu, tra, fd = r("engine"), r("clutch"), r("transmission"), r("front_differential")
     bat, hv, inv, mot = r("battery"), r("hv_wiring"), r("inverter"), r("motor")
     red, rd, dc, alt = r("reducer"), r("rear_differential"), r("dcdc"), r("alternator")
+    gen = r("generator")
     # driving: front path
     add("fuel", "engine", eng["in_pos_kwh"], "source")
     add("engine", "losses", eng["in_pos_kwh"] - eng["out_pos_kwh"], "loss")
@@ -350,23 +366,16 @@ def sankey_links(audit: dict, floor_kwh: float = 1e-6) -> list[tuple[str, str, f
     add("DC-DC", "accessories", dc["out_pos_kwh"], "sink")
     add("alternator", "losses", alt["in_pos_kwh"] - alt["out_pos_kwh"], "loss")
     add("alternator", "accessories", alt["out_pos_kwh"], "sink")
+    # a series hybrid: the engine drives the generator onto the bus
+    add("engine", "generator", gen["in_pos_kwh"], "driving")
+    add("generator", "losses", gen["in_pos_kwh"] - gen["out_pos_kwh"], "loss")
+    add("generator", "DC bus", gen["out_pos_kwh"], "driving")
     # the driven tyres' slip (with the traction limit): from the wheels' driving work
     ty = rows.get("tyres")
     if ty is not None:
         add("wheels", "tyres", ty["in_pos_kwh"] - ty["out_pos_kwh"], "driving")
         add("tyres", "losses", ty["in_pos_kwh"] - ty["out_pos_kwh"], "loss")
-    # road load at the wheels
-    for key, name in (("aero_kwh", "aerodynamic drag"), ("rolling_kwh", "rolling resistance"),
-                      ("parasitic_kwh", "parasitic drag")):
-        add("wheels", name, road.get(key, 0.0), "sink")
-    add("wheels", "friction brakes", road.get("brake_front_kwh", 0.0) + road.get("brake_rear_kwh", 0.0), "sink")
-    add("wheels", "losses", road.get("shift_inertia_exchange_kwh", 0.0), "loss")
-    pot = road.get("grade_pos_kwh", 0.0) + road.get("grade_neg_kwh", 0.0)
-    kin = road.get("kinetic_change_kwh", 0.0)
-    add("wheels", "potential energy gained", pot, "sink")
-    add("potential energy released", "wheels", -pot, "source")
-    add("wheels", "kinetic energy gained", kin, "sink")
-    add("kinetic energy released", "wheels", -kin, "source")
+    _road_links(add, road)
     # back-driven: regeneration through the rear axle into the pack
     neg = lambda v: -v  # noqa: E731  (back-driven energies are booked negative)
     add("wheels", "rear differential (back-driven)", neg(rd["out_neg_kwh"]), "back-driven")
