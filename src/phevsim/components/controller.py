@@ -252,7 +252,7 @@ def _torque_within_power(mo, inv, w, t_max, p_max, sign):
     for _ in range(3):
         p = _bus_power(mo, inv, w, t, sign)
         if p <= p_max or p <= 0.0:
-            if sign < 0.0 and t == t_max and t_max * w / inv.efficiency > p_max:
+            if sign < 0.0 and mo.use_loss_map and t == t_max and t_max * w / inv.efficiency > p_max:
                 return _generating_torque_within_power(mo, inv, w, t_max, p_max)
             return t
         t *= p_max / p
