@@ -249,8 +249,10 @@ def test_worker_pool_runs_cancels_and_survives_a_dead_worker():
         st = _wait(pool, j4, jobs.FINISHED)
         assert st["state"] == jobs.FAILED and st["error_kind"] == "input" and "SOC must be" in st["error"]
     finally:
+        last = list(pool.workers)
         pool.shutdown()
-    assert all(not w.proc.is_alive() for w in pool.workers)
+    assert last and all(not w.proc.is_alive() for w in last)
+    assert pool.workers == []   # each reader saw its worker go and, the pool being closed, did not replace it
 
 
 # ------------------------------------------------------------------------------------- the command

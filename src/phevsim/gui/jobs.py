@@ -238,6 +238,9 @@ class _Worker:
         self.ready = False
         self.booted = False
         self.job: Job | None = None
+        # one thread at a time waits for the process: two threads reaping one child race on waitpid, and
+        # the loser sees a dead process as alive
+        self.reaping = threading.Lock()
         parent, child = pool.ctx.Pipe()
         self.conn = parent
         self.proc = pool.ctx.Process(target=_worker_main, args=(child,), name=f"phevsim-gui-worker-{n}",
@@ -254,7 +257,8 @@ class _Worker:
             except (EOFError, OSError):
                 break
             self.pool._message(self, msg)
-        self.proc.join(timeout=5)
+        with self.reaping:
+            self.proc.join(timeout=5)
         self.pool._worker_gone(self)
 
     def send(self, job: Job):
@@ -262,13 +266,18 @@ class _Worker:
         self.conn.send((job.id, job.kind, job.params))
 
     def stop(self):
-        if self.proc.is_alive():
-            self.proc.terminate()
-            self.proc.join(timeout=3)
+        with self.reaping:
             if self.proc.is_alive():
-                self.proc.kill()
-                self.proc.join(timeout=10)   # reaped, so that is_alive() is False on return
+                self.proc.terminate()
+                self.proc.join(timeout=3)
+                if self.proc.is_alive():
+                    self.proc.kill()
+                    self.proc.join(timeout=10)   # reaped, so that is_alive() is False on return
         self.conn.close()
+
+    def exitcode(self):
+        with self.reaping:
+            return self.proc.exitcode
 
 
 class WorkerPool:
@@ -367,6 +376,8 @@ class WorkerPool:
             except OSError:
                 pass
             w.stop()
+        for w in workers:   # their readers end once the pipes close: nothing reaps a process after this returns
+            w.reader.join(timeout=15)
 
     # -- internals (called with or without the lock; they take it)
     def _forget_old(self):
@@ -417,14 +428,14 @@ class WorkerPool:
         with self.lock:
             j = w.job
             if j is not None and j.state == RUNNING:
-                code = w.proc.exitcode
+                code = w.exitcode()
                 j.state, j.error_kind, j.finished = FAILED, "internal", time.monotonic()
                 j.error = (f"the worker process stopped unexpectedly (exit code {code}); "
                            "it has been restarted")
             if not w.booted and not self.closed:   # it died before it was ready: do not restart it for ever
                 self.boot_failures += 1
                 if self.boot_failures >= MAX_BOOT_FAILURES and not self.broken:
-                    self.broken = (f"the worker processes stop before they are ready (exit code {w.proc.exitcode}); "
+                    self.broken = (f"the worker processes stop before they are ready (exit code {w.exitcode()}); "
                                    "see the server's console")
             if w in self.workers:
                 i = self.workers.index(w)
