@@ -1404,3 +1404,20 @@ def test_the_generating_limit_never_gives_the_pack_more_than_it_takes(w, p_chg, 
     t_lim = controller._torque_within_power(mo, inv, w, motor.max_torque(mo, w), p_chg, -1.0)
     for t in np.linspace(0.0, t_lim, 41):
         assert -inverter.dc_power(inv, motor.electrical_power(mo, w, -t)) <= p_chg * (1 + 1e-6) + 1e-6
+
+
+@PROPS
+@given(w=st.floats(0.0, 12000 * RPM_TO_RADPS, **finite), frac=st.floats(0.0, 1.2, **finite),
+       k_cu=st.floats(0.0, 0.2, **finite))
+def test_the_generating_peak_is_the_most_the_motor_generates(w, frac, k_cu):
+    """motor.generating_peak_torque (a bisection over the loss table's segments) gives the generating torque
+    in [0, t_max] at which the AC side receives the most: no torque of a dense sweep does better, at any
+    speed, torque range and copper loss (zero copper loss included: then the end of the range)."""
+    mo = build(phevsim.load_vehicle("pttr", {"motor.copper_loss_w_per_nm2": k_cu})).motor
+    t_max = frac * mo.peak_torque_nm
+    t_pk = motor.generating_peak_torque(mo, w, t_max)
+    assert 0.0 <= t_pk <= t_max
+    best = -motor.electrical_power(mo, w, -t_pk)
+    sweep = np.linspace(0.0, t_max, 2001)
+    got = np.array([-motor.electrical_power(mo, w, -t) for t in sweep])
+    assert best >= got.max() - 1e-9 * max(1.0, abs(got.max())), (t_pk, sweep[got.argmax()])

@@ -211,31 +211,14 @@ def _bus_power(mo, inv, w, t, sign):
 
 
 @kernel_inline
-def _generating_peak(mo, inv, w, t_max):
-    """The generating torque in [0, t_max] at which the bus receives the most (the pack is drawn the least):
-    the power is concave in the torque (generation linear, copper loss quadratic), so a ternary search."""
-    lo, hi = 0.0, t_max
-    for _ in range(40):
-        a = lo + (hi - lo) / 3.0
-        b = hi - (hi - lo) / 3.0
-        if _bus_power(mo, inv, w, a, -1.0) >= _bus_power(mo, inv, w, b, -1.0):
-            hi = b
-        else:
-            lo = a
-        if hi - lo < 1e-6:
-            break
-    return 0.5 * (lo + hi)
-
-
-@kernel_inline
 def _generating_torque_within_power(mo, inv, w, t_max, p_max):
     """The largest generating torque in [0, t_max] below which the pack is never given more than p_max [W],
     where the power at t_max itself is within it. Generating, the power the bus receives rises with the
     torque and then falls (the copper loss grows with its square: at low speed a high torque returns less
-    than a moderate one), so a torque between may give more than either end: a ternary search finds the
-    most the bus receives (the power is concave in the torque); if that is within p_max, all of [0, t_max]
-    is, else the first crossing below it, by bisection."""
-    t_peak = _generating_peak(mo, inv, w, t_max)
+    than a moderate one), so a torque between may give more than either end: the motor's
+    generating_peak_torque is where the bus receives the most (the inverter's conversion keeps the order);
+    if that is within p_max, all of [0, t_max] is, else the first crossing below it, by bisection."""
+    t_peak = motor.generating_peak_torque(mo, w, t_max)
     if _bus_power(mo, inv, w, t_peak, -1.0) <= p_max:
         return t_max
     lo, hi = 0.0, t_peak
@@ -311,8 +294,9 @@ def _torque_paying_own_loss(mo, inv, w, t_max, p_dis):
     """The smallest generating torque in [0, t_max] at which the pack gives at most ``p_dis`` [W] (>= 0) to the
     motor, that is whose own generation pays the rest of its no-load loss; where none does (near standstill,
     where torque costs more copper loss than it generates), none. The draw is convex
-    in the torque (generation linear, copper loss quadratic): a ternary search for its least, then bisection."""
-    t_least = _generating_peak(mo, inv, w, t_max)
+    in the torque (generation linear, copper loss quadratic): its least at the motor's generating_peak_torque,
+    then bisection."""
+    t_least = motor.generating_peak_torque(mo, w, t_max)
     if -_bus_power(mo, inv, w, t_least, -1.0) > p_dis:
         return 0.0   # no torque pays it (too slow): none, and the inverter idles off (the kernel)
     lo, hi = 0.0, t_least

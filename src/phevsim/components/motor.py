@@ -181,6 +181,41 @@ def electrical_power(mo, w, t):
 
 
 @kernel_inline
+def generating_peak_torque(mo, w, t_max):
+    """The generating torque in [0, t_max] at which the motor gives its AC side the most at speed w [rad/s],
+    with the loss model (``use_loss_map``). The loss table is convex in the torque at every speed (copper
+    k_cu T^2), and its bilinear interpolation is, at a given speed, linear between the torque nodes with
+    slopes that rise node by node; the generated power T w less the loss is then largest at the first node
+    whose segment's loss slope reaches w (beyond it the loss grows faster than the generation): found by
+    bisection over the segments' slopes, a handful of table reads. t_max if no segment below it does
+    (past the table's last node the loss is held, its slope zero)."""
+    nx = mo.loss_w.shape[0]
+    ny = mo.loss_w.shape[1]
+    fx = (w - mo.w0) / mo.dw
+    if fx < 0.0:
+        fx = 0.0
+    elif fx > nx - 1:
+        fx = nx - 1.0
+    i = int(fx)
+    if i > nx - 2:
+        i = nx - 2
+    wx = fx - i
+    lo = 0
+    hi = ny - 1          # ny - 1: no segment's slope reaches w
+    while lo < hi:
+        mid = (lo + hi) // 2
+        d = ((1.0 - wx) * (mo.loss_w[i, mid + 1] - mo.loss_w[i, mid])
+             + wx * (mo.loss_w[i + 1, mid + 1] - mo.loss_w[i + 1, mid]))
+        if d >= w * mo.dt_nm:
+            hi = mid
+        else:
+            lo = mid + 1
+    if lo >= ny - 1:
+        return t_max
+    return min(mo.t0 + lo * mo.dt_nm, t_max)
+
+
+@kernel_inline
 def continuous_torque(mo, w):
     """Continuous torque [N m] at speed w [rad/s]: min(T_cont, P_cont / w), never above the peak curve."""
     t = mo.cont_torque_nm
