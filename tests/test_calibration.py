@@ -12,8 +12,6 @@ from phevsim.scoreboard import FIGURE, simulate_figures
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "calibration.md"
 BEGIN, END = "<!-- BEGIN calibration-table pttr -->", "<!-- END calibration-table pttr -->"
-# a calibration-set figure the complete model cannot bring within 3 %, and why (docs/calibration.md)
-KNOWN_RESIDUALS = {"soc_used_period_2_pct": 4.0}
 
 
 def test_the_doc_carries_the_table_calibrate_writes():
@@ -46,7 +44,19 @@ def test_the_calibration_set_is_met():
     for key, value in run.values.items():
         assert value is not None, f"{key} not simulated"
         err = abs(100.0 * (value / FIGURE[key].measured - 1.0))
-        assert err <= KNOWN_RESIDUALS.get(key, 3.0), (key, value)
+        assert err <= 3.0, (key, value)
+
+
+def test_the_capacity_fit_is_a_least_squares_minimum():
+    """The cell capacity sits at the least of the summed squared residuals of the five figures it moves:
+    a step of 0.5 % either way makes the sum larger (the fit is a fit, not one figure matched)."""
+    from phevsim.config import _get_path
+    ah = _get_path(phevsim.load_vehicle("pttr"), "battery.cell_capacity_ah")
+
+    def ss(x):
+        return sum(r * r for r in cal.capacity_figure_residuals("pttr", {"battery.cell_capacity_ah": x}).values())
+    at = ss(ah)
+    assert at < ss(ah * 0.995) and at < ss(ah * 1.005)
 
 
 @pytest.mark.calibration

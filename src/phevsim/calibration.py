@@ -385,9 +385,51 @@ def calibrate_cd_energy(vehicle=CALIBRATED, overrides=None, param=CD_ENERGY_PARA
     return {param: x, "cd_wh_per_mi": f(x) + MEASURED_CD_WH_PER_MI_TRAILER}
 
 
+# the calibration-set figures the cell capacity moves (the CD energy per mile is their ratio, the range in
+# miles the range in km: left out, so that no figure counts twice)
+CAPACITY_FIGURES = ("cd_range_km", "cd_cs_switch_time_s", "cd_battery_energy_kwh", "soc_used_period_1_pct",
+                    "soc_used_period_2_pct")
+
+
+def capacity_figure_residuals(vehicle=CALIBRATED, overrides=None) -> dict:
+    """{figure: relative residual [%]} of the E&EC figures the cell capacity moves (CAPACITY_FIGURES)."""
+    from .scoreboard import FIGURE, simulate_figures
+    run = simulate_figures(vehicle, overrides, groups=("eec",))
+    out = {}
+    for k in CAPACITY_FIGURES:
+        if run.values[k] is None:
+            raise InputError(f"calibrate: the E&EC of {str(vehicle)!r} did not reach {FIGURE[k].label} "
+                             "(the cell capacity's figures need the CD -> CS switch)")
+        out[k] = 100.0 * (run.values[k] / FIGURE[k].measured - 1.0)
+    return out
+
+
+def fit_cell_capacity(vehicle=CALIBRATED, overrides=None, lo=None, hi=None):
+    """The cell capacity [Ah] of the complete model: least squares over the relative residuals of the five
+    figures it moves (CAPACITY_FIGURES: the CD range, the switch time, the CD battery energy and the SOC
+    used in periods 1 and 2), inside its plausible range. One figure alone would put its whole residual
+    on the others: the measured car used 5 % more SOC in period 2 than in period 1 on the same trace, the
+    model 1.5 %, and matching the CD energy alone leaves period 2 at -3.7 %."""
+    from scipy.optimize import minimize_scalar
+    p_lo, p_hi = PLAUSIBLE["battery.cell_capacity_ah"]
+    lo, hi = (p_lo if lo is None else lo), (p_hi if hi is None else hi)
+    seen = {}
+
+    def f(ah):
+        r = capacity_figure_residuals(vehicle, {**(overrides or {}), "battery.cell_capacity_ah": ah})
+        seen[ah] = r
+        return sum(x * x for x in r.values())
+    opt = minimize_scalar(f, bounds=(lo, hi), method="bounded", options={"xatol": 0.002})
+    ah = float(opt.x)
+    res = seen.get(ah) or capacity_figure_residuals(vehicle, {**(overrides or {}), "battery.cell_capacity_ah": ah})
+    return {"battery.cell_capacity_ah": ah, "residuals_pct": res,
+            "rms_residual_pct": (sum(x * x for x in res.values()) / len(res)) ** 0.5}
+
+
 def calibrate_energy_event(vehicle=CALIBRATED, iterations=2, overrides=None):
     """The CD energy of the event: jointly the trailer's drag area (with/without-trailer ratio), the CD
-    energy parameter (523.1 Wh/mi) and the cell capacity (15.85 kWh over the event's CD phase), by
+    energy parameter (523.1 Wh/mi) and the cell capacity (least squares over the five figures it moves:
+    fit_cell_capacity), by
     fixed-point iteration, with the event's driver (its speed bias, tuned on thesis:
     `phevsim calibrate eec --vehicle thesis`)."""
     base = dict(overrides or {})
@@ -395,7 +437,7 @@ def calibrate_energy_event(vehicle=CALIBRATED, iterations=2, overrides=None):
     for _ in range(iterations):
         ov["trailer.delta_cda_m2"] = calibrate_trailer_drag(vehicle, {**base, **ov})["trailer.delta_cda_m2"]
         ov[CD_ENERGY_PARAMETER] = calibrate_cd_energy(vehicle, {**base, **ov})[CD_ENERGY_PARAMETER]
-        ov["battery.cell_capacity_ah"] = calibrate_cell_capacity(vehicle, {**base, **ov})["battery.cell_capacity_ah"]
+        ov["battery.cell_capacity_ah"] = fit_cell_capacity(vehicle, {**base, **ov})["battery.cell_capacity_ah"]
     both = {**base, **ov}
     tr = calibrate_trailer_drag(vehicle, both)
     return {"tuned": ov, "trailer_ratio": tr["ratio"], "target_ratio": tr["target_ratio"],
@@ -450,7 +492,8 @@ TUNED_TABLE = (
      f"{PROJECTED_CD_WH_PER_MI_NO_TRAILER:g} = {MEASURED_CD_WH_PER_MI_TRAILER / PROJECTED_CD_WH_PER_MI_NO_TRAILER:.4f}"),
     ("battery.cell_capacity_ah", "Ah",
      "assumed 20.0-21.0 Ah: the cells' nominal 20 Ah, fresh cells up to 5 % above it",
-     f"battery energy over the event's CD phase (100 % SOC to the switch): {MEASURED_CD_BATTERY_KWH:g} kWh"),
+     "least squares over the five E&EC figures it moves: the CD range, the CD -> CS switch time, the battery "
+     "energy over the CD phase and the SOC used in periods 1 and 2 (residuals in this order in the result)"),
 )
 PLAUSIBLE = {"motor.iron_loss_coefficient": (0.05, 0.15), "motor.peak_torque_nm": (300.0, 428.0),
              "engine.torque_response_s": (0.05, 0.5), "controller.regen_torque_fraction": (0.0, 1.0),
@@ -487,6 +530,19 @@ def _fmt(x, nd=4):
     return f"{x:.{nd}g}"
 
 
+def _capacity_result(m: dict):
+    """The cell capacity's row: its five figures' residuals, and the largest of them as the residual."""
+    from .scoreboard import FIGURE
+    soc = list(m.get("soc_used_pct") or []) + [None, None]
+    sim = {"cd_range_km": m["cd_range_km"], "cd_cs_switch_time_s": m["cd_cs_switch_time_s"],
+           "cd_battery_energy_kwh": m["cd_battery_energy_kwh"], "soc_used_period_1_pct": soc[0],
+           "soc_used_period_2_pct": soc[1]}
+    res = {k: (100.0 * (sim[k] / FIGURE[k].measured - 1.0) if sim[k] is not None else None) for k in CAPACITY_FIGURES}
+    worst = max((x for x in res.values() if x is not None), key=abs, default=None)   # signed, the largest in size
+    shown = " / ".join("n/a" if x is None else f"{x:+.1f} %" for x in res.values())
+    return ({k: FIGURE[k].measured for k in CAPACITY_FIGURES}, sim, shown, worst, "% (largest)")
+
+
 def tuned_parameter_rows(vehicle=CALIBRATED) -> list[dict]:
     """The tuned parameters of ``vehicle`` (the complete model): name, value, unit, plausible range, the
     figure tuned to, its measured target, the simulated result now and the residual."""
@@ -510,9 +566,7 @@ def tuned_parameter_rows(vehicle=CALIBRATED) -> list[dict]:
         "trailer.delta_cda_m2": (MEASURED_CD_WH_PER_MI_TRAILER / PROJECTED_CD_WH_PER_MI_NO_TRAILER, w_t / w_nt,
                                  f"{w_t / w_nt:.4f} ({w_nt:.1f} Wh/mi without)",
                                  100 * (w_t / w_nt / (MEASURED_CD_WH_PER_MI_TRAILER / PROJECTED_CD_WH_PER_MI_NO_TRAILER) - 1), "%"),
-        "battery.cell_capacity_ah": (MEASURED_CD_BATTERY_KWH, m["cd_battery_energy_kwh"],
-                                     f"{m['cd_battery_energy_kwh']:.2f} kWh",
-                                     100 * (m["cd_battery_energy_kwh"] / MEASURED_CD_BATTERY_KWH - 1), "%"),
+        "battery.cell_capacity_ah": _capacity_result(m),
     }
     rows = []
     for path, unit, plausible, figure in TUNED_TABLE:

@@ -31,7 +31,7 @@ controller:
 trailer:
   delta_cda_m2: 0.2909          # tuned: with/without-trailer energy ratio 523.1 / 434.7
 battery:
-  cell_capacity_ah: 20.30       # tuned: 15.85 kWh over the event's CD phase
+  cell_capacity_ah: 20.11       # tuned: least squares over the E&EC figures it moves (CD range, switch, CD energy, SOC used in periods 1-2)
   rating_limit: true            # advancement battery_rating
   ocv_step_v: 0.03              # advancement lfp_ocv; assumed: the step between LFP/graphite's plateaus, 20-50 mV
   bus_resistance_ohm: 0.004     # advancement hv_wiring; assumed: cables, contactors, fuse and connectors
