@@ -391,16 +391,24 @@ CAPACITY_FIGURES = ("cd_range_km", "cd_cs_switch_time_s", "cd_battery_energy_kwh
                     "soc_used_period_2_pct")
 
 
+def _capacity_figures(m: dict) -> dict:
+    """{figure: simulated value or None} of CAPACITY_FIGURES from the E&EC's metrics."""
+    soc = list(m.get("soc_used_pct") or []) + [None, None]
+    return {"cd_range_km": m["cd_range_km"], "cd_cs_switch_time_s": m["cd_cs_switch_time_s"],
+            "cd_battery_energy_kwh": m["cd_battery_energy_kwh"], "soc_used_period_1_pct": soc[0],
+            "soc_used_period_2_pct": soc[1]}
+
+
 def capacity_figure_residuals(vehicle=CALIBRATED, overrides=None) -> dict:
     """{figure: relative residual [%]} of the E&EC figures the cell capacity moves (CAPACITY_FIGURES)."""
-    from .scoreboard import FIGURE, simulate_figures
-    run = simulate_figures(vehicle, overrides, groups=("eec",))
+    from .eec import run_eec
+    sim = _capacity_figures(run_eec(vehicle, overrides)[0])
     out = {}
     for k in CAPACITY_FIGURES:
-        if run.values[k] is None:
-            raise InputError(f"calibrate: the E&EC of {str(vehicle)!r} did not reach {FIGURE[k].label} "
+        if sim[k] is None:
+            raise InputError(f"calibrate: the E&EC of {str(vehicle)!r} did not reach {measured.figure(k).label} "
                              "(the cell capacity's figures need the CD -> CS switch)")
-        out[k] = 100.0 * (run.values[k] / FIGURE[k].measured - 1.0)
+        out[k] = 100.0 * (sim[k] / measured.value(k) - 1.0)
     return out
 
 
@@ -532,15 +540,11 @@ def _fmt(x, nd=4):
 
 def _capacity_result(m: dict):
     """The cell capacity's row: its five figures' residuals, and the largest of them as the residual."""
-    from .scoreboard import FIGURE
-    soc = list(m.get("soc_used_pct") or []) + [None, None]
-    sim = {"cd_range_km": m["cd_range_km"], "cd_cs_switch_time_s": m["cd_cs_switch_time_s"],
-           "cd_battery_energy_kwh": m["cd_battery_energy_kwh"], "soc_used_period_1_pct": soc[0],
-           "soc_used_period_2_pct": soc[1]}
-    res = {k: (100.0 * (sim[k] / FIGURE[k].measured - 1.0) if sim[k] is not None else None) for k in CAPACITY_FIGURES}
+    sim = _capacity_figures(m)
+    res = {k: (100.0 * (sim[k] / measured.value(k) - 1.0) if sim[k] is not None else None) for k in CAPACITY_FIGURES}
     worst = max((x for x in res.values() if x is not None), key=abs, default=None)   # signed, the largest in size
     shown = " / ".join("n/a" if x is None else f"{x:+.1f} %" for x in res.values())
-    return ({k: FIGURE[k].measured for k in CAPACITY_FIGURES}, sim, shown, worst, "% (largest)")
+    return ({k: measured.value(k) for k in CAPACITY_FIGURES}, sim, shown, worst, "% (largest)")
 
 
 def tuned_parameter_rows(vehicle=CALIBRATED) -> list[dict]:
