@@ -34,7 +34,7 @@ TIMESERIES_COLUMNS = (
     "effective_mass_kg accessory_power_kw motor_temp_c inverter_temp_c coolant_temp_c feed_pump_duty "
     "scavenge_pump_duty inverter_pump_duty fan_state motor_derate motor_available sport_mode speed_mph "
     "target_speed_mph").split()
-AUDIT_COMPONENTS = ["engine", "clutch", "transmission", "front_differential", "battery", "hv_wiring", "inverter", "motor",
+AUDIT_COMPONENTS = ["engine", "clutch", "transmission", "battery", "hv_wiring", "inverter", "motor", "front_differential",
                     "reducer", "rear_differential", "dcdc", "alternator", "generator", "tyres"]
 README_CYCLES = ["udds", "hwfet", "us06", "us06_city", "us06_highway", "505", "wltc3b", "eec_to_track",
                  "eec_city_highway", "eec_from_track", "eec"]

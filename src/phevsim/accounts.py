@@ -1,194 +1,67 @@
-"""Indices of the energy accounts and run statistics the kernel accumulates (J unless named)."""
+"""The loop's books, laid out from what the components declare (``ACCOUNTS``, ``AUDIT_ROWS`` and ``CHANNELS``
+in their modules; :func:`phevsim.layout.book_layout`): the energy accounts and run statistics the compiled
+loop accumulates (J unless named), the energy audit's rows, and the time-series record's channels. Each
+name gets an index (``A[name]``, ``C[name]``) and an integer constant the loop books by (``A_FUEL``,
+``C_SOC``); nothing here is numbered by hand. The order of the groups is the order of the record's
+columns and of the audit's rows."""
+from . import layout
+from .components import (alternator, battery, brakes, chassis, controller, dcdc, driver, engine, gearing, generator,
+                          inverter, motor, thermal, torque_converter, traction, transmission)
+from .layout import Channel
 
-ACCOUNTS = [
-    # engine and front driveline
-    "fuel", "engine_out_pos", "engine_out_neg", "clutch_out_pos", "clutch_out_neg",
-    "transmission_out_pos", "transmission_out_neg", "front_diff_out_pos", "front_diff_out_neg",
-    # rear driveline and electrical
-    "motor_mech_pos", "motor_mech_neg", "motor_elec_pos", "motor_elec_neg", "inverter_dc_pos", "inverter_dc_neg",
-    "reducer_out_pos", "reducer_out_neg", "rear_diff_out_pos", "rear_diff_out_neg",
-    "battery_out_pos", "battery_out_neg", "battery_loss", "battery_loss_discharging", "battery_stored_change", "battery_unserved",
-    "dcdc_in", "accessories",
-    # chassis
-    "aero", "rolling", "grade_pos", "grade_neg", "brake_front", "brake_rear", "kinetic_steps", "shift_exchange",
-    "tractive_pos", "tractive_neg", "required_pos", "required_neg",
-    # thermal
-    "heat_rejected",
-    # statistics (not energy)
-    "distance_m", "driving_time_s", "miss_time_s", "abs_err_cd", "time_cd", "abs_err_cs", "time_cs",
-    "stop_creep_mps", "stop_drift_mps", "n_stops", "battery_clipped_s", "fuel_kg",
-    "ke_start", "ke_end", "engine_on_s", "motor_off_fault_s", "cd_distance_m", "cd_battery_out",
-    "cd_battery_net", "cd_fuel", "cs_fuel", "cs_distance_m", "cs_battery_net", "regen_cut_events",
-    "pedal_overlap_steps",
-    # 12 V supply of a conventional vehicle (engine shaft -> alternator -> accessories)
-    "alternator_in", "alternator_out",
-    # torque converter: the unlocked engine's rotor energy (per step, and moved in or out at lock-up changes)
-    "engine_rotor_steps", "engine_rotor_transfers",
-    # what enters the launch clutch or the converter's pump (the engine's output less its rotor's change)
-    "pump_in_pos", "pump_in_neg",
-    # peak/continuous ratings: time the motor's torque / the pack's discharge current was held below peak
-    "motor_rating_limited_s", "battery_rating_limited_s",
-    # HV wiring between the pack and the bus (battery.bus_resistance_ohm): I^2 R loss while discharging /
-    # charging (the latter booked negative, as back-driven flows are)
-    "wiring_loss_discharging", "wiring_loss_charging",
-    # chassis: the constant drag of the parts turning with the wheels (chassis.parasitic_drag_n)
-    "parasitic",
-    # tyres: the slip power of the driven tyres (traction.slip_ratio; with the traction limit on)
-    "tyre_slip",
-    # series hybrid (generator.enabled): the engine's shaft power into the generator, and its output to the bus
-    "generator_in", "generator_out",
-]
+
+class _Loop:
+    """What the loop itself records: the time and the schedule's target and grade."""
+    CHANNELS = (
+        Channel("time_s", "s", "float", "time", "time since the start"),
+        Channel("target_speed_mps", "m/s", "float", "target_speed", "the schedule's speed"),
+        Channel("grade", "-", "float", "held", "road grade, rise / run"),
+    )
+
+
+# the engine and its transmission, the pack to the motor, the fixed gear stages to the wheels, then what
+# only consumes or records (the order of the record's columns and of the audit's rows)
+BOOK_GROUPS = (("loop", _Loop), ("chassis", chassis), ("driver", driver), ("controller", controller),
+               ("engine", engine), ("transmission", transmission), ("torque_converter", torque_converter),
+               ("battery", battery), ("inverter", inverter), ("motor", motor), ("gearing", gearing), ("dcdc", dcdc),
+               ("alternator", alternator), ("generator", generator), ("brakes", brakes), ("thermal", thermal),
+               ("traction", traction))
+
+_accounts, _rows, _channels = layout.book_layout(BOOK_GROUPS)
+ACCOUNT_DECL = {a.name: a for _, a in _accounts}            # name -> layout.Account
+ACCOUNT_OWNER = {a.name: owner for owner, a in _accounts}
+AUDIT_ROWS = tuple(r for _, r in _rows)                     # layout.AuditRow, in order
+CHANNEL_DECL = {c.name: c for _, c in _channels}            # name -> layout.Channel
+CHANNEL_OWNER = {c.name: owner for owner, c in _channels}
+
+ACCOUNTS = [a.name for _, a in _accounts]
 A = {name: i for i, name in enumerate(ACCOUNTS)}
 N_ACCOUNTS = len(ACCOUNTS)
 
-CHANNELS = [
-    "time_s", "target_speed_mps", "speed_mps", "distance_m", "grade", "accel_pedal", "brake_pedal", "mode",
-    "key", "gear", "engine_on", "engine_speed_rpm", "engine_torque_nm", "engine_power_kw", "fuel_rate_gps",
-    "engine_efficiency", "motor_speed_rpm", "motor_torque_nm", "motor_mech_power_kw", "motor_elec_power_kw",
-    "inverter_dc_power_kw", "battery_current_a", "battery_voltage_v", "battery_power_kw", "soc",
-    "friction_brake_force_n", "regen_enabled", "front_force_n", "rear_force_n", "effective_mass_kg",
-    "accessory_power_kw", "motor_temp_c", "inverter_temp_c", "coolant_temp_c", "feed_pump_duty",
-    "scavenge_pump_duty", "inverter_pump_duty", "fan_state", "motor_derate", "motor_available",
-    "sport_mode", "converter_locked", "motor_overload", "battery_overload", "engine_coupled",
-    "generator_power_kw",
-]
+CHANNELS = [c.name for _, c in _channels]
 C = {name: i for i, name in enumerate(CHANNELS)}
 N_CHANNELS = len(CHANNELS)
+INT_CHANNELS = tuple(c.name for _, c in _channels if c.kind == "int")
+
+# the compiled loop's constants: A_<NAME> and C_<NAME>, plain module-level integers (numba freezes them)
+for _i, _n in enumerate(ACCOUNTS):
+    globals()[f"A_{_n.upper()}"] = _i
+for _i, _n in enumerate(CHANNELS):
+    globals()[f"C_{_n.upper()}"] = _i
+del _i, _n
 
 
-# --- generated by the block above: plain integer constants for the compiled kernel ---
-A_FUEL = 0
-A_ENGINE_OUT_POS = 1
-A_ENGINE_OUT_NEG = 2
-A_CLUTCH_OUT_POS = 3
-A_CLUTCH_OUT_NEG = 4
-A_TRANSMISSION_OUT_POS = 5
-A_TRANSMISSION_OUT_NEG = 6
-A_FRONT_DIFF_OUT_POS = 7
-A_FRONT_DIFF_OUT_NEG = 8
-A_MOTOR_MECH_POS = 9
-A_MOTOR_MECH_NEG = 10
-A_MOTOR_ELEC_POS = 11
-A_MOTOR_ELEC_NEG = 12
-A_INVERTER_DC_POS = 13
-A_INVERTER_DC_NEG = 14
-A_REDUCER_OUT_POS = 15
-A_REDUCER_OUT_NEG = 16
-A_REAR_DIFF_OUT_POS = 17
-A_REAR_DIFF_OUT_NEG = 18
-A_BATTERY_OUT_POS = 19
-A_BATTERY_OUT_NEG = 20
-A_BATTERY_LOSS = 21
-A_BATTERY_LOSS_DISCHARGING = 22
-A_BATTERY_STORED_CHANGE = 23
-A_BATTERY_UNSERVED = 24
-A_DCDC_IN = 25
-A_ACCESSORIES = 26
-A_AERO = 27
-A_ROLLING = 28
-A_GRADE_POS = 29
-A_GRADE_NEG = 30
-A_BRAKE_FRONT = 31
-A_BRAKE_REAR = 32
-A_KINETIC_STEPS = 33
-A_SHIFT_EXCHANGE = 34
-A_TRACTIVE_POS = 35
-A_TRACTIVE_NEG = 36
-A_REQUIRED_POS = 37
-A_REQUIRED_NEG = 38
-A_HEAT_REJECTED = 39
-A_DISTANCE_M = 40
-A_DRIVING_TIME_S = 41
-A_MISS_TIME_S = 42
-A_ABS_ERR_CD = 43
-A_TIME_CD = 44
-A_ABS_ERR_CS = 45
-A_TIME_CS = 46
-A_STOP_CREEP_MPS = 47
-A_STOP_DRIFT_MPS = 48
-A_N_STOPS = 49
-A_BATTERY_CLIPPED_S = 50
-A_FUEL_KG = 51
-A_KE_START = 52
-A_KE_END = 53
-A_ENGINE_ON_S = 54
-A_MOTOR_OFF_FAULT_S = 55
-A_CD_DISTANCE_M = 56
-A_CD_BATTERY_OUT = 57
-A_CD_BATTERY_NET = 58
-A_CD_FUEL = 59
-A_CS_FUEL = 60
-A_CS_DISTANCE_M = 61
-A_CS_BATTERY_NET = 62
-A_REGEN_CUT_EVENTS = 63
-A_PEDAL_OVERLAP_STEPS = 64
-A_ALTERNATOR_IN = 65
-A_ALTERNATOR_OUT = 66
-A_ENGINE_ROTOR_STEPS = 67
-A_ENGINE_ROTOR_TRANSFERS = 68
-A_PUMP_IN_POS = 69
-A_PUMP_IN_NEG = 70
-A_MOTOR_RATING_LIMITED_S = 71
-A_BATTERY_RATING_LIMITED_S = 72
-A_WIRING_LOSS_DISCHARGING = 73
-A_WIRING_LOSS_CHARGING = 74
-A_PARASITIC = 75
-A_TYRE_SLIP = 76
-A_GENERATOR_IN = 77
-A_GENERATOR_OUT = 78
-C_TIME_S = 0
-C_TARGET_SPEED_MPS = 1
-C_SPEED_MPS = 2
-C_DISTANCE_M = 3
-C_GRADE = 4
-C_ACCEL_PEDAL = 5
-C_BRAKE_PEDAL = 6
-C_MODE = 7
-C_KEY = 8
-C_GEAR = 9
-C_ENGINE_ON = 10
-C_ENGINE_SPEED_RPM = 11
-C_ENGINE_TORQUE_NM = 12
-C_ENGINE_POWER_KW = 13
-C_FUEL_RATE_GPS = 14
-C_ENGINE_EFFICIENCY = 15
-C_MOTOR_SPEED_RPM = 16
-C_MOTOR_TORQUE_NM = 17
-C_MOTOR_MECH_POWER_KW = 18
-C_MOTOR_ELEC_POWER_KW = 19
-C_INVERTER_DC_POWER_KW = 20
-C_BATTERY_CURRENT_A = 21
-C_BATTERY_VOLTAGE_V = 22
-C_BATTERY_POWER_KW = 23
-C_SOC = 24
-C_FRICTION_BRAKE_FORCE_N = 25
-C_REGEN_ENABLED = 26
-C_FRONT_FORCE_N = 27
-C_REAR_FORCE_N = 28
-C_EFFECTIVE_MASS_KG = 29
-C_ACCESSORY_POWER_KW = 30
-C_MOTOR_TEMP_C = 31
-C_INVERTER_TEMP_C = 32
-C_COOLANT_TEMP_C = 33
-C_FEED_PUMP_DUTY = 34
-C_SCAVENGE_PUMP_DUTY = 35
-C_INVERTER_PUMP_DUTY = 36
-C_FAN_STATE = 37
-C_MOTOR_DERATE = 38
-C_MOTOR_AVAILABLE = 39
-C_SPORT_MODE = 40
-C_CONVERTER_LOCKED = 41
-C_MOTOR_OVERLOAD = 42
-C_BATTERY_OVERLOAD = 43
-C_ENGINE_COUPLED = 44
-C_GENERATOR_POWER_KW = 45
+def account_table_markdown() -> str:
+    """The accounts as a Markdown table (owner, name, unit, role, what it holds)."""
+    out = ["| account | owner | unit | role | what it holds |", "|---|---|---|---|---|"]
+    for owner, a in _accounts:
+        out.append(f"| `{a.name}` | {owner} | {a.unit} | {a.role} | {a.doc} |")
+    return "\n".join(out) + "\n"
 
 
-def _check():
-    for i, n in enumerate(ACCOUNTS):
-        assert globals()[f"A_{n.upper()}"] == i, n
-    for i, n in enumerate(CHANNELS):
-        assert globals()[f"C_{n.upper()}"] == i, n
-
-
-_check()
+def channel_table_markdown() -> str:
+    """The time-series channels as a Markdown table (owner, name, unit, type, row 0, what it holds)."""
+    out = ["| channel | owner | unit | type | at t = 0 | what it holds |", "|---|---|---|---|---|---|"]
+    for owner, c in _channels:
+        out.append(f"| `{c.name}` | {owner} | {c.unit} | {c.kind} | {c.initial} | {c.doc} |")
+    return "\n".join(out) + "\n"

@@ -11,12 +11,16 @@ friction brakes and accessories; losses are every component's (in - out, the HV 
 and the battery's internal loss; stored energy is kinetic (with the rotating parts) and potential (grade). The heat rejected by
 the thermal model is the same energy as the motor and inverter losses, so it is kept as its own
 account and not counted again.
+
+Nothing here names a component's accounts: the rows are the components' declared ``AUDIT_ROWS`` and the
+closure's terms are the accounts by their declared role (``phevsim.layout``: source, loss, sink, stored;
+flows enter through the rows), each added into its label with its sign.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .accounts import A
+from .accounts import A, ACCOUNT_DECL, AUDIT_ROWS
 from .units import J_PER_KWH, m_to_km
 
 
@@ -53,33 +57,8 @@ class Audit:
         k = lambda name: float(acc[A[name]]) / J_PER_KWH  # noqa: E731
         self._k = k
         stored_loss = k("battery_loss")
-        term_pos, term_neg = k("battery_out_pos"), k("battery_out_neg")
-        loss_dis = k("battery_loss_discharging")
-        loss_chg = stored_loss - loss_dis
-        wl_dis, wl_chg = k("wiring_loss_discharging"), -k("wiring_loss_charging")   # both >= 0
-        # battery: in = chemical energy released (discharging) or stored (charging, negative), out = its
-        # terminals; the HV wiring: in = the pack's terminals, out = the bus (inverter and DC-DC)
-        self.rows = [
-            FlowRow("engine", k("fuel"), 0.0, k("engine_out_pos") + k("alternator_in"), k("engine_out_neg")),
-            FlowRow("clutch", k("pump_in_pos"), k("pump_in_neg"), k("clutch_out_pos"), k("clutch_out_neg")),
-            FlowRow("transmission", k("clutch_out_pos"), k("clutch_out_neg"), k("transmission_out_pos"),
-                    k("transmission_out_neg")),
-            FlowRow("front_differential", k("transmission_out_pos"), k("transmission_out_neg"),
-                    k("front_diff_out_pos"), k("front_diff_out_neg")),
-            FlowRow("battery", term_pos + loss_dis, term_neg + loss_chg, term_pos, term_neg),
-            FlowRow("hv_wiring", term_pos, term_neg, term_pos - wl_dis, term_neg - wl_chg),
-            FlowRow("inverter", k("inverter_dc_pos"), k("inverter_dc_neg"), k("motor_elec_pos"), k("motor_elec_neg")),
-            FlowRow("motor", k("motor_elec_pos"), k("motor_elec_neg"), k("motor_mech_pos"), k("motor_mech_neg")),
-            FlowRow("reducer", k("motor_mech_pos"), k("motor_mech_neg"), k("reducer_out_pos"), k("reducer_out_neg")),
-            FlowRow("rear_differential", k("reducer_out_pos"), k("reducer_out_neg"), k("rear_diff_out_pos"),
-                    k("rear_diff_out_neg")),
-            FlowRow("dcdc", k("dcdc_in"), 0.0, k("accessories") - k("alternator_out"), 0.0),
-            FlowRow("alternator", k("alternator_in"), 0.0, k("alternator_out"), 0.0),
-            # a series hybrid's generator (with its inverter): the engine's shaft power in, the bus out
-            FlowRow("generator", k("generator_in"), 0.0, k("generator_out"), 0.0),
-            # the driven tyres: in, the driveline's positive work at the wheels; out, what reaches the car
-            FlowRow("tyres", k("tractive_pos"), 0.0, k("tractive_pos") - k("tyre_slip"), 0.0),
-        ]
+        self.rows = [FlowRow(r.component, self._sum(r.in_pos), self._sum(r.in_neg), self._sum(r.out_pos),
+                             self._sum(r.out_neg)) for r in AUDIT_ROWS]
         self.battery_loss_kwh = stored_loss
         self.road = {
             "tractive_pos_kwh": k("tractive_pos"), "tractive_neg_kwh": k("tractive_neg"),
@@ -91,33 +70,38 @@ class Audit:
             "accessories_kwh": k("accessories"),
         }
 
+    def _sum(self, terms: dict) -> float:
+        return sum(sign * self._k(name) for name, sign in terms.items())
+
+    def _by_role(self, role: str) -> dict:
+        """{label: kWh} of the accounts declared with ``role``, each added into its label with its sign."""
+        out: dict = {}
+        for a in ACCOUNT_DECL.values():
+            if a.role == role:
+                key = a.label or a.name
+                out[key] = out.get(key, 0.0) + a.sign * self._k(a.name)
+        return out
+
     @property
     def losses_kwh(self):
-        return {r.component: r.loss_kwh for r in self.rows}
+        """Each row's loss (in - out), then the losses outside the rows (role loss)."""
+        return {**{r.component: r.loss_kwh for r in self.rows}, **self._by_role("loss")}
 
     @property
     def sources_kwh(self):
-        return {"fuel": self._k("fuel"), "battery_stored_released": -self._k("battery_stored_change"),
-                "battery_limit_shortfall": self._k("battery_unserved")}
+        return self._by_role("source")
 
     @property
     def sinks_kwh(self):
-        r = self.road
-        return {"aero": r["aero_kwh"], "rolling": r["rolling_kwh"], "parasitic": r["parasitic_kwh"],
-                "brakes": r["brake_front_kwh"] + r["brake_rear_kwh"],
-                "accessories": r["accessories_kwh"]}
+        return self._by_role("sink")
 
     @property
     def stored_change_kwh(self):
-        r = self.road
-        return {"kinetic": r["kinetic_change_kwh"], "potential": r["grade_pos_kwh"] + r["grade_neg_kwh"],
-                "engine_rotor": self._k("engine_rotor_steps") + self._k("engine_rotor_transfers")}
+        return self._by_role("stored")
 
     @property
     def residual_kwh(self):
-        losses = sum(v for k, v in self.losses_kwh.items() if k != "battery") + self.battery_loss_kwh
-        losses += self.road["shift_inertia_exchange_kwh"]
-        return (sum(self.sources_kwh.values()) - sum(self.sinks_kwh.values()) - losses
+        return (sum(self.sources_kwh.values()) - sum(self.sinks_kwh.values()) - sum(self.losses_kwh.values())
                 - sum(self.stored_change_kwh.values()))
 
     @property
@@ -141,9 +125,7 @@ class Audit:
             "sources_kwh": self.sources_kwh,
             "sinks_kwh": self.sinks_kwh,
             "stored_change_kwh": self.stored_change_kwh,
-            "losses_kwh": {**{k: v for k, v in self.losses_kwh.items() if k != "battery"},
-                           "battery": self.battery_loss_kwh,
-                           "shift_inertia_exchange": self.road["shift_inertia_exchange_kwh"]},
+            "losses_kwh": self.losses_kwh,
             "positive_tractive_wh_per_km": self.per_km(self.road["required_pos_kwh"]),
             "residual_kwh": self.residual_kwh,
             "audit_residual_pct": self.residual_pct,

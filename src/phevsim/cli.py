@@ -205,6 +205,32 @@ def cycles(as_json: bool = JsonOpt,
     out.print(t)
 
 
+@app.command()
+@guarded
+def outputs(as_json: bool = JsonOpt,
+            markdown: bool = typer.Option(False, "--markdown", help="print the tables of docs/outputs.md")):
+    """List the time-series channels a run records and the accounts it books, each with the component that
+    declares it, its unit and what it holds (an account's role: how the energy audit counts it)."""
+    from . import accounts as acmod
+    if markdown:
+        out.print(f"## Time-series channels\n\n{acmod.channel_table_markdown()}\n## Accounts\n\n"
+                  f"{acmod.account_table_markdown()}", markup=False, highlight=False, soft_wrap=True, end="")
+        return
+    chans = [{"name": n, "owner": acmod.CHANNEL_OWNER[n], **c._asdict()} for n, c in acmod.CHANNEL_DECL.items()]
+    accs = [{"name": n, "owner": acmod.ACCOUNT_OWNER[n], **a._asdict()} for n, a in acmod.ACCOUNT_DECL.items()]
+    if as_json:
+        emit_json({"channels": chans, "accounts": accs})
+        return
+    for title, rows, cols in (("time-series channels (--out)", chans, ("name", "owner", "unit", "kind", "doc")),
+                              ("accounts (phevsim audit)", accs, ("name", "owner", "unit", "role", "doc"))):
+        t = Table(title=title)
+        for col in cols:
+            t.add_column(col, overflow="fold")
+        for r in rows:
+            t.add_row(*(str(r[c]) for c in cols))
+        out.print(t)
+
+
 @vehicle_app.command("list")
 @guarded
 def vehicle_list(as_json: bool = JsonOpt):

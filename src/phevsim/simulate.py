@@ -314,16 +314,10 @@ def simulate(vehicle=cfgmod.DEFAULT_VEHICLE, cycle="udds", dt_s: float = 0.01, o
     # first row: the initial state (slow states from the first sample, motion from the start values)
     first = out[0]
     first[:] = rec[0] if n_out > 0 else 0.0
-    first[ac.C_TIME_S] = 0.0
-    first[ac.C_TARGET_SPEED_MPS] = sp[0]
-    first[ac.C_SPEED_MPS] = v0_mps
-    first[ac.C_DISTANCE_M] = 0.0
-    first[ac.C_SOC] = soc0
-    for ch in ("accel_pedal", "brake_pedal", "engine_torque_nm", "engine_power_kw", "fuel_rate_gps",
-               "motor_torque_nm", "motor_mech_power_kw", "motor_elec_power_kw", "inverter_dc_power_kw",
-               "battery_power_kw", "battery_current_a", "friction_brake_force_n", "front_force_n", "rear_force_n",
-               "generator_power_kw"):
-        first[ac.C[ch]] = 0.0
+    starts = {"zero": 0.0, "time": 0.0, "target_speed": sp[0], "speed": v0_mps, "soc": soc0}
+    for name, ch in ac.CHANNEL_DECL.items():   # the channels' declared values at t = 0 (layout.Channel)
+        if ch.initial != "held":
+            first[ac.C[name]] = starts[ch.initial]
     soc_out = rec[:n_out, ac.C_SOC]
     off = np.flatnonzero((soc_out < -SOC_TOLERANCE) | (soc_out > 1.0 + SOC_TOLERANCE))
     if len(off):
@@ -335,8 +329,7 @@ def simulate(vehicle=cfgmod.DEFAULT_VEHICLE, cycle="udds", dt_s: float = 0.01, o
         pk = plaus.peaks({name: out[:n_out + 1, i] for i, name in enumerate(ac.CHANNELS)}, veh_cfg)
         return Result(veh_cfg, c, dt_s, out_every * dt_s, acc, None, ct_s, th_s, soc0, pk, soc_end)
     df = pd.DataFrame(out[:n_out + 1], columns=ac.CHANNELS, copy=False)
-    for col in ("mode", "gear", "key", "engine_on", "regen_enabled", "fan_state", "motor_available", "sport_mode",
-                "converter_locked", "engine_coupled"):
+    for col in ac.INT_CHANNELS:
         df[col] = df[col].round().astype(np.int64)
     df["speed_mph"] = df["speed_mps"] / MPH_TO_MPS
     df["target_speed_mph"] = df["target_speed_mps"] / MPH_TO_MPS

@@ -16,6 +16,7 @@ from typing import NamedTuple
 from pydantic import Field
 
 from ..jit import kernel
+from ..layout import Account, AuditRow
 from ..schema import Section
 
 
@@ -51,3 +52,13 @@ def load_torque(al, p_accessories_w, w_engine, t_engine_max):
 def output_power(al, p_shaft_w):
     """Electrical power [W] delivered for a shaft power ``p_shaft_w``."""
     return p_shaft_w * al.efficiency
+
+
+# the alternator's books (layout.book_layout): engine shaft -> alternator -> accessories
+ACCOUNTS = (
+    Account("alternator_in", "J", "flow", "the engine's shaft power into the alternator"),
+    Account("alternator_out", "J", "flow", "the alternator's electrical output to the accessories"),
+)
+AUDIT_ROWS = (
+    AuditRow("alternator", {"alternator_in": 1.0}, {}, {"alternator_out": 1.0}, {}),
+)

@@ -26,6 +26,7 @@ from pydantic import Field, model_validator
 from . import rating
 from ..interp import lookup1
 from ..jit import kernel_inline
+from ..layout import Account, AuditRow, Channel
 from ..schema import Section
 from ..units import C_PER_AH
 
@@ -270,4 +271,40 @@ def loss_power(ba, soc, i):
 STATE = (
     ("soc", np.float64, 0.0, "state of charge"),
     ("rating", np.float64, 0.0, "peak/continuous rating state of the discharge current (rating.py)"),
+)
+
+
+# the pack's books (layout.book_layout): its terminals, its internal loss, its stored energy and the HV
+# wiring between the pack and the bus
+ACCOUNTS = (
+    Account("battery_out_pos", "J", "flow", "energy out of the terminals, discharging"),
+    Account("battery_out_neg", "J", "flow", "energy into the terminals, charging (negative)"),
+    Account("battery_loss", "J", "flow", "the internal (resistive and coulombic) loss"),
+    Account("battery_loss_discharging", "J", "flow", "the internal loss while discharging"),
+    Account("battery_stored_change", "J", "source", "the change of stored chemical energy; counted, negated, as the "
+            "energy the pack released", label="battery_stored_released", sign=-1.0),
+    Account("battery_unserved", "J", "source", "energy the bus drew beyond the pack's limit (shows a fault)",
+            label="battery_limit_shortfall"),
+    Account("battery_clipped_s", "s", "statistic", "time the pack current hit a limit the controller had not foreseen"),
+    Account("battery_rating_limited_s", "s", "statistic", "time the pack's discharge was held below peak by its rating"),
+    Account("wiring_loss_discharging", "J", "flow", "the HV wiring's I^2 R loss while discharging"),
+    Account("wiring_loss_charging", "J", "flow", "the HV wiring's I^2 R loss while charging (booked negative)"),
+)
+AUDIT_ROWS = (
+    # in: the chemical energy released (discharging) or stored (charging, negative); out: the terminals
+    AuditRow("battery", {"battery_out_pos": 1.0, "battery_loss_discharging": 1.0},
+             {"battery_out_neg": 1.0, "battery_loss": 1.0, "battery_loss_discharging": -1.0},
+             {"battery_out_pos": 1.0}, {"battery_out_neg": 1.0}),
+    # in: the pack's terminals; out: the bus (inverter and DC-DC)
+    AuditRow("hv_wiring", {"battery_out_pos": 1.0}, {"battery_out_neg": 1.0},
+             {"battery_out_pos": 1.0, "wiring_loss_discharging": -1.0},
+             {"battery_out_neg": 1.0, "wiring_loss_charging": 1.0}),
+)
+CHANNELS = (
+    Channel("battery_current_a", "A", "float", "zero", "pack current (> 0 charging)"),
+    Channel("battery_voltage_v", "V", "float", "held", "pack terminal voltage"),
+    Channel("battery_power_kw", "kW", "float", "zero", "pack terminal power (> 0 discharging)"),
+    Channel("soc", "-", "float", "soc", "state of charge, 0-1"),
+    Channel("battery_overload", "-", "float", "held", "the pack's peak-duration budget h: 0 cold, 1 held to the "
+            "continuous rating (always 0 with the rating limit off)"),
 )

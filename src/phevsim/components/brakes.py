@@ -17,6 +17,7 @@ from typing import NamedTuple
 from pydantic import Field
 
 from ..jit import kernel
+from ..layout import Account, Channel
 from ..schema import Section
 
 
@@ -81,3 +82,13 @@ def wheel_forces(br, friction_force_n, r_front, r_rear, share_front):
         t_front *= r_front
         t_rear *= r_rear
     return t_front / r_front, t_rear / r_rear
+
+
+# the friction brakes' books (layout.book_layout)
+ACCOUNTS = (
+    Account("brake_front", "J", "sink", "the front friction brakes' work", label="brakes"),
+    Account("brake_rear", "J", "sink", "the rear friction brakes' work", label="brakes"),
+)
+CHANNELS = (
+    Channel("friction_brake_force_n", "N", "float", "zero", "the friction brakes' force at the tyres"),
+)

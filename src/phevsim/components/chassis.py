@@ -19,6 +19,7 @@ import numpy as np
 from pydantic import Field
 
 from ..jit import kernel
+from ..layout import Account, Channel
 from ..schema import Section
 
 
@@ -118,4 +119,33 @@ STATE = (
     ("distance_m", np.float64, 0.0, "distance driven"),
     ("accel_mps2", np.float64, 0.0, "the last step's acceleration"),
     ("m_eff_kg", np.float64, -1.0, "the last step's effective mass (negative before the first step)"),
+)
+
+
+# the chassis's books (layout.book_layout): the road load, the car's kinetic and potential energy, the
+# work at the wheels; and its record channels
+ACCOUNTS = (
+    Account("aero", "J", "sink", "aerodynamic drag's work"),
+    Account("rolling", "J", "sink", "rolling resistance's work"),
+    Account("parasitic", "J", "sink", "the constant drag of the parts turning with the wheels (parasitic_drag_n)"),
+    Account("ke_start", "J", "stored", "kinetic energy at the start, rotating parts included", label="kinetic", sign=-1.0),
+    Account("ke_end", "J", "stored", "kinetic energy at the end, rotating parts included", label="kinetic"),
+    Account("grade_pos", "J", "stored", "potential energy gained climbing", label="potential"),
+    Account("grade_neg", "J", "stored", "potential energy given descending (negative)", label="potential"),
+    Account("kinetic_steps", "J", "statistic", "the kinetic energy's change summed step by step (a check of ke_end - ke_start)"),
+    Account("shift_exchange", "J", "loss", "kinetic energy exchanged with the rotating parts when the effective mass "
+            "changes at a shift or a clutch change", label="shift_inertia_exchange"),
+    Account("tractive_pos", "J", "flow", "positive work of the driveline at the wheels (into the tyres)"),
+    Account("tractive_neg", "J", "statistic", "negative work at the wheels (braking by the driveline and brakes)"),
+    Account("required_pos", "J", "statistic", "positive work the driven trace required at the wheels (the audit's reference)"),
+    Account("required_neg", "J", "statistic", "negative work the driven trace required at the wheels"),
+    Account("distance_m", "m", "statistic", "distance driven"),
+    Account("driving_time_s", "s", "statistic", "time with the target speed above zero"),
+)
+CHANNELS = (
+    Channel("speed_mps", "m/s", "float", "speed", "the car's speed"),
+    Channel("distance_m", "m", "float", "zero", "distance driven"),
+    Channel("front_force_n", "N", "float", "zero", "the front axle's longitudinal force at the tyres"),
+    Channel("rear_force_n", "N", "float", "zero", "the rear axle's longitudinal force at the tyres"),
+    Channel("effective_mass_kg", "kg", "float", "held", "the mass with the rotating parts' inertia through the engaged gears"),
 )

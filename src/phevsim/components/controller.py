@@ -31,6 +31,7 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from ..jit import kernel_inline
+from ..layout import Account, Channel
 from ..schema import Section
 from . import battery, brakes, dcdc, engine, gearing, inverter, motor, transmission
 
@@ -530,3 +531,20 @@ STATE = (
     ("error", np.int64, 0, "1 + the index in OUTPUTS of the plug-in's first non-finite output (0: none)"),
 )
 
+
+# the controller's books (layout.book_layout): the figures split by mode, and its state in the record
+ACCOUNTS = (
+    Account("cd_distance_m", "m", "statistic", "distance driven in charge depleting"),
+    Account("cd_battery_out", "J", "statistic", "battery energy discharged in charge depleting (a view of the battery's books)"),
+    Account("cd_battery_net", "J", "statistic", "net battery energy in charge depleting"),
+    Account("cd_fuel", "J", "statistic", "fuel energy in charge depleting"),
+    Account("cs_fuel", "J", "statistic", "fuel energy in charge sustaining"),
+    Account("cs_distance_m", "m", "statistic", "distance driven in charge sustaining"),
+    Account("cs_battery_net", "J", "statistic", "net battery energy in charge sustaining"),
+    Account("regen_cut_events", "-", "statistic", "times the regeneration was cut at low speed"),
+)
+CHANNELS = (
+    Channel("mode", "-", "int", "held", "0 charge depleting, 1 charge sustaining"),
+    Channel("key", "-", "int", "held", "0 off, 1 accessory, 2 run, 3 crank"),
+    Channel("regen_enabled", "-", "int", "held", "1: regenerative braking enabled"),
+)

@@ -10,6 +10,7 @@ from typing import Literal, NamedTuple
 from pydantic import Field
 
 from ..jit import kernel
+from ..layout import Account, AuditRow, Channel
 from ..schema import Section
 
 
@@ -60,3 +61,17 @@ def brownout(dc, p_in, p_available_w, p_other_w):
     if p_other_w + p_in > p_available_w and p_in > 0.0:
         p_in = max(min(p_in, p_available_w - p_other_w), 0.0)
     return p_in, output_power(dc, p_in)
+
+
+# the DC-DC converter's books (layout.book_layout): its input, and the accessories it (with an alternator,
+# less the alternator's share) supplies
+ACCOUNTS = (
+    Account("dcdc_in", "J", "flow", "energy from the HV bus into the DC-DC converter"),
+    Account("accessories", "J", "sink", "the 12 V accessories' energy"),
+)
+AUDIT_ROWS = (
+    AuditRow("dcdc", {"dcdc_in": 1.0}, {}, {"accessories": 1.0, "alternator_out": -1.0}, {}),
+)
+CHANNELS = (
+    Channel("accessory_power_kw", "kW", "float", "held", "the accessories' power"),
+)

@@ -32,6 +32,7 @@ import numpy as np
 from pydantic import Field
 
 from ..jit import kernel
+from ..layout import Account, Channel
 from ..schema import Section
 
 
@@ -158,3 +159,21 @@ def step(dr, s, v_target, v_target_ahead, v, dt, schedule_hold=False):
     if p >= 0.0:
         return p, 0.0
     return 0.0, -p
+
+
+# the driver's books (layout.book_layout): how it followed the trace, and its pedals
+ACCOUNTS = (
+    Account("miss_time_s", "s", "statistic", "time outside the trace's tolerance band"),
+    Account("abs_err_cd", "m", "statistic", "speed error integrated over time in charge depleting (|v - v_target| dt)"),
+    Account("time_cd", "s", "statistic", "time in charge depleting"),
+    Account("abs_err_cs", "m", "statistic", "speed error integrated over time in charge sustaining"),
+    Account("time_cs", "s", "statistic", "time in charge sustaining"),
+    Account("stop_creep_mps", "m/s", "statistic", "the largest speed at a scheduled stop's start"),
+    Account("stop_drift_mps", "m/s", "statistic", "the largest speed while the schedule stands still"),
+    Account("n_stops", "-", "statistic", "the schedule's stops"),
+    Account("pedal_overlap_steps", "-", "statistic", "steps with both pedals pressed (always 0)"),
+)
+CHANNELS = (
+    Channel("accel_pedal", "-", "float", "zero", "accelerator pedal, 0-1"),
+    Channel("brake_pedal", "-", "float", "zero", "brake pedal, 0-1"),
+)

@@ -31,6 +31,7 @@ from pydantic import Field, model_validator
 
 from ..interp import lookup1, lookup2
 from ..jit import kernel
+from ..layout import Account, AuditRow, Channel
 from ..schema import Section
 from ..units import BAR_PA, M3_PER_L, RPM_TO_RADPS
 
@@ -268,4 +269,31 @@ def efficiency(en, p_mech, p_fuel):
 STATE = (
     ("torque_nm", np.float64, 0.0, "the air path's torque of the last step (its torque response)"),
     ("rotor_free", np.bool_, False, "the rotor turned apart from the wheels in the last step (converter or slip)"),
+)
+
+
+# the engine's books (layout.book_layout)
+ACCOUNTS = (
+    Account("fuel", "J", "source", "fuel energy burnt (lower heating value)"),
+    Account("engine_out_pos", "J", "flow", "the crankshaft's output, driving"),
+    Account("engine_out_neg", "J", "flow", "the crankshaft's output, motored (negative)"),
+    Account("pump_in_pos", "J", "flow", "what enters the launch clutch or the converter's pump (the engine's output "
+            "less its rotor's change), driving"),
+    Account("pump_in_neg", "J", "flow", "what enters the launch clutch or the converter's pump, back-driven (negative)"),
+    Account("engine_rotor_steps", "J", "stored", "the free engine's rotor energy, changed step by step", label="engine_rotor"),
+    Account("engine_rotor_transfers", "J", "stored", "the rotor energy moved in or out when the engine couples or "
+            "uncouples", label="engine_rotor"),
+    Account("fuel_kg", "kg", "statistic", "fuel mass burnt"),
+    Account("engine_on_s", "s", "statistic", "time with the engine running"),
+)
+AUDIT_ROWS = (
+    AuditRow("engine", {"fuel": 1.0}, {}, {"engine_out_pos": 1.0, "alternator_in": 1.0}, {"engine_out_neg": 1.0}),
+)
+CHANNELS = (
+    Channel("engine_on", "-", "int", "held", "1: the engine runs"),
+    Channel("engine_speed_rpm", "rpm", "float", "held", "engine speed"),
+    Channel("engine_torque_nm", "N m", "float", "zero", "engine brake torque"),
+    Channel("engine_power_kw", "kW", "float", "zero", "engine brake power"),
+    Channel("fuel_rate_gps", "g/s", "float", "zero", "fuel mass flow"),
+    Channel("engine_efficiency", "-", "float", "held", "brake thermal efficiency"),
 )

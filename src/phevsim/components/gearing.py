@@ -13,6 +13,7 @@ from typing import NamedTuple
 from pydantic import Field
 
 from ..jit import kernel
+from ..layout import Account, AuditRow
 from ..schema import Section
 
 
@@ -72,3 +73,23 @@ def stage_in(st, t_out):
 @kernel
 def stage_inertia(st, j_upstream):
     return reflected_inertia(st.ratio, st.inertia_in_kgm2, st.inertia_out_kgm2, j_upstream)
+
+
+# the fixed gear stages' books (layout.book_layout): the front differential, the rear reducer and the rear
+# differential
+ACCOUNTS = (
+    Account("front_diff_out_pos", "J", "flow", "the front differential's output at the wheels, driving"),
+    Account("front_diff_out_neg", "J", "flow", "the front differential's output, back-driven (negative)"),
+    Account("reducer_out_pos", "J", "flow", "the rear reducer's output, driving"),
+    Account("reducer_out_neg", "J", "flow", "the rear reducer's output, back-driven (negative)"),
+    Account("rear_diff_out_pos", "J", "flow", "the rear differential's output at the wheels, driving"),
+    Account("rear_diff_out_neg", "J", "flow", "the rear differential's output, back-driven (negative)"),
+)
+AUDIT_ROWS = (
+    AuditRow("front_differential", {"transmission_out_pos": 1.0}, {"transmission_out_neg": 1.0},
+             {"front_diff_out_pos": 1.0}, {"front_diff_out_neg": 1.0}),
+    AuditRow("reducer", {"motor_mech_pos": 1.0}, {"motor_mech_neg": 1.0}, {"reducer_out_pos": 1.0},
+             {"reducer_out_neg": 1.0}),
+    AuditRow("rear_differential", {"reducer_out_pos": 1.0}, {"reducer_out_neg": 1.0}, {"rear_diff_out_pos": 1.0},
+             {"rear_diff_out_neg": 1.0}),
+)

@@ -32,6 +32,7 @@ from scipy.interpolate import RegularGridInterpolator
 
 from ..interp import lookup1
 from ..jit import kernel
+from ..layout import Account, AuditRow, Channel
 from ..schema import Section
 from ..units import RPM_TO_RADPS
 
@@ -149,4 +150,17 @@ def line_speed(gn, p_shaft_w):
 # the genset's state between steps (layout.state_dtype)
 STATE = (
     ("speed_radps", np.float64, 0.0, "the genset's (engine's) speed at the last step's end (0: off)"),
+)
+
+
+# the genset's books (layout.book_layout): the engine's shaft power into the generator, its output to the bus
+ACCOUNTS = (
+    Account("generator_in", "J", "flow", "the engine's shaft power into the generator"),
+    Account("generator_out", "J", "flow", "the generator's (with its inverter) output to the bus"),
+)
+AUDIT_ROWS = (
+    AuditRow("generator", {"generator_in": 1.0}, {}, {"generator_out": 1.0}, {}),
+)
+CHANNELS = (
+    Channel("generator_power_kw", "kW", "float", "zero", "the generator's power to the bus"),
 )

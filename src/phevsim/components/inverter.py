@@ -10,6 +10,7 @@ from typing import NamedTuple
 from pydantic import Field
 
 from ..jit import kernel
+from ..layout import Account, AuditRow, Channel
 from ..schema import Section
 
 
@@ -34,3 +35,17 @@ def dc_power(inv, p_ac):
     if p_ac >= 0.0 or not inv.loss_always_positive:
         return p_ac / inv.efficiency
     return p_ac * inv.efficiency
+
+
+# the inverter's books (layout.book_layout)
+ACCOUNTS = (
+    Account("inverter_dc_pos", "J", "flow", "DC power into the inverter, motoring"),
+    Account("inverter_dc_neg", "J", "flow", "DC power out of the inverter, generating (negative)"),
+)
+AUDIT_ROWS = (
+    AuditRow("inverter", {"inverter_dc_pos": 1.0}, {"inverter_dc_neg": 1.0}, {"motor_elec_pos": 1.0},
+             {"motor_elec_neg": 1.0}),
+)
+CHANNELS = (
+    Channel("inverter_dc_power_kw", "kW", "float", "zero", "the inverter's DC power"),
+)

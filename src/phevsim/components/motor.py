@@ -26,6 +26,7 @@ from pydantic import Field, model_validator
 from . import rating
 from ..interp import lookup2
 from ..jit import kernel, kernel_inline
+from ..layout import Account, AuditRow, Channel
 from ..schema import Section
 from ..units import RPM_TO_RADPS
 
@@ -247,4 +248,28 @@ def rating_step(mo, h, w, t, dt):
 # the motor's state between steps (layout.state_dtype)
 STATE = (
     ("rating", np.float64, 0.0, "peak/continuous rating state of the torque (rating.py)"),
+)
+
+
+# the motor's books (layout.book_layout)
+ACCOUNTS = (
+    Account("motor_elec_pos", "J", "flow", "AC power into the motor, motoring"),
+    Account("motor_elec_neg", "J", "flow", "AC power out of the motor, generating (negative)"),
+    Account("motor_mech_pos", "J", "flow", "the motor's shaft output, motoring"),
+    Account("motor_mech_neg", "J", "flow", "the motor's shaft output, generating (negative)"),
+    Account("motor_rating_limited_s", "s", "statistic", "time the motor's torque was held below peak by its rating"),
+    Account("motor_off_fault_s", "s", "statistic", "time the motor was disabled by an injected fault"),
+)
+AUDIT_ROWS = (
+    AuditRow("motor", {"motor_elec_pos": 1.0}, {"motor_elec_neg": 1.0}, {"motor_mech_pos": 1.0}, {"motor_mech_neg": 1.0}),
+)
+CHANNELS = (
+    Channel("motor_speed_rpm", "rpm", "float", "held", "motor speed"),
+    Channel("motor_torque_nm", "N m", "float", "zero", "motor shaft torque (< 0 generating)"),
+    Channel("motor_mech_power_kw", "kW", "float", "zero", "motor shaft power"),
+    Channel("motor_elec_power_kw", "kW", "float", "zero", "motor AC power"),
+    Channel("motor_derate", "-", "float", "held", "available / peak torque, 0-1: the thermal derate times the rating limit"),
+    Channel("motor_available", "-", "int", "held", "1: the motor is available (no fault)"),
+    Channel("motor_overload", "-", "float", "held", "the motor's peak-duration budget h: 0 cold, 1 held to the continuous "
+            "rating (always 0 with the rating limit off)"),
 )

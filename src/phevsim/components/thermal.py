@@ -22,6 +22,7 @@ import numpy as np
 from pydantic import Field
 
 from ..jit import kernel
+from ..layout import Account, Channel
 from ..schema import Section
 
 
@@ -205,3 +206,19 @@ def step(th, s, q_motor_w, q_inverter_w, key_on, dt):
     s[S_MAX_MOTOR] = max(s[S_MAX_MOTOR], s[S_MOTOR])
     s[S_MAX_INVERTER] = max(s[S_MAX_INVERTER], s[S_INVERTER])
     return q_rad + q_m_amb + q_i_amb
+
+
+# the thermal system's books (layout.book_layout)
+ACCOUNTS = (
+    Account("heat_rejected", "J", "statistic", "heat the cooling loop rejected (the motor's and inverter's losses, "
+            "counted in their rows)"),
+)
+CHANNELS = (
+    Channel("motor_temp_c", "degC", "float", "held", "motor temperature"),
+    Channel("inverter_temp_c", "degC", "float", "held", "inverter temperature"),
+    Channel("coolant_temp_c", "degC", "float", "held", "coolant temperature"),
+    Channel("feed_pump_duty", "-", "float", "held", "the feed pump's duty, 0-1"),
+    Channel("scavenge_pump_duty", "-", "float", "held", "the scavenge pump's duty, 0-1"),
+    Channel("inverter_pump_duty", "-", "float", "held", "the inverter pump's duty, 0-1"),
+    Channel("fan_state", "-", "int", "held", "0 off, 1 both low, 2 one high, 3 both high"),
+)

@@ -37,6 +37,7 @@ from pydantic import Field, model_validator
 
 from ..interp import lookup1, lookup1_slope
 from ..jit import kernel, kernel_inline
+from ..layout import Channel
 from ..schema import Section
 from ..units import RPM_TO_RADPS
 from . import engine
@@ -284,4 +285,10 @@ STATE = (
     ("locked", np.bool_, False, "lock-up clutch closed"),
     ("pump_radps", np.float64, 0.0, "the pump's (engine's) speed at the last step's end"),
     ("open_s", np.float64, 0.0, "time since the lock-up clutch last opened"),
+)
+
+
+# the converter's record channel (layout.book_layout; its energy is the transmission's clutch row)
+CHANNELS = (
+    Channel("converter_locked", "-", "int", "held", "1: the lock-up clutch is closed (always 0 with the converter off)"),
 )

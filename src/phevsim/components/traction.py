@@ -36,6 +36,7 @@ from typing import NamedTuple
 from pydantic import Field
 
 from ..jit import kernel
+from ..layout import Account, AuditRow
 from ..schema import Section
 from ..units import DEG_TO_RAD
 
@@ -116,3 +117,13 @@ def scale(force_n, limit_n):
     if abs(force_n) <= limit_n or force_n == 0.0:
         return 1.0
     return limit_n / abs(force_n)
+
+
+# the tyres' books (layout.book_layout): the driven tyres' slip
+ACCOUNTS = (
+    Account("tyre_slip", "J", "flow", "the driven tyres' slip power (with the traction limit on)"),
+)
+AUDIT_ROWS = (
+    # in: the driveline's positive work at the wheels; out: what reaches the car
+    AuditRow("tyres", {"tractive_pos": 1.0}, {}, {"tractive_pos": 1.0, "tyre_slip": -1.0}, {}),
+)

@@ -55,6 +55,7 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from ..jit import kernel
+from ..layout import Account, AuditRow, Channel
 from ..schema import Section
 from . import engine
 from .gearing import input_torque as stage_input_torque
@@ -423,4 +424,26 @@ STATE = (
     ("shift_cut", np.float64, 0.0, "the engine torque cut of the shift in progress (shift_cut)"),
     ("shift_from", np.int64, 0, "the gear before the last gear change"),
     ("sync", np.bool_, False, "the last step was a step of a gear change's synchronisation"),
+)
+
+
+# the transmission's books (layout.book_layout): the launch clutch or converter and the gearbox, and the
+# gear in the record
+ACCOUNTS = (
+    Account("clutch_out_pos", "J", "flow", "the launch clutch's (or converter's) output into the gearbox, driving"),
+    Account("clutch_out_neg", "J", "flow", "the launch clutch's (or converter's) output, back-driven (negative)"),
+    Account("transmission_out_pos", "J", "flow", "the gearbox's output, driving"),
+    Account("transmission_out_neg", "J", "flow", "the gearbox's output, back-driven (negative)"),
+)
+AUDIT_ROWS = (
+    AuditRow("clutch", {"pump_in_pos": 1.0}, {"pump_in_neg": 1.0}, {"clutch_out_pos": 1.0}, {"clutch_out_neg": 1.0}),
+    AuditRow("transmission", {"clutch_out_pos": 1.0}, {"clutch_out_neg": 1.0}, {"transmission_out_pos": 1.0},
+             {"transmission_out_neg": 1.0}),
+)
+CHANNELS = (
+    Channel("gear", "-", "int", "held", "the engaged gear (0 neutral)"),
+    Channel("sport_mode", "-", "int", "held", "1: the sport shift map"),
+    Channel("engine_coupled", "-", "int", "held", "1: the engine turns with the wheels, in gear with its clutch locked; "
+            "0 while the launch clutch slips, an unlocked converter converts, a gear change synchronises, in "
+            "neutral and with the engine off"),
 )
