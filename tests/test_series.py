@@ -105,7 +105,13 @@ def test_the_eec_closes_and_its_cs_part_ends_near_the_target(series):
     cs = ts[ts["mode"] == 1]
     assert cs.soc.min() >= series.controller.cs_soc_floor
     assert abs(ts.soc.iloc[-1] - series.controller.cs_target_soc) <= 0.03
-    assert s["fuel_kg"] > 0.0 and metrics
+    # the event's figures: the genset burns its fuel in CS, the CD range is a part of the distance driven,
+    # and the generator's row gives the bus its shaft power at the generator's efficiency
+    assert 0.0 < metrics["cd_range_km"] < metrics["distance_km"]
+    assert metrics["cs_fuel_l"] > 10.0 * metrics["cd_fuel_l"] >= 0.0
+    row = {r["component"]: r for r in res.audit.as_dict()["components"]}["generator"]
+    assert row["in_pos_kwh"] > 1.0
+    assert row["efficiency_driving"] == pytest.approx(series.generator.efficiency, rel=1e-9)
 
 
 def test_series_rules_are_one_line_errors():
