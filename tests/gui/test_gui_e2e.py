@@ -241,7 +241,7 @@ def test_events_views_report_and_measured_log(gui_url, browser_factory, tmp_path
     nodes = {e.text for e in p.css("#sankey .sankey .node-label")}
     assert {"fuel", "battery: energy released", "wheels", "losses", "motor (generating)"} <= nodes
     assert [r.find_elements("css selector", "td")[0].text for r in p.css("#audit-table tbody tr")][:4] == [
-        "engine", "clutch", "transmission", "front_differential"]
+        "engine", "clutch", "transmission", "battery"]
     # the 4-cycle
     p.radio("event", "four_cycle")
     assert "done in" in p.run_and_wait()
