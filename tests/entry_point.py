@@ -24,3 +24,16 @@ def _cli(args: tuple, cwd: str | None = None):
 def cli(*args, cwd=None):
     """(exit code, stdout, stderr) of ``phevsim ARGS``."""
     return _cli(tuple(str(a) for a in args), None if cwd is None else str(cwd))
+
+
+def one_line_error(rc: int, stderr: str, *named) -> str:
+    """The single stderr line of a refused command: exit code 2, one non-empty line starting
+    ``phevsim: error:``, no traceback, naming every string of ``named``; returns the line. For a
+    subprocess (``cli(...)``) and a CliRunner result (``r.exit_code, r.stderr``) alike."""
+    assert rc == 2, (rc, stderr)
+    assert "Traceback" not in stderr, stderr
+    lines = [ln for ln in stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("phevsim: error:"), stderr
+    for n in named:
+        assert str(n) in lines[0], (n, lines[0])
+    return lines[0]

@@ -11,6 +11,7 @@ from phevsim.cycles import load_cycle, read_csv
 from phevsim.errors import InputError, SimulationError
 from phevsim.simulate import simulate
 
+import entry_point
 from entry_point import cli
 
 runner = CliRunner()
@@ -19,10 +20,7 @@ SHORT = "time_s,speed_mps\n" + "".join(f"{t},{min(t, 60 - t) / 3:.3f}\n" for t i
 
 def one_line_error(*args):
     r = runner.invoke(app, [str(a) for a in args])
-    assert r.exit_code == 2, r.output
-    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
-    assert len(lines) == 1 and lines[0].startswith("phevsim: error:"), r.stderr
-    return lines[0]
+    return entry_point.one_line_error(r.exit_code, r.stderr)
 
 
 # ---- vehicle files and --set --------------------------------------------------------------------
@@ -268,9 +266,7 @@ def test_calibrate_refuses_what_it_cannot_use():
 def test_parser_errors_are_one_line_exit_2(args, named):
     """The installed entry point (the parser's errors never reach a command's guard)."""
     rc, _, stderr = cli(*args)
-    lines = [ln for ln in stderr.splitlines() if ln.strip()]
-    assert rc == 2 and len(lines) == 1, stderr
-    assert lines[0].startswith("phevsim: error:") and named in lines[0] and "Traceback" not in stderr
+    entry_point.one_line_error(rc, stderr, named)
 
 
 def test_validate_segments_needs_data():

@@ -322,10 +322,13 @@ def test_advancements_json():
     assert r.exit_code == 0
     rows = json.loads(r.stdout)["advancements"]
     assert [x["name"] for x in rows] == list(ADVANCEMENTS)
+    tiers = {x["name"]: (x["tier"], x["without_preset"], x["with_preset"]) for x in rows}
+    assert tiers["torque_converter"] == ("complete", "thesis", "pttr")
+    assert tiers["driver_hold"] == ("reference", "original", "thesis")
     for x in rows:
         for p, v in x["params"].items():
             o, t = ADVANCEMENTS[x["name"]].params[p]
-            assert (v["original"], v["thesis"]) == (o, t)
+            assert (v["without"], v["with"]) == (o, t)
 
 
 @pytest.mark.parametrize("cmd", [[], ["run"], ["audit"], ["cycles"], ["vehicle"], ["vehicle", "show"],

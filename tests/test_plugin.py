@@ -15,6 +15,8 @@ import phevsim
 from phevsim import accounts as ac
 from phevsim.errors import InputError
 
+from entry_point import one_line_error
+
 ROOT = Path(__file__).resolve().parents[1]
 ECMS = ROOT / "examples" / "ecms.py"
 KEEP = "def control(veh, inp, out, mem):\n    mem[0] += 1.0\n"
@@ -78,13 +80,11 @@ def test_the_cli_gives_one_line_and_exit_2_for_a_wrong_signature_and_a_nan_outpu
     sig = tmp_path / "sig.py"
     sig.write_text("def control():\n    return 0.0\n")
     r = _cli("run", "--controller", str(sig), "--cycle", "udds")
-    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
+    one_line_error(r.returncode, r.stderr, "sig.py")
     nan = tmp_path / "nan.py"
     nan.write_text(ECMS.read_text().replace("return ", "return float('nan') * ", 1))
     r = _cli("run", "--controller", str(nan), "--cycle", "udds")
-    assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
-    lines = r.stderr.strip().splitlines()
-    assert len(lines) == 1 and "motor_torque_nm is not finite at t =" in lines[0] and "nan.py" in lines[0]
+    one_line_error(r.returncode, r.stderr, "motor_torque_nm is not finite at t =", "nan.py")
 
 
 def test_an_exception_inside_the_loop_is_one_line(tmp_path):

@@ -11,6 +11,8 @@ from phevsim.cli import app
 from phevsim.errors import InputError
 from phevsim.units import MPH_TO_MPS
 
+from entry_point import one_line_error
+
 runner = CliRunner()
 
 # a 42 s drive: the cycle (mph) and a 10 Hz log of it (m/s)
@@ -42,12 +44,8 @@ def validate(*args):
 
 def one_error(r, *named) -> str:
     """The single stderr line of a refused command (exit 2); it names every string of ``named``."""
-    assert r.exit_code == 2, r.output
     assert "Traceback" not in r.output and (r.exception is None or isinstance(r.exception, SystemExit))
-    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
-    assert len(lines) == 1 and lines[0].startswith("phevsim: error: "), r.stderr
-    for n in named:
-        assert str(n) in lines[0], (n, lines[0])
+    return one_line_error(r.exit_code, r.stderr, *named)
     return lines[0]
 
 

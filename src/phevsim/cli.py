@@ -257,20 +257,24 @@ def vehicle_show(vehicle: str = typer.Argument(cfgmod.DEFAULT_VEHICLE), set_: Op
 
 
 def list_advancements(as_json: bool = False):
-    """The named model advancements (switches) and the parameters each governs."""
-    rows = [{"name": n, "title": a.title,
-             "params": {p: {"original": o, "thesis": t} for p, (o, t) in a.params.items()}}
-            for n, a in adv.ADVANCEMENTS.items()]
+    """The named model advancements (switches), their tier and the parameters each governs, with the value
+    without and with it (the tier's two presets: reference original -> thesis, complete thesis -> pttr)."""
+    rows = []
+    for n, a in adv.ADVANCEMENTS.items():
+        without, with_, _flag = adv.TIERS[a.tier]
+        rows.append({"name": n, "title": a.title, "tier": a.tier, "without_preset": without, "with_preset": with_,
+                     "params": {p: {"without": o, "with": t} for p, (o, t) in a.params.items()}})
     if as_json:
         emit_json({"advancements": rows})
         return
     t = Table(title="advancements (set with --set advancements.NAME=false)")
     t.add_column("name")
     t.add_column("what")
-    t.add_column("parameters (original -> thesis)")
+    t.add_column("tier (without -> with)")
+    t.add_column("parameters (without -> with)")
     for r in rows:
-        t.add_row(r["name"], r["title"], "; ".join(f"{p}: {v['original']} -> {v['thesis']}"
-                                                  for p, v in r["params"].items()))
+        t.add_row(r["name"], r["title"], f"{r['tier']} ({r['without_preset']} -> {r['with_preset']})",
+                  "; ".join(f"{p}: {v['without']} -> {v['with']}" for p, v in r["params"].items()))
     out.print(t)
 
 
@@ -505,7 +509,7 @@ def study(path: Path = typer.Argument(..., help="the study file (YAML; docs/stud
 @vehicle_app.command("advancements")
 @guarded
 def vehicle_advancements(as_json: bool = JsonOpt):
-    """List the named advancements (switches) and the parameters each governs (original -> thesis)."""
+    """List the named advancements (switches), their tier and the parameters each governs (without -> with)."""
     list_advancements(as_json)
 
 
