@@ -26,6 +26,9 @@ CHROME_FLAGS = ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-de
                 "--no-first-run", "--window-size=1500,1000")
 # the first start of a worker on a fresh machine compiles the simulation (about 30 s on 2 busy cores)
 RUN_TIMEOUT_S = 240
+# how long a view may take to appear after its job finished (a loaded 2-core machine renders a 100 Hz
+# E&EC's figures in tens of seconds; a view that never appears still fails)
+VIEW_TIMEOUT_S = 90
 SCREENSHOTS = os.environ.get("PHEVSIM_GUI_SCREENSHOTS")
 
 
@@ -73,7 +76,7 @@ class Page:
         from selenium.webdriver.common.by import By
         return self.d.find_elements(By.CSS_SELECTOR, sel)
 
-    def wait(self, predicate, timeout=30, what="condition"):
+    def wait(self, predicate, timeout=VIEW_TIMEOUT_S, what="condition"):
         t0 = time.monotonic()
         last = None
         while time.monotonic() - t0 < timeout:
@@ -89,7 +92,7 @@ class Page:
     def text(self, id_):
         return self.by_id(id_).text
 
-    def wait_text(self, id_, pattern, timeout=30):
+    def wait_text(self, id_, pattern, timeout=VIEW_TIMEOUT_S):
         return self.wait(lambda: re.search(pattern, self.text(id_)), timeout, f"#{id_} to show {pattern!r}")
 
     # ---- actions
@@ -150,7 +153,7 @@ class Page:
 
     def upload(self, box_id, path):
         """Give a file to the dcc.Upload ``box_id`` (its hidden file input)."""
-        inp = self.wait(lambda: self.css(f"#{box_id} input[type=file]"), 30, f"the upload box {box_id}")[0]
+        inp = self.wait(lambda: self.css(f"#{box_id} input[type=file]"), VIEW_TIMEOUT_S, f"the upload box {box_id}")[0]
         inp.send_keys(str(path))
 
     def run_and_wait(self, button="run", timeout=RUN_TIMEOUT_S):
@@ -162,7 +165,7 @@ class Page:
                   or self.text("run-error") or self.text("val-msg"), timeout, "the job to finish")
         return self.text("status")
 
-    def run_summary(self, timeout=30) -> dict:
+    def run_summary(self, timeout=VIEW_TIMEOUT_S) -> dict:
         """Run, wait for the run's own summary (its title is the run's label) and return it."""
         status = self.run_and_wait()
         assert "done in" in status, (status, self.text("run-error"))

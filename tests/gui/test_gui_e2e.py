@@ -21,7 +21,7 @@ import phevsim
 from phevsim.config import DEFAULT_VEHICLE
 from phevsim.gui import views as V
 
-from .conftest import phevsim_exe
+from .conftest import VIEW_TIMEOUT_S, phevsim_exe
 
 
 def cli_json(*args) -> dict:
@@ -57,7 +57,7 @@ def test_udds_summary_matches_cli(gui_url, browser_factory):
     p.set("soc0", "0.8")
     assert p.by_id("cycle-name").text.strip() == "udds"
     shown = p.run_summary()
-    p.wait(lambda: p.css("#speed-graph .main-svg"), 30, "the speed plot")
+    p.wait(lambda: p.css("#speed-graph .main-svg"), VIEW_TIMEOUT_S, "the speed plot")
     cli = cli_json("run", "--soc0", "0.8", "--cycle", "udds")
     assert cli["vehicle"] == DEFAULT_VEHICLE
     n = assert_same_to_shown_digits(shown, cli)
@@ -143,7 +143,7 @@ def test_compare_two_vehicles_and_run_the_edited_one_with_the_cli(gui_url, brows
     second = p.run_summary()
     assert first["vehicle"] == DEFAULT_VEHICLE and float(second["fuel_kg"]) > 0 == float(first["fuel_kg"])
     p.tab("Compare")
-    p.wait(lambda: p.css("#compare-table td[data-key]") and p.css("#compare-graph .legend .traces"), 30,
+    p.wait(lambda: p.css("#compare-table td[data-key]") and p.css("#compare-graph .legend .traces"), VIEW_TIMEOUT_S,
            "the comparison")
     cells = p.cells("compare-table")
     runs = sorted({r for r, _, _ in cells})
@@ -213,7 +213,7 @@ def test_events_views_report_and_measured_log(gui_url, browser_factory, tmp_path
     p.radio("event", "performance")
     assert "done in" in p.run_and_wait()
     p.tab("Event")
-    p.wait(lambda: shown_cells(p, "perf-table") and p.css("#perf-speed-graph .main-svg"), 30, "the performance view")
+    p.wait(lambda: shown_cells(p, "perf-table") and p.css("#perf-speed-graph .main-svg"), VIEW_TIMEOUT_S, "the performance view")
     cli = cli_json("performance", "--vehicle", "thesis", "--mode", "hybrid")
     keys = [k for k, _, _ in V.PERF_ROWS]
     assert assert_same_to_shown_digits(shown_cells(p, "perf-table"), cli, keys) == len(keys)
@@ -224,7 +224,7 @@ def test_events_views_report_and_measured_log(gui_url, browser_factory, tmp_path
     p.radio("event", "eec")
     assert "done in" in p.run_and_wait()
     p.tab("Event")
-    p.wait(lambda: shown_cells(p, "eec-table") and p.css("#eec-periods td"), 30, "the E&EC tables")
+    p.wait(lambda: shown_cells(p, "eec-table") and p.css("#eec-periods td"), VIEW_TIMEOUT_S, "the E&EC tables")
     cli = cli_json("eec", "--vehicle", "thesis")
     keys = [k for k, _, _ in V.EEC_ROWS]
     assert assert_same_to_shown_digits(shown_cells(p, "eec-table"), cli, keys) == len(keys)
@@ -236,7 +236,7 @@ def test_events_views_report_and_measured_log(gui_url, browser_factory, tmp_path
                            ("SOC & mode", "#soc-graph .main-svg", "soc"),
                            ("Energy audit", "#sankey .sankey", "audit")):
         p.tab(tab)
-        p.wait(lambda: p.css(sel), 30, f"the {tab} view")
+        p.wait(lambda: p.css(sel), VIEW_TIMEOUT_S, f"the {tab} view")
         p.shot(name)
     nodes = {e.text for e in p.css("#sankey .sankey .node-label")}
     assert {"fuel", "battery: energy released", "wheels", "losses", "motor (generating)"} <= nodes
@@ -246,7 +246,7 @@ def test_events_views_report_and_measured_log(gui_url, browser_factory, tmp_path
     p.radio("event", "four_cycle")
     assert "done in" in p.run_and_wait()
     p.tab("Event")
-    rows = p.wait(lambda: p.css("#four-cycle-table tbody tr"), 30, "the 4-cycle table")
+    rows = p.wait(lambda: p.css("#four-cycle-table tbody tr"), VIEW_TIMEOUT_S, "the 4-cycle table")
     cli = cli_json("four-cycle", "--vehicle", "thesis")
     weighted = rows[-1].text.split()
     assert weighted[0] == "weighted" and float(weighted[3]) == round(cli["cs_fuel_lge_per_100km"], 2)
@@ -267,7 +267,7 @@ def test_events_views_report_and_measured_log(gui_url, browser_factory, tmp_path
     p.wait_text("val-map-upload-msg", "road_map.yaml: .* uploaded")
     p.choose("val-cycle", "505")
     p.run_and_wait("val-run")
-    p.wait(lambda: shown_cells(p, "val-signals") and p.css("#val-graph .main-svg"), 30, "the comparison")
+    p.wait(lambda: shown_cells(p, "val-signals") and p.css("#val-graph .main-svg"), VIEW_TIMEOUT_S, "the comparison")
     from phevsim.scoreboard import compare_log
     ref = compare_log("thesis", None, log, cmap, cycle="505").as_dict()
     assert abs(ref["alignment"]["global"]["offset_s"] - 7.5) < 0.2
@@ -304,7 +304,7 @@ def test_cancel_a_long_run_and_a_100hz_eec_stays_light(gui_url, browser_factory)
     p.wait_text("status", r"running, [1-9]\d* %", timeout=120)
     # the page answers while the worker simulates
     p.type_into(p.param("chassis.mass_kg"), "50")
-    p.wait(lambda: "greater than 100" in p.param_error("chassis.mass_kg").text, 30, "the field's error")
+    p.wait(lambda: "greater than 100" in p.param_error("chassis.mass_kg").text, VIEW_TIMEOUT_S, "the field's error")
     assert "running" in p.text("status")
     p.shot("running")
     p.by_id("cancel").click()
@@ -339,8 +339,8 @@ def test_two_pages_at_once_keep_their_own_runs(gui_url, browser_factory):
     b.by_id("run").click()          # both pages' runs are on the server at the same time
     for p, old in ((a, old_a), (b, old_b)):
         p.wait(lambda: p.text("status") != old and "done in" in p.text("status"), 120, "the run")
-    sa = a.wait(lambda: a.summary().get("soc_start") and a.summary(), 30, "page a's summary")
-    sb = b.wait(lambda: b.summary().get("soc_start") and b.summary(), 30, "page b's summary")
+    sa = a.wait(lambda: a.summary().get("soc_start") and a.summary(), VIEW_TIMEOUT_S, "page a's summary")
+    sb = b.wait(lambda: b.summary().get("soc_start") and b.summary(), VIEW_TIMEOUT_S, "page b's summary")
     assert (sa["vehicle"], sa["soc_start"]) == ("thesis", "0.8")
     assert (sb["vehicle"], sb["soc_start"]) == ("original", "0.5")
     for p in (a, b):
