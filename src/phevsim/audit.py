@@ -12,9 +12,10 @@ and the battery's internal loss; stored energy is kinetic (with the rotating par
 the thermal model is the same energy as the motor and inverter losses, so it is kept as its own
 account and not counted again.
 
-Nothing here names a component's accounts: the rows are the components' declared ``AUDIT_ROWS`` and the
-closure's terms are the accounts by their declared role (``phevsim.layout``: source, loss, sink, stored;
-flows enter through the rows), each added into its label with its sign.
+The closure names no account: the rows are the components' declared ``AUDIT_ROWS`` and its terms are the
+accounts by their declared role (``phevsim.layout``: source, loss, sink, stored; flows enter through the
+rows), each added into its label with its sign. (``road`` is a view of the chassis's accounts by name, for
+the tables and the GUI; the closure does not read it.)
 """
 from __future__ import annotations
 
@@ -56,10 +57,9 @@ class Audit:
         self.distance_km = m_to_km(distance_m)
         k = lambda name: float(acc[A[name]]) / J_PER_KWH  # noqa: E731
         self._k = k
-        stored_loss = k("battery_loss")
         self.rows = [FlowRow(r.component, self._sum(r.in_pos), self._sum(r.in_neg), self._sum(r.out_pos),
                              self._sum(r.out_neg)) for r in AUDIT_ROWS]
-        self.battery_loss_kwh = stored_loss
+        self.battery_loss_kwh = k("battery_loss")
         self.road = {
             "tractive_pos_kwh": k("tractive_pos"), "tractive_neg_kwh": k("tractive_neg"),
             "required_pos_kwh": k("required_pos"), "required_neg_kwh": k("required_neg"),

@@ -399,28 +399,30 @@ def _capacity_figures(m: dict) -> dict:
             "soc_used_period_2_pct": soc[1]}
 
 
+def _capacity_residuals(sim: dict) -> dict:
+    """{figure: relative residual [%], None where not simulated} of CAPACITY_FIGURES."""
+    return {k: (100.0 * (sim[k] / measured.value(k) - 1.0) if sim[k] is not None else None) for k in CAPACITY_FIGURES}
+
+
 def capacity_figure_residuals(vehicle=CALIBRATED, overrides=None) -> dict:
     """{figure: relative residual [%]} of the E&EC figures the cell capacity moves (CAPACITY_FIGURES)."""
     from .eec import run_eec
-    sim = _capacity_figures(run_eec(vehicle, overrides)[0])
-    out = {}
-    for k in CAPACITY_FIGURES:
-        if sim[k] is None:
+    res = _capacity_residuals(_capacity_figures(run_eec(vehicle, overrides)[0]))
+    for k, x in res.items():
+        if x is None:
             raise InputError(f"calibrate: the E&EC of {str(vehicle)!r} did not reach {measured.figure(k).label} "
                              "(the cell capacity's figures need the CD -> CS switch)")
-        out[k] = 100.0 * (sim[k] / measured.value(k) - 1.0)
-    return out
+    return res
 
 
-def fit_cell_capacity(vehicle=CALIBRATED, overrides=None, lo=None, hi=None):
+def fit_cell_capacity(vehicle=CALIBRATED, overrides=None):
     """The cell capacity [Ah] of the complete model: least squares over the relative residuals of the five
     figures it moves (CAPACITY_FIGURES: the CD range, the switch time, the CD battery energy and the SOC
     used in periods 1 and 2), inside its plausible range. One figure alone would put its whole residual
     on the others: the measured car used 5 % more SOC in period 2 than in period 1 on the same trace, the
     model 1.5 %, and matching the CD energy alone leaves period 2 at -3.7 %."""
     from scipy.optimize import minimize_scalar
-    p_lo, p_hi = PLAUSIBLE["battery.cell_capacity_ah"]
-    lo, hi = (p_lo if lo is None else lo), (p_hi if hi is None else hi)
+    lo, hi = PLAUSIBLE["battery.cell_capacity_ah"]
     seen = {}
 
     def f(ah):
@@ -430,8 +432,7 @@ def fit_cell_capacity(vehicle=CALIBRATED, overrides=None, lo=None, hi=None):
     opt = minimize_scalar(f, bounds=(lo, hi), method="bounded", options={"xatol": 0.002})
     ah = float(opt.x)
     res = seen.get(ah) or capacity_figure_residuals(vehicle, {**(overrides or {}), "battery.cell_capacity_ah": ah})
-    return {"battery.cell_capacity_ah": ah, "residuals_pct": res,
-            "rms_residual_pct": (sum(x * x for x in res.values()) / len(res)) ** 0.5}
+    return {"battery.cell_capacity_ah": ah, "residuals_pct": res}
 
 
 def calibrate_energy_event(vehicle=CALIBRATED, iterations=2, overrides=None):
@@ -541,7 +542,7 @@ def _fmt(x, nd=4):
 def _capacity_result(m: dict):
     """The cell capacity's row: its five figures' residuals, and the largest of them as the residual."""
     sim = _capacity_figures(m)
-    res = {k: (100.0 * (sim[k] / measured.value(k) - 1.0) if sim[k] is not None else None) for k in CAPACITY_FIGURES}
+    res = _capacity_residuals(sim)
     worst = max((x for x in res.values() if x is not None), key=abs, default=None)   # signed, the largest in size
     shown = " / ".join("n/a" if x is None else f"{x:+.1f} %" for x in res.values())
     return ({k: measured.value(k) for k in CAPACITY_FIGURES}, sim, shown, worst, "% (largest)")

@@ -33,27 +33,24 @@ def lookup1_slope(x0, dx, table, x):
 
 
 @kernel_inline
+def cell(x0, dx, n, x):
+    """(i, w): the cell [i, i + 1] of a uniform grid of ``n`` points x0 + i*dx that x lies in, and x's
+    weight within it (0-1), clamped to the grid: the axis of :func:`lookup2`."""
+    f = (x - x0) / dx
+    if f < 0.0:
+        f = 0.0
+    elif f > n - 1:
+        f = n - 1.0
+    i = int(f)
+    if i > n - 2:
+        i = n - 2
+    return i, f - i
+
+
+@kernel_inline
 def lookup2(x0, dx, y0, dy, table, x, y):
     """Bilinear interpolation in ``table[ix, iy]`` on a uniform grid, clamped to the edges."""
-    nx = table.shape[0]
-    ny = table.shape[1]
-    fx = (x - x0) / dx
-    fy = (y - y0) / dy
-    if fx < 0.0:
-        fx = 0.0
-    elif fx > nx - 1:
-        fx = nx - 1.0
-    if fy < 0.0:
-        fy = 0.0
-    elif fy > ny - 1:
-        fy = ny - 1.0
-    i = int(fx)
-    j = int(fy)
-    if i > nx - 2:
-        i = nx - 2
-    if j > ny - 2:
-        j = ny - 2
-    wx = fx - i
-    wy = fy - j
+    i, wx = cell(x0, dx, table.shape[0], x)
+    j, wy = cell(y0, dy, table.shape[1], y)
     return ((table[i, j] * (1.0 - wx) + table[i + 1, j] * wx) * (1.0 - wy)
             + (table[i, j + 1] * (1.0 - wx) + table[i + 1, j + 1] * wx) * wy)

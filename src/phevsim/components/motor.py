@@ -24,7 +24,7 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from . import rating
-from ..interp import lookup2
+from ..interp import cell, lookup2
 from ..jit import kernel, kernel_inline
 from ..layout import Account, AuditRow, Channel
 from ..schema import Section
@@ -190,17 +190,8 @@ def generating_peak_torque(mo, w, t_max):
     whose segment's loss slope reaches w (beyond it the loss grows faster than the generation): found by
     bisection over the segments' slopes, a handful of table reads. t_max if no segment below it does
     (past the table's last node the loss is held, its slope zero)."""
-    nx = mo.loss_w.shape[0]
     ny = mo.loss_w.shape[1]
-    fx = (w - mo.w0) / mo.dw
-    if fx < 0.0:
-        fx = 0.0
-    elif fx > nx - 1:
-        fx = nx - 1.0
-    i = int(fx)
-    if i > nx - 2:
-        i = nx - 2
-    wx = fx - i
+    i, wx = cell(mo.w0, mo.dw, mo.loss_w.shape[0], w)   # the speed's cell, as lookup2 reads the table
     lo = 0
     hi = ny - 1          # ny - 1: no segment's slope reaches w
     while lo < hi:
