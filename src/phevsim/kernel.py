@@ -421,12 +421,14 @@ def traction_and_brakes(ch, br, tc, tr, cv, en, fd, red, rd, r_f, r_r, ks, grade
     f_rear = t_rd_out / r_r
     f_slip = 0.0   # the driven tyres' slip loss [N at the car's speed]
     share_f = br.front_share
-    if br.split_from_load:
+    fz_f, fz_r = 0.0, 0.0
+    if br.split_from_load or tc.enabled:   # the dynamic axle loads, once for the brakes and the tyres
         fz_f, fz_r = traction.axle_loads(tc, ch.vehicle_mass_kg, ch.gravity_mps2, grade, a_prev)
+    if br.split_from_load:
         share_f = brakes.front_share(br, fz_f, fz_r)
     f_bf, f_br = brakes.wheel_forces(br, f_fric, r_f, r_r, share_f)
     if tc.enabled:
-        lim_f, lim_r = traction.axle_limits(tc, ch.vehicle_mass_kg, ch.gravity_mps2, grade, a_prev)
+        lim_f, lim_r = traction.grip_limits(tc, fz_f, fz_r)
         k_f = traction.scale(f_front, lim_f)
         k_r = traction.scale(f_rear, lim_r)
         if k_f < 1.0 and converting and t_tri > 0.0:

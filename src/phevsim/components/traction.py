@@ -86,10 +86,9 @@ def axle_loads(tc, mass_kg, g, grade, accel_mps2):
 
 
 @kernel
-def axle_limits(tc, mass_kg, g, grade, accel_mps2):
-    """(front, rear) maximum longitudinal force [N] from the dynamic axle loads."""
-    fz_f, fz_r = axle_loads(tc, mass_kg, g, grade, accel_mps2)
-    return tc.mu * fz_f, tc.mu * fz_r
+def grip_limits(tc, fz_front_n, fz_rear_n):
+    """(front, rear) maximum longitudinal force [N] at these axle loads (:func:`axle_loads`): mu F_z."""
+    return tc.mu * fz_front_n, tc.mu * fz_rear_n
 
 
 @kernel
