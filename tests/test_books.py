@@ -102,3 +102,32 @@ def test_the_json_lists_every_channel_and_account():
     d = json.loads(res.stdout)
     assert [c["name"] for c in d["channels"]] == ac.CHANNELS
     assert [a["name"] for a in d["accounts"]] == ac.ACCOUNTS
+
+
+def test_a_group_books_from_its_first_index_with_its_own_offsets():
+    """A component that books its own accounts (dcdc.book) adds its offsets (layout.offset, from its own
+    declarations) to its group's first index (A0_/C0_): that lands on the generated constant of each name,
+    for every group and every name it declares."""
+    for group, mod in ac.BOOK_GROUPS:
+        for a in getattr(mod, "ACCOUNTS", ()):
+            assert getattr(ac, f"A0_{group.upper()}") + layout.offset(mod.ACCOUNTS, a.name) == ac.A[a.name]
+        for c in getattr(mod, "CHANNELS", ()):
+            assert getattr(ac, f"C0_{group.upper()}") + layout.offset(mod.CHANNELS, c.name) == ac.C[c.name]
+    from phevsim.components import dcdc
+    assert ac.A0_DCDC + dcdc.IN == ac.A_DCDC_IN and ac.A0_DCDC + dcdc.ACCESSORIES == ac.A_ACCESSORIES
+    assert ac.C0_DCDC + dcdc.ACCESSORY_POWER == ac.C_ACCESSORY_POWER_KW
+    with pytest.raises(ValueError, match="'nothing' is not among"):
+        layout.offset(dcdc.ACCOUNTS, "nothing")
+
+
+def test_the_dcdc_books_its_own_accounts_and_channel():
+    """The DC-DC's step books what it drew and what the accessories received (its own accounts, at its
+    group's first index) and writes its channel: with the key on through a run, the accessories' energy is
+    their load times the time with the key on, the draw that over the efficiency, and the channel the load."""
+    r = phevsim.simulate("thesis", "udds", dt_s=0.1)
+    veh = phevsim.load_vehicle("thesis")
+    load_w, eta = veh.accessories.load_w, veh.dcdc.efficiency
+    t_s = float(r.timeseries["time_s"].iloc[-1])
+    assert r.account("accessories") == pytest.approx(load_w * t_s, rel=1e-9)
+    assert r.account("dcdc_in") == pytest.approx(load_w * t_s / eta, rel=1e-9)
+    assert r.timeseries["accessory_power_kw"].iloc[1:].to_numpy() == pytest.approx(load_w * 1e-3, rel=1e-12)

@@ -1138,8 +1138,8 @@ def test_brake_split_from_load_moves_the_stop_s_braking_to_the_front():
 @given(p=st.floats(0.0, 5000.0, **finite))
 def test_dcdc_draws_more_than_it_delivers(p):
     dc = _THESIS.dcdc
-    assert dcdc.input_power(dc, p) >= p
-    assert dcdc.input_power(dc, p) == pytest.approx(p / 0.90)
+    assert dcdc.input_power(dc, p, True) >= p
+    assert dcdc.input_power(dc, p, True) == pytest.approx(p / 0.90)
 
 
 def test_accessories_only_with_key_on():

@@ -48,7 +48,15 @@ for _i, _n in enumerate(ACCOUNTS):
     globals()[f"A_{_n.upper()}"] = _i
 for _i, _n in enumerate(CHANNELS):
     globals()[f"C_{_n.upper()}"] = _i
-del _i, _n
+# a group's first account and channel, A0_<GROUP> and C0_<GROUP>: a component that books its own accounts
+# and writes its own channels is given these and adds its own offsets (layout.offset); a group's
+# declarations are laid out together, in their order
+for _g, _ in BOOK_GROUPS:
+    _own = [i for i, (o, _a) in enumerate(_accounts) if o == _g]
+    globals()[f"A0_{_g.upper()}"] = _own[0] if _own else N_ACCOUNTS
+    _own = [i for i, (o, _c) in enumerate(_channels) if o == _g]
+    globals()[f"C0_{_g.upper()}"] = _own[0] if _own else N_CHANNELS
+del _i, _n, _g, _own
 
 
 def account_table_markdown() -> str:

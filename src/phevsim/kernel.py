@@ -579,7 +579,7 @@ def mean_speed_powers(en, tr, fd, red, rd, r_f, r_r, ks, acc, v_avg, path_gear, 
 
 
 @kernel_inline
-def genset(gn, en, mo, inv, ba, dc, ct, ks, acc, engine_on, motor_ok, w_m_a, t_m, p_acc, dt, out, row):
+def genset(gn, en, mo, inv, ba, dc, ct, ks, acc, key_on, engine_on, motor_ok, w_m_a, t_m, p_acc, dt, out, row):
     """A series hybrid's engine and generator (components/generator.py): the power follower's request,
     the engine's speed toward its operating line, its torque (the generator's and its rotor's), the
     fuel; books the engine's, the rotor's and the generator's accounts and writes the engine's channels.
@@ -601,7 +601,7 @@ def genset(gn, en, mo, inv, ba, dc, ct, ks, acc, engine_on, motor_ok, w_m_a, t_m
         acc[ac.A_SHIFT_EXCHANGE] -= e_rot
     soc = ks.battery_soc
     p_elec = motor.electrical_power(mo, w_m_a, t_m) if motor_ok else 0.0
-    p_demand = inverter.dc_power(inv, p_elec) + dcdc.input_power(dc, p_acc)
+    p_demand = inverter.dc_power(inv, p_elec) + dcdc.input_power(dc, p_acc, key_on)
     _, p_charge = battery.power_limits(ba, soc, ks.battery_rating)
     p_take = max(min(p_demand + generator.CHARGE_MARGIN * p_charge, gn.max_power_w), 0.0)   # what the bus takes
     p_sh = generator.shaft_power(gn, generator.power_request(gn, p_demand, generator.CHARGE_MARGIN * p_charge, soc,
@@ -666,9 +666,7 @@ def electrical(mo, inv, ba, dc, al, th, ks, acc, th_s, key_on, motor_ok, rating_
         p_dc = 0.0
     if al.enabled:
         p_acc = alternator.output_power(al, p_alt_in)   # what the alternator delivers
-    p_dcdc = dcdc.input_power(dc, p_acc)
-    if dc.from_pack and p_dc - p_gen + p_dcdc > p_avail:
-        p_dcdc, p_acc = dcdc.brownout(dc, p_dcdc, p_avail, p_dc - p_gen)
+    p_dcdc, p_acc = dcdc.supply(dc, key_on, p_acc, p_avail, p_dc - p_gen)
     i_b, clipped = battery.current(ba, soc, p_dc + p_dcdc - p_gen, h_b)
     v_b = battery.terminal_voltage(ba, soc, i_b)
     p_b = v_b * i_b                              # at the pack's terminals
@@ -693,8 +691,7 @@ def electrical(mo, inv, ba, dc, al, th, ks, acc, th_s, key_on, motor_ok, rating_
         acc[ac.A_BATTERY_LOSS_DISCHARGING] += loss_b * dt
     acc[ac.A_BATTERY_STORED_CHANGE] += stored
     _book(acc, ac.A_WIRING_LOSS_DISCHARGING, ac.A_WIRING_LOSS_CHARGING, loss_w if i_b >= 0.0 else -loss_w, dt)
-    acc[ac.A_DCDC_IN] += p_dcdc * dt
-    acc[ac.A_ACCESSORIES] += p_acc * dt
+    dcdc.book(dc, acc, ac.A0_DCDC, out, row, ac.C0_DCDC, key_on, p_dcdc, p_acc, dt)
     acc[ac.A_ALTERNATOR_IN] += p_alt_in * dt
     if al.enabled:
         acc[ac.A_ALTERNATOR_OUT] += p_acc * dt
@@ -710,7 +707,6 @@ def electrical(mo, inv, ba, dc, al, th, ks, acc, th_s, key_on, motor_ok, rating_
         out[row, ac.C_BATTERY_VOLTAGE_V] = v_b
         out[row, ac.C_BATTERY_POWER_KW] = p_b * 1e-3
         out[row, ac.C_SOC] = soc
-        out[row, ac.C_ACCESSORY_POWER_KW] = p_acc * 1e-3
         out[row, ac.C_MOTOR_TEMP_C] = th_s[thermal.S_MOTOR]
         out[row, ac.C_INVERTER_TEMP_C] = th_s[thermal.S_INVERTER]
         out[row, ac.C_COOLANT_TEMP_C] = th_s[thermal.S_COOLANT]
@@ -814,6 +810,7 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
         row = ks.record_n_out if ((k + 1) % out_every == 0 and ks.record_n_out < out.shape[0]) else -1
         vt, vt_ahead, grade, ic = cycle_inputs(cyc_dt, c_speed, c_grade, c_key.shape[0], t, dr.lookahead_s)
         key, shifter = c_key[ic], c_shift[ic]
+        key_on = key != controller.KEY_OFF   # accessory, run or crank
         fault_on = fault_step(ks, t, key, fault_t0, fault_t1, fault_until_key)
         if PLUGIN:
             ks.controller_t_s = t
@@ -849,8 +846,9 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
             t_e, t_e_own, t_alt, t_tri, t_tr_out, t_fd_out, t_m, t_red_out, t_rd_out, dt, out, row)
         p_gen = 0.0
         if series:
-            p_gen, p_fuel = genset(gn, en, mo, inv, ba, dc, ct, ks, acc, engine_on, motor_ok, w_m_a, t_m, p_acc, dt, out, row)
-        p_elec, p_b, i_b = electrical(mo, inv, ba, dc, al, th, ks, acc, th_s, key != controller.KEY_OFF, motor_ok, rating_m, w_m_a,
+            p_gen, p_fuel = genset(gn, en, mo, inv, ba, dc, ct, ks, acc, key_on, engine_on, motor_ok, w_m_a,
+                                   t_m, p_acc, dt, out, row)
+        p_elec, p_b, i_b = electrical(mo, inv, ba, dc, al, th, ks, acc, th_s, key_on, motor_ok, rating_m, w_m_a,
                                       t_m, p_m, p_alt_in, p_acc, p_gen, dt, out, row)
         mode_books(acc, mode, engine_on, fault_on, accel, brake, v_avg, p_b, p_fuel, dt)
         trace_statistics(ks, acc, mode, v, vt, vt_ahead, dt)

@@ -97,6 +97,16 @@ class Channel(NamedTuple):
 START_VALUES = ("time", "target_speed", "speed", "soc")
 
 
+def offset(declared, name: str) -> int:
+    """The position of the account or channel ``name`` in a component's own declarations (its ``ACCOUNTS``
+    or ``CHANNELS``): a component that books its own accounts adds it to the first index of its group, which
+    the loop passes in (``accounts.A0_<GROUP>``, ``accounts.C0_<GROUP>``). A name not declared there is refused."""
+    for i, d in enumerate(declared):
+        if d.name == name:
+            return i
+    raise ValueError(f"{name!r} is not among the declared {[d.name for d in declared]}")
+
+
 def book_layout(groups):
     """(accounts, audit rows, channels) in declaration order, from ``groups``: ``[(owner, module), ...]``,
     each module declaring any of ``ACCOUNTS``, ``AUDIT_ROWS``, ``CHANNELS``. Checked: names declared once,

@@ -405,7 +405,7 @@ def split(veh, s, mode, accel, brake, v, soc, key, shifter, gear, w_engine, w_mo
     r_front, r_rear = veh.wheels.front_radius_m, veh.wheels.rear_radius_m
     propel = (key == KEY_RUN) and (shifter == SHIFT_DRIVE)
     key_on = key != KEY_OFF
-    p_aux = dcdc.input_power(dc, dcdc.accessory_power(dc, key_on))
+    p_aux = dcdc.input_power(dc, dcdc.accessory_power(dc, key_on), key_on)
     regen_ok = update_regen(mo, s, w_motor) and motor_ok
     t_mot_max, t_gen_max = motor_torque_limits(mo, inv, ba, dc, soc, max(w_motor, w_motor_mean), p_aux, derate,
                                                battery_h)

@@ -9,7 +9,8 @@ from typing import Literal, NamedTuple
 
 from pydantic import Field
 
-from ..jit import kernel
+from .. import layout
+from ..jit import kernel, kernel_inline
 from ..layout import Account, AuditRow, Channel
 from ..schema import Section
 
@@ -41,9 +42,9 @@ def accessory_power(dc, key_on):
 
 
 @kernel
-def input_power(dc, p_out):
-    """DC-DC input [W] from the pack for an accessory output ``p_out`` (0 when they are on the
-    alternator)."""
+def input_power(dc, p_out, key_on):
+    """DC-DC input [W] from the pack for an accessory output ``p_out`` with the key on or off (0 when the
+    accessories are on the alternator)."""
     if not dc.from_pack:
         return 0.0
     return p_out / dc.efficiency
@@ -52,6 +53,18 @@ def input_power(dc, p_out):
 @kernel
 def output_power(dc, p_in):
     return p_in * dc.efficiency
+
+
+@kernel_inline
+def supply(dc, key_on, p_accessories, p_available_w, p_other_w):
+    """(draw from the HV bus, what the accessories receive) [W] this step, for the accessories' load
+    ``p_accessories`` with the pack able to give ``p_available_w`` while the other bus loads (less a
+    series generator's output) take ``p_other_w``: the draw of :func:`input_power`, cut by :func:`brownout`
+    where the pack cannot carry it."""
+    p_in = input_power(dc, p_accessories, key_on)
+    if dc.from_pack and p_other_w + p_in > p_available_w:
+        return brownout(dc, p_in, p_available_w, p_other_w)
+    return p_in, p_accessories
 
 
 @kernel
@@ -75,3 +88,19 @@ AUDIT_ROWS = (
 CHANNELS = (
     Channel("accessory_power_kw", "kW", "float", "held", "the accessories' power"),
 )
+# where the DC-DC books its accounts and writes its channel, within its own declarations (book)
+IN = layout.offset(ACCOUNTS, "dcdc_in")
+ACCESSORIES = layout.offset(ACCOUNTS, "accessories")
+ACCESSORY_POWER = layout.offset(CHANNELS, "accessory_power_kw")
+
+
+@kernel_inline
+def book(dc, acc, a0, out, row, c0, key_on, p_in, p_accessories, dt):
+    """Books the DC-DC's step into its accounts, which start at ``acc[a0]``, and, in an output row
+    (``row >= 0``), writes its channel, from ``out[row, c0]``: ``p_in`` [W] drawn from the HV bus
+    (:func:`input_power`, after a brown-out), ``p_accessories`` [W] the accessories received (from the DC-DC
+    or the alternator), ``key_on`` the key (accessory, run or crank)."""
+    acc[a0 + IN] += p_in * dt
+    acc[a0 + ACCESSORIES] += p_accessories * dt
+    if row >= 0:
+        out[row, c0 + ACCESSORY_POWER] = p_accessories * 1e-3
