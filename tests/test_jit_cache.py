@@ -20,6 +20,8 @@ def test_kernel_sources_cover_every_compiled_module_and_leave_the_rest_out():
     used = {f"components/{m.strip()}.py" for line in used for m in line.split(",")}
     assert used and used <= got, used - got
     assert {"kernel.py", "interp.py", "jit.py", "accounts.py", "units.py"} <= got
+    # the topologies' subsystem steps the loop composes
+    assert {"powertrains/through_the_road.py", "powertrains/series.py"} <= got
     for outside in ("cli.py", "cli_validation.py", "report.py", "plotting.py", "simulate.py", "__init__.py"):
         assert outside not in got
     assert not any(p.startswith("validation/") for p in got)

@@ -1,0 +1,30 @@
+"""The structure the code keeps: the loop composes a topology's subsystem steps (phevsim.powertrains) and
+stays short; no function of the package is long."""
+import ast
+from pathlib import Path
+
+import phevsim
+
+ROOT = Path(phevsim.__file__).parent
+
+
+def _functions(path):
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            yield node.name, node.end_lineno - node.lineno + 1
+
+
+def test_the_loop_is_short_and_composes_the_powertrains_steps():
+    run = dict(_functions(ROOT / "kernel.py"))["run"]
+    assert run <= 120, f"kernel.run has {run} lines"
+    src = (ROOT / "kernel.py").read_text(encoding="utf-8")
+    steps = [n for n, _ in _functions(ROOT / "powertrains" / "through_the_road.py")]
+    assert len(steps) >= 10
+    for name in steps:   # every subsystem step of the topology is called by the loop
+        assert f"pt.{name}(" in src, name
+    assert "sh.genset(" in src
+
+
+def test_no_function_in_the_package_is_over_150_lines():
+    long = [(p.relative_to(ROOT).as_posix(), n, k) for p in ROOT.rglob("*.py") for n, k in _functions(p) if k > 150]
+    assert not long, long
