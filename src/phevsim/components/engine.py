@@ -21,7 +21,7 @@ T_mot = (FMEP(N) + PMEP0) V_d / (4 pi) (friction and closed-throttle pumping), p
 Below the resume speed the engine fires again and its brake torque is zero, as without the feature.
 
 With the defaults the map gives a peak brake efficiency of 35-36 % near 2000-3000 rpm at 85 % load and
-an idle fuel flow of about 0.9 L/h of E85 (figures checked in tests/test_components.py).
+an idle fuel flow of about 0.9 L/h of E85 (figures checked in tests/components/test_components.py).
 """
 import math
 from typing import Annotated, ClassVar, NamedTuple

@@ -28,3 +28,16 @@ def test_the_loop_is_short_and_composes_the_powertrains_steps():
 def test_no_function_in_the_package_is_over_150_lines():
     long = [(p.relative_to(ROOT).as_posix(), n, k) for p in ROOT.rglob("*.py") for n, k in _functions(p) if k > 150]
     assert not long, long
+
+
+def test_the_tests_mirror_the_source_tree():
+    """Every folder of tests (but its data and goldens) is named after a subpackage of the source, and each
+    subpackage with tests of its own has its folder."""
+    tests = Path(__file__).resolve().parents[1]
+    folders = {d.name for d in tests.iterdir() if d.is_dir() and d.name not in ("data", "golden", "__pycache__")
+               and not d.name.startswith(".")}
+    packages = {d.name for d in ROOT.iterdir() if (d / "__init__.py").is_file()}
+    assert folders and folders <= packages, folders - packages
+    assert {"components", "powertrains", "validation", "studies", "gui"} <= folders
+    names = [p.name for p in tests.rglob("test_*.py")]
+    assert len(names) == len(set(names)), "a test file name twice"

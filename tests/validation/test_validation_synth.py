@@ -17,7 +17,7 @@ import pandas as pd
 import phevsim
 from phevsim import units as U
 
-DATA = Path(__file__).parent / "data" / "validation"
+DATA = Path(__file__).parents[1] / "data" / "validation"
 DBC = DATA / "phevsim_test.dbc"
 DELAY_S = 12.3
 RATE_HZ = 10.0

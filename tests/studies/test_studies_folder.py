@@ -1,7 +1,7 @@
 """The results folder of a study as a parquet dataset: ``pandas.read_parquet(DIR)`` reads every finished
 sample once, after a finished study, a stopped one (parts written, no merge), a merge stopped between
 its two steps, a resumed one, and a folder of the earlier layout moved by ``--resume``. The study is
-the thesis on UDDS (tests/studies_common.py), on in-process workers."""
+the thesis on UDDS (tests/studies/studies_common.py), on in-process workers."""
 import copy
 import json
 import os
