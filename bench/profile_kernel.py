@@ -1,6 +1,6 @@
 """Where the compiled loop spends its time (optional; not part of `make bench`).
 
-    python bench/profile_kernel.py [--cycle eec] [--repeats 3] [--skip-variants] [--skip-leaves]
+    python bench/profile_kernel.py [--vehicle thesis] [--cycle eec] [--repeats 3] [--skip-variants] [--skip-leaves]
 
 numba has no line profiler, so this script answers the question two ways, both without touching src/:
 
@@ -68,7 +68,7 @@ def _import_phevsim_with(options):
     return phevsim
 
 
-def variant_worker(options, cycle, repeats):
+def variant_worker(options, cycle, repeats, vehicle="thesis"):
     import time as _t
     t0 = _t.perf_counter()
     phevsim = _import_phevsim_with(options)
@@ -88,7 +88,7 @@ def variant_worker(options, cycle, repeats):
     sim.kernel = K()
     soc0 = 1.0 if cycle == "eec" else None
     cyc = phevsim.load_cycle(cycle)
-    veh = phevsim.load_vehicle("thesis")
+    veh = phevsim.load_vehicle(vehicle)
     first = phevsim.simulate(veh, cyc, dt_s=0.01, output_dt_s=0.1, soc0=soc0)
     t_first = _t.perf_counter() - t0
     walls, kern = [], []
@@ -105,13 +105,13 @@ def variant_worker(options, cycle, repeats):
                       "first_equal": all(first.summary[k] == res.summary[k] for k in keys)}))
 
 
-def run_variants(cycle, repeats):
+def run_variants(cycle, repeats, vehicle="thesis"):
     rows, base = [], None
     for name, opts in VARIANTS.items():
         with tempfile.TemporaryDirectory(prefix="phevsim-prof-") as cache:
             print(f"  compiling and timing: {name}", file=sys.stderr, flush=True)
             p = subprocess.run([sys.executable, __file__, "--variant-worker", json.dumps(opts), "--cycle", cycle,
-                                "--repeats", str(repeats)], capture_output=True, text=True,
+                                "--repeats", str(repeats), "--vehicle", vehicle], capture_output=True, text=True,
                                env=dict(os.environ, NUMBA_CACHE_DIR=cache), timeout=600)
             if p.returncode != 0:
                 rows.append((name, None, p.stderr.strip().splitlines()[-1:]))
@@ -119,7 +119,7 @@ def run_variants(cycle, repeats):
             r = json.loads(p.stdout.strip().splitlines()[-1])
             base = base or r
             rows.append((name, r, None))
-    print(f"\n## Compiler variants: whole kernel, {cycle} at 100 Hz, median of {repeats}\n")
+    print(f"\n## Compiler variants: whole kernel, {vehicle} on {cycle} at 100 Hz, median of {repeats}\n")
     print("| variant | kernel s | µs/step | vs default | compile + first s | summary change vs default |")
     print("|---|---|---|---|---|---|")
     for name, r, err in rows:
@@ -138,7 +138,7 @@ def run_variants(cycle, repeats):
 
 
 # ---------------------------------------------------------------------------------------------------
-def run_leaves(cycle):
+def run_leaves(cycle, vehicle="thesis"):
     import numpy as np
     from numba import njit
     import phevsim
@@ -147,7 +147,7 @@ def run_leaves(cycle):
     from phevsim.interp import lookup1
     from phevsim.vehicle import build
 
-    cfg = phevsim.load_vehicle("thesis")
+    cfg = phevsim.load_vehicle(vehicle)
     veh = build(cfg)
     cyc = phevsim.load_cycle(cycle)
     soc0 = 1.0 if cycle == "eec" else 0.9
@@ -435,6 +435,7 @@ def run_leaves(cycle):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--vehicle", default="thesis", help="the preset (or vehicle file) to profile")
     ap.add_argument("--cycle", default="eec")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--skip-variants", action="store_true")
@@ -442,12 +443,12 @@ def main():
     ap.add_argument("--variant-worker", help=argparse.SUPPRESS)
     a = ap.parse_args()
     if a.variant_worker is not None:
-        variant_worker(json.loads(a.variant_worker), a.cycle, a.repeats)
+        variant_worker(json.loads(a.variant_worker), a.cycle, a.repeats, a.vehicle)
         return
     if not a.skip_variants:
-        run_variants(a.cycle, a.repeats)
+        run_variants(a.cycle, a.repeats, a.vehicle)
     if not a.skip_leaves:
-        run_leaves(a.cycle)
+        run_leaves(a.cycle, a.vehicle)
 
 
 if __name__ == "__main__":
