@@ -5,7 +5,6 @@ name gets an index (``A[name]``, ``C[name]``) and an integer constant the loop b
 ``C_SOC``); nothing here is numbered by hand. The order of the groups is the order of the record's
 columns and of the audit's rows."""
 from . import layout
-from .jit import kernel
 from .components import (alternator, battery, brakes, chassis, controller, dcdc, driver, engine, gearing, generator,
                           inverter, motor, thermal, torque_converter, traction, transmission)
 from .layout import Channel
@@ -58,16 +57,6 @@ for _g, _ in BOOK_GROUPS:
     _own = [i for i, (o, _c) in enumerate(_channels) if o == _g]
     globals()[f"C0_{_g.upper()}"] = _own[0] if _own else N_CHANNELS
 del _i, _n, _g, _own
-
-
-@kernel
-def book_signed(acc, i_pos, i_neg, p, dt):
-    """Books the power ``p`` [W] over ``dt`` into the account ``i_pos`` when it is >= 0, else into ``i_neg``
-    (a flow that runs both ways has a positive and a negative account)."""
-    if p >= 0.0:
-        acc[i_pos] += p * dt
-    else:
-        acc[i_neg] += p * dt
 
 
 def account_table_markdown() -> str:

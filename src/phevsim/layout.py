@@ -12,6 +12,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .jit import kernel
+
 
 def state_dtype(groups) -> np.dtype:
     """The structured dtype of the declared state: ``groups`` is ``[(component name, STATE), ...]``."""
@@ -144,3 +146,13 @@ def book_layout(groups):
         if c.initial not in ("held", "zero") + START_VALUES:
             raise ValueError(f"channel {c.name!r} ({owner}): initial {c.initial!r}")
     return accounts, rows, channels
+
+
+@kernel
+def book_signed(acc, i_pos, i_neg, p, dt):
+    """Books the power ``p`` [W] over ``dt`` into the account ``i_pos`` when it is >= 0, else into ``i_neg``
+    (a flow that runs both ways has a positive and a negative account)."""
+    if p >= 0.0:
+        acc[i_pos] += p * dt
+    else:
+        acc[i_neg] += p * dt

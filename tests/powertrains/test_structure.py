@@ -41,3 +41,16 @@ def test_the_tests_mirror_the_source_tree():
     assert {"components", "powertrains", "validation", "studies", "gui"} <= folders
     names = [p.name for p in tests.rglob("test_*.py")]
     assert len(names) == len(set(names)), "a test file name twice"
+
+
+def test_the_bus_step_books_through_its_components():
+    """The high-voltage bus's step computes the powers; the motor's electrical side, the inverter, the pack,
+    the DC-DC, the alternator and the cooling loop book their own accounts and write their own channels
+    (their ``book``), so a loss added to one of them touches its module alone."""
+    import inspect
+    from phevsim.powertrains import through_the_road as pt
+    src = inspect.getsource(pt.electrical.py_func if hasattr(pt.electrical, "py_func") else pt.electrical)
+    assert "acc[" not in src and "out[row" not in src and "book_signed" not in src
+    for call in ("motor.book_electrical(", "inverter.book(", "battery.book(", "dcdc.book(", "alternator.book(",
+                 "thermal.book("):
+        assert call in src, call

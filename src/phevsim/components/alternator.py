@@ -15,7 +15,8 @@ from typing import NamedTuple
 
 from pydantic import Field
 
-from ..jit import kernel
+from .. import layout
+from ..jit import kernel, kernel_inline
 from ..layout import Account, AuditRow
 from ..schema import Section
 
@@ -62,3 +63,16 @@ ACCOUNTS = (
 AUDIT_ROWS = (
     AuditRow("alternator", {"alternator_in": 1.0}, {}, {"alternator_out": 1.0}, {}),
 )
+
+
+# where the alternator books its accounts, within its own declarations (book)
+IN, OUT = layout.offset(ACCOUNTS, "alternator_in"), layout.offset(ACCOUNTS, "alternator_out")
+
+
+@kernel_inline
+def book(al, acc, a0, p_shaft, p_out, dt):
+    """Books the alternator's shaft input ``p_shaft`` and, when it supplies the accessories, its output
+    ``p_out`` [W] into its accounts, from ``acc[a0]``."""
+    acc[a0 + IN] += p_shaft * dt
+    if al.enabled:
+        acc[a0 + OUT] += p_out * dt

@@ -24,6 +24,7 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from . import rating
+from .. import layout
 from ..interp import lookup1
 from ..jit import kernel_inline
 from ..layout import Account, AuditRow, Channel
@@ -308,3 +309,41 @@ CHANNELS = (
     Channel("battery_overload", "-", "float", "held", "the pack's peak-duration budget h: 0 cold, 1 held to the "
             "continuous rating (always 0 with the rating limit off)"),
 )
+
+
+# where the pack books its accounts and writes its channels, within its own declarations (book)
+OUT_POS, OUT_NEG = layout.offset(ACCOUNTS, "battery_out_pos"), layout.offset(ACCOUNTS, "battery_out_neg")
+LOSS, LOSS_DISCHARGING = layout.offset(ACCOUNTS, "battery_loss"), layout.offset(ACCOUNTS, "battery_loss_discharging")
+STORED_CHANGE, UNSERVED = layout.offset(ACCOUNTS, "battery_stored_change"), layout.offset(ACCOUNTS, "battery_unserved")
+CLIPPED, RATING_LIMITED = layout.offset(ACCOUNTS, "battery_clipped_s"), layout.offset(ACCOUNTS, "battery_rating_limited_s")
+WIRING_DIS, WIRING_CHG = layout.offset(ACCOUNTS, "wiring_loss_discharging"), layout.offset(ACCOUNTS, "wiring_loss_charging")
+CURRENT, VOLTAGE = layout.offset(CHANNELS, "battery_current_a"), layout.offset(CHANNELS, "battery_voltage_v")
+POWER, SOC, OVERLOAD = (layout.offset(CHANNELS, "battery_power_kw"), layout.offset(CHANNELS, "soc"),
+                        layout.offset(CHANNELS, "battery_overload"))
+
+
+@kernel_inline
+def book(ba, acc, a0, out, row, c0, i, v_terminal, p_terminal, p_loss, p_wiring, stored_j, soc, h_before, h_after,
+         clipped, p_unserved, dt):
+    """Books the pack's step into its accounts, from ``acc[a0]``, and writes its channels in an output row
+    (``row >= 0``), from ``out[row, c0]``: current ``i`` (> 0 discharging), terminal voltage and power, internal
+    and wiring losses [W], the stored energy's change [J], the SOC after the step, the rating state before and
+    after it, whether the current was clipped and, then, the bus's draw beyond what the pack gave [W]."""
+    layout.book_signed(acc, a0 + OUT_POS, a0 + OUT_NEG, p_terminal, dt)
+    acc[a0 + LOSS] += p_loss * dt
+    if i >= 0.0:
+        acc[a0 + LOSS_DISCHARGING] += p_loss * dt
+    acc[a0 + STORED_CHANGE] += stored_j
+    layout.book_signed(acc, a0 + WIRING_DIS, a0 + WIRING_CHG, p_wiring if i >= 0.0 else -p_wiring, dt)
+    if ba.rating_limit and rating.peak_share(h_before) < 1.0:
+        acc[a0 + RATING_LIMITED] += dt
+    if clipped:
+        acc[a0 + CLIPPED] += dt
+        # the pack could not deliver what the bus drew: booked, so the audit shows it
+        acc[a0 + UNSERVED] += p_unserved * dt
+    if row >= 0:
+        out[row, c0 + CURRENT] = -i
+        out[row, c0 + VOLTAGE] = v_terminal
+        out[row, c0 + POWER] = p_terminal * 1e-3
+        out[row, c0 + SOC] = soc
+        out[row, c0 + OVERLOAD] = h_after

@@ -9,7 +9,8 @@ from typing import NamedTuple
 
 from pydantic import Field
 
-from ..jit import kernel
+from .. import layout
+from ..jit import kernel, kernel_inline
 from ..layout import Account, AuditRow, Channel
 from ..schema import Section
 
@@ -49,3 +50,17 @@ AUDIT_ROWS = (
 CHANNELS = (
     Channel("inverter_dc_power_kw", "kW", "float", "zero", "the inverter's DC power"),
 )
+
+
+# where the inverter books its accounts and writes its channel, within its own declarations (book)
+DC_POS, DC_NEG = layout.offset(ACCOUNTS, "inverter_dc_pos"), layout.offset(ACCOUNTS, "inverter_dc_neg")
+DC_POWER = layout.offset(CHANNELS, "inverter_dc_power_kw")
+
+
+@kernel_inline
+def book(inv, acc, a0, out, row, c0, p_dc, dt):
+    """Books the inverter's DC power ``p_dc`` [W] (> 0 motoring) into its accounts, from ``acc[a0]``, and
+    writes its channel in an output row (``row >= 0``), from ``out[row, c0]``."""
+    layout.book_signed(acc, a0 + DC_POS, a0 + DC_NEG, p_dc, dt)
+    if row >= 0:
+        out[row, c0 + DC_POWER] = p_dc * 1e-3

@@ -24,6 +24,7 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from . import rating
+from .. import layout
 from ..interp import cell, lookup2
 from ..jit import kernel, kernel_inline
 from ..layout import Account, AuditRow, Channel
@@ -264,3 +265,22 @@ CHANNELS = (
     Channel("motor_overload", "-", "float", "held", "the motor's peak-duration budget h: 0 cold, 1 held to the continuous "
             "rating (always 0 with the rating limit off)"),
 )
+
+
+# where the motor books its electrical accounts and writes their channels, within its own declarations
+ELEC_POS, ELEC_NEG = layout.offset(ACCOUNTS, "motor_elec_pos"), layout.offset(ACCOUNTS, "motor_elec_neg")
+RATING_LIMITED = layout.offset(ACCOUNTS, "motor_rating_limited_s")
+ELEC_POWER, OVERLOAD = layout.offset(CHANNELS, "motor_elec_power_kw"), layout.offset(CHANNELS, "motor_overload")
+
+
+@kernel_inline
+def book_electrical(mo, acc, a0, out, row, c0, p_elec, rating_factor, h_after, dt):
+    """Books the motor's AC power ``p_elec`` [W] (> 0 motoring) and the time its rating held it below peak
+    (``rating_factor`` < 1) into its accounts, from ``acc[a0]``, and writes their channels (with the rating
+    state after the step, ``h_after``) in an output row (``row >= 0``), from ``out[row, c0]``."""
+    layout.book_signed(acc, a0 + ELEC_POS, a0 + ELEC_NEG, p_elec, dt)
+    if rating_factor < 1.0:
+        acc[a0 + RATING_LIMITED] += dt
+    if row >= 0:
+        out[row, c0 + ELEC_POWER] = p_elec * 1e-3
+        out[row, c0 + OVERLOAD] = h_after

@@ -21,7 +21,8 @@ from typing import Annotated, NamedTuple
 import numpy as np
 from pydantic import Field
 
-from ..jit import kernel
+from .. import layout
+from ..jit import kernel, kernel_inline
 from ..layout import Account, Channel
 from ..schema import Section
 
@@ -222,3 +223,27 @@ CHANNELS = (
     Channel("inverter_pump_duty", "-", "float", "held", "the inverter pump's duty, 0-1"),
     Channel("fan_state", "-", "int", "held", "0 off, 1 both low, 2 one high, 3 both high"),
 )
+
+
+# where the cooling loop books its account and writes its channels, within its own declarations (book)
+HEAT_REJECTED = layout.offset(ACCOUNTS, "heat_rejected")
+MOTOR_TEMP, INVERTER_TEMP = layout.offset(CHANNELS, "motor_temp_c"), layout.offset(CHANNELS, "inverter_temp_c")
+COOLANT_TEMP, FEED_DUTY = layout.offset(CHANNELS, "coolant_temp_c"), layout.offset(CHANNELS, "feed_pump_duty")
+SCAVENGE_DUTY, INVERTER_DUTY = layout.offset(CHANNELS, "scavenge_pump_duty"), layout.offset(CHANNELS, "inverter_pump_duty")
+FAN = layout.offset(CHANNELS, "fan_state")
+
+
+@kernel_inline
+def book(th, acc, a0, out, row, c0, s, q_rejected_w, dt):
+    """Books the heat the loop rejected this step, ``q_rejected_w`` [W] (:func:`step`), into its account at
+    ``acc[a0]`` and writes its channels, the temperatures and duties of the state ``s``, in an output row
+    (``row >= 0``), from ``out[row, c0]``."""
+    acc[a0 + HEAT_REJECTED] += q_rejected_w * dt
+    if row >= 0:
+        out[row, c0 + MOTOR_TEMP] = s[S_MOTOR]
+        out[row, c0 + INVERTER_TEMP] = s[S_INVERTER]
+        out[row, c0 + COOLANT_TEMP] = s[S_COOLANT]
+        out[row, c0 + FEED_DUTY] = s[S_FEED_DUTY]
+        out[row, c0 + SCAVENGE_DUTY] = s[S_SCAV_DUTY]
+        out[row, c0 + INVERTER_DUTY] = s[S_INV_DUTY]
+        out[row, c0 + FAN] = s[S_FAN]

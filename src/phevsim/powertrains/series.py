@@ -4,6 +4,7 @@ powertrain's steps (:mod:`phevsim.powertrains.through_the_road`) with the engine
 axle and the controller in charge depletion; :func:`genset` runs between the axles' books and the bus.
 """
 from .. import accounts as ac
+from .. import layout
 from ..components import battery, dcdc, engine, generator, inverter, motor
 from ..jit import kernel_inline
 from ..units import RPM_TO_RADPS
@@ -65,7 +66,7 @@ def genset(gn, en, mo, inv, ba, dc, ct, ks, acc, key_on, engine_on, motor_ok, w_
     p_fuel = mdot * en.lhv_j_per_kg
     acc[ac.A_FUEL] += p_fuel * dt
     acc[ac.A_FUEL_KG] += mdot * dt
-    ac.book_signed(acc, ac.A_ENGINE_OUT_POS, ac.A_ENGINE_OUT_NEG, t_own * w_a, dt)
+    layout.book_signed(acc, ac.A_ENGINE_OUT_POS, ac.A_ENGINE_OUT_NEG, t_own * w_a, dt)
     acc[ac.A_ENGINE_ROTOR_STEPS] += t_acc * w_a * dt
     acc[ac.A_GENERATOR_IN] += p_gen_sh * dt
     acc[ac.A_GENERATOR_OUT] += p_gen * dt

@@ -12,8 +12,9 @@ the physics lives in the components they call. A series hybrid runs the same ste
 driving the wheels.
 """
 from .. import accounts as ac
+from .. import layout
 from ..components import alternator, battery, brakes, chassis, controller, dcdc, engine, gearing, inverter, motor
-from ..components import rating, thermal, torque_converter, traction, transmission
+from ..components import thermal, torque_converter, traction, transmission
 from ..jit import kernel_inline
 from ..units import RPM_TO_RADPS
 
@@ -354,10 +355,10 @@ def chassis_step(ch, wh, tr, en, fd, red, rd, mo, ks, acc, grade, gear, locked, 
     acc[ac.A_TYRE_SLIP] += f_slip * v_avg * dt
     acc[ac.A_BRAKE_FRONT] += share * f_bf * v_avg * dt
     acc[ac.A_BRAKE_REAR] += share * f_br * v_avg * dt
-    ac.book_signed(acc, ac.A_GRADE_POS, ac.A_GRADE_NEG, f_grade * v_avg, dt)
+    layout.book_signed(acc, ac.A_GRADE_POS, ac.A_GRADE_NEG, f_grade * v_avg, dt)
     acc[ac.A_KINETIC_STEPS] += 0.5 * m_eff * (v_new * v_new - v * v)
     p_req = chassis.required_power(m_eff, v, v_new, dt, f_aero, f_grade, share * (f_roll + f_par))
-    ac.book_signed(acc, ac.A_REQUIRED_POS, ac.A_REQUIRED_NEG, p_req, dt)
+    layout.book_signed(acc, ac.A_REQUIRED_POS, ac.A_REQUIRED_NEG, p_req, dt)
     if row >= 0:
         out[row, ac.C_GRADE] = grade
         out[row, ac.C_FRICTION_BRAKE_FORCE_N] = share * (f_bf + f_br)
@@ -401,15 +402,15 @@ def mean_speed_powers(en, tr, fd, red, rd, r_f, r_r, ks, acc, v_avg, path_gear, 
     p_fuel = mdot * en.lhv_j_per_kg
     acc[ac.A_FUEL] += p_fuel * dt
     acc[ac.A_FUEL_KG] += mdot * dt
-    ac.book_signed(acc, ac.A_ENGINE_OUT_POS, ac.A_ENGINE_OUT_NEG, p_eng, dt)
-    ac.book_signed(acc, ac.A_PUMP_IN_POS, ac.A_PUMP_IN_NEG, t_e * w_e_a, dt)
-    ac.book_signed(acc, ac.A_CLUTCH_OUT_POS, ac.A_CLUTCH_OUT_NEG, t_tri * w_tri_a, dt)
-    ac.book_signed(acc, ac.A_TRANSMISSION_OUT_POS, ac.A_TRANSMISSION_OUT_NEG, t_tr_out * w_tro_a, dt)
-    ac.book_signed(acc, ac.A_FRONT_DIFF_OUT_POS, ac.A_FRONT_DIFF_OUT_NEG, p_fd, dt)
-    ac.book_signed(acc, ac.A_MOTOR_MECH_POS, ac.A_MOTOR_MECH_NEG, p_m, dt)
-    ac.book_signed(acc, ac.A_REDUCER_OUT_POS, ac.A_REDUCER_OUT_NEG, t_red_out * wr_a * rd.ratio, dt)
-    ac.book_signed(acc, ac.A_REAR_DIFF_OUT_POS, ac.A_REAR_DIFF_OUT_NEG, p_rd, dt)
-    ac.book_signed(acc, ac.A_TRACTIVE_POS, ac.A_TRACTIVE_NEG, p_fd + p_rd, dt)
+    layout.book_signed(acc, ac.A_ENGINE_OUT_POS, ac.A_ENGINE_OUT_NEG, p_eng, dt)
+    layout.book_signed(acc, ac.A_PUMP_IN_POS, ac.A_PUMP_IN_NEG, t_e * w_e_a, dt)
+    layout.book_signed(acc, ac.A_CLUTCH_OUT_POS, ac.A_CLUTCH_OUT_NEG, t_tri * w_tri_a, dt)
+    layout.book_signed(acc, ac.A_TRANSMISSION_OUT_POS, ac.A_TRANSMISSION_OUT_NEG, t_tr_out * w_tro_a, dt)
+    layout.book_signed(acc, ac.A_FRONT_DIFF_OUT_POS, ac.A_FRONT_DIFF_OUT_NEG, p_fd, dt)
+    layout.book_signed(acc, ac.A_MOTOR_MECH_POS, ac.A_MOTOR_MECH_NEG, p_m, dt)
+    layout.book_signed(acc, ac.A_REDUCER_OUT_POS, ac.A_REDUCER_OUT_NEG, t_red_out * wr_a * rd.ratio, dt)
+    layout.book_signed(acc, ac.A_REAR_DIFF_OUT_POS, ac.A_REAR_DIFF_OUT_NEG, p_rd, dt)
+    layout.book_signed(acc, ac.A_TRACTIVE_POS, ac.A_TRACTIVE_NEG, p_fd + p_rd, dt)
     if row >= 0:
         out[row, ac.C_ENGINE_SPEED_RPM] = w_e_a / RPM_TO_RADPS
         out[row, ac.C_ENGINE_TORQUE_NM] = t_e_own + t_alt
@@ -449,44 +450,15 @@ def electrical(mo, inv, ba, dc, al, th, ks, acc, th_s, key_on, motor_ok, rating_
     stored = battery.ocv(ba, soc) * dsoc * ba.capacity_c
     soc += dsoc
     ks.battery_soc = soc
-    if ba.rating_limit and rating.peak_share(h_b) < 1.0:
-        acc[ac.A_BATTERY_RATING_LIMITED_S] += dt
     ks.battery_rating = battery.rating_step(ba, h_b, i_b, dt)
-    if rating_m < 1.0:
-        acc[ac.A_MOTOR_RATING_LIMITED_S] += dt
     ks.motor_rating = motor.rating_step(mo, ks.motor_rating, w_m_a, t_m, dt)
     q_rej = thermal.step(th, th_s, max(p_elec - p_m, 0.0), max(p_dc - p_elec, 0.0), key_on, dt)
-    ac.book_signed(acc, ac.A_MOTOR_ELEC_POS, ac.A_MOTOR_ELEC_NEG, p_elec, dt)
-    ac.book_signed(acc, ac.A_INVERTER_DC_POS, ac.A_INVERTER_DC_NEG, p_dc, dt)
-    ac.book_signed(acc, ac.A_BATTERY_OUT_POS, ac.A_BATTERY_OUT_NEG, p_b, dt)
-    acc[ac.A_BATTERY_LOSS] += loss_b * dt
-    if i_b >= 0.0:
-        acc[ac.A_BATTERY_LOSS_DISCHARGING] += loss_b * dt
-    acc[ac.A_BATTERY_STORED_CHANGE] += stored
-    ac.book_signed(acc, ac.A_WIRING_LOSS_DISCHARGING, ac.A_WIRING_LOSS_CHARGING, loss_w if i_b >= 0.0 else -loss_w, dt)
+    # each component books its own accounts and writes its own channels, from its group's first index
+    motor.book_electrical(mo, acc, ac.A0_MOTOR, out, row, ac.C0_MOTOR, p_elec, rating_m, ks.motor_rating, dt)
+    inverter.book(inv, acc, ac.A0_INVERTER, out, row, ac.C0_INVERTER, p_dc, dt)
+    battery.book(ba, acc, ac.A0_BATTERY, out, row, ac.C0_BATTERY, i_b, v_b, p_b, loss_b, loss_w, stored, soc, h_b,
+                 ks.battery_rating, clipped, p_dc + p_dcdc - p_gen - (p_b - loss_w), dt)
     dcdc.book(dc, acc, ac.A0_DCDC, out, row, ac.C0_DCDC, key_on, p_dcdc, p_acc, dt)
-    acc[ac.A_ALTERNATOR_IN] += p_alt_in * dt
-    if al.enabled:
-        acc[ac.A_ALTERNATOR_OUT] += p_acc * dt
-    acc[ac.A_HEAT_REJECTED] += q_rej * dt
-    if clipped:
-        acc[ac.A_BATTERY_CLIPPED_S] += dt
-        # the pack could not deliver what the bus drew: booked, so the audit shows it
-        acc[ac.A_BATTERY_UNSERVED] += (p_dc + p_dcdc - p_gen - (p_b - loss_w)) * dt
-    if row >= 0:
-        out[row, ac.C_MOTOR_ELEC_POWER_KW] = p_elec * 1e-3
-        out[row, ac.C_INVERTER_DC_POWER_KW] = p_dc * 1e-3
-        out[row, ac.C_BATTERY_CURRENT_A] = -i_b
-        out[row, ac.C_BATTERY_VOLTAGE_V] = v_b
-        out[row, ac.C_BATTERY_POWER_KW] = p_b * 1e-3
-        out[row, ac.C_SOC] = soc
-        out[row, ac.C_MOTOR_TEMP_C] = th_s[thermal.S_MOTOR]
-        out[row, ac.C_INVERTER_TEMP_C] = th_s[thermal.S_INVERTER]
-        out[row, ac.C_COOLANT_TEMP_C] = th_s[thermal.S_COOLANT]
-        out[row, ac.C_FEED_PUMP_DUTY] = th_s[thermal.S_FEED_DUTY]
-        out[row, ac.C_SCAVENGE_PUMP_DUTY] = th_s[thermal.S_SCAV_DUTY]
-        out[row, ac.C_INVERTER_PUMP_DUTY] = th_s[thermal.S_INV_DUTY]
-        out[row, ac.C_FAN_STATE] = th_s[thermal.S_FAN]
-        out[row, ac.C_MOTOR_OVERLOAD] = ks.motor_rating
-        out[row, ac.C_BATTERY_OVERLOAD] = ks.battery_rating
+    alternator.book(al, acc, ac.A0_ALTERNATOR, p_alt_in, p_acc, dt)
+    thermal.book(th, acc, ac.A0_THERMAL, out, row, ac.C0_THERMAL, th_s, q_rej, dt)
     return p_elec, p_b, i_b
