@@ -1,9 +1,19 @@
 import functools
+import sys
+from pathlib import Path
 
 import pytest
 from hypothesis import settings
 
 import phevsim
+
+# helpers that tests of other folders share, importable from any test run (also a single file's): the
+# validation tests' synthetic logs (tests/validation/test_validation_synth.py, used by the GUI's and the trust
+# tests) and the studies' common fixtures (tests/studies/studies_common.py)
+for _shared in ("validation", "studies"):
+    _d = str(Path(__file__).resolve().parent / _shared)
+    if _d not in sys.path:
+        sys.path.insert(0, _d)
 
 # property tests draw the same examples on every run (CI must not turn red by chance); set
 # HYPOTHESIS_PROFILE=explore locally to search afresh
