@@ -29,7 +29,7 @@ from ..interp import lookup1
 from ..jit import kernel_inline
 from ..layout import Account, AuditRow, Channel
 from ..schema import Section
-from ..units import C_PER_AH
+from ..units import C_PER_AH, KW_PER_W
 
 
 class BatteryConfig(Section):
@@ -344,6 +344,6 @@ def book(ba, acc, a0, out, row, c0, i, v_terminal, p_terminal, p_loss, p_wiring,
     if row >= 0:
         out[row, c0 + CURRENT] = -i
         out[row, c0 + VOLTAGE] = v_terminal
-        out[row, c0 + POWER] = p_terminal * 1e-3
+        out[row, c0 + POWER] = p_terminal * KW_PER_W
         out[row, c0 + SOC] = soc
         out[row, c0 + OVERLOAD] = h_after

@@ -13,6 +13,7 @@ from .. import layout
 from ..jit import kernel, kernel_inline
 from ..layout import Account, AuditRow, Channel
 from ..schema import Section
+from ..units import KW_PER_W
 
 
 class DcdcConfig(Section):
@@ -103,4 +104,4 @@ def book(dc, acc, a0, out, row, c0, key_on, p_in, p_accessories, dt):
     acc[a0 + IN] += p_in * dt
     acc[a0 + ACCESSORIES] += p_accessories * dt
     if row >= 0:
-        out[row, c0 + ACCESSORY_POWER] = p_accessories * 1e-3
+        out[row, c0 + ACCESSORY_POWER] = p_accessories * KW_PER_W

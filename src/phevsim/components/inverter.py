@@ -13,6 +13,7 @@ from .. import layout
 from ..jit import kernel, kernel_inline
 from ..layout import Account, AuditRow, Channel
 from ..schema import Section
+from ..units import KW_PER_W
 
 
 class InverterConfig(Section):
@@ -63,4 +64,4 @@ def book(inv, acc, a0, out, row, c0, p_dc, dt):
     writes its channel in an output row (``row >= 0``), from ``out[row, c0]``."""
     layout.book_signed(acc, a0 + DC_POS, a0 + DC_NEG, p_dc, dt)
     if row >= 0:
-        out[row, c0 + DC_POWER] = p_dc * 1e-3
+        out[row, c0 + DC_POWER] = p_dc * KW_PER_W

@@ -29,7 +29,7 @@ from ..interp import cell, lookup2
 from ..jit import kernel, kernel_inline
 from ..layout import Account, AuditRow, Channel
 from ..schema import Section
-from ..units import RPM_TO_RADPS
+from ..units import KW_PER_W, RPM_TO_RADPS
 
 
 class MotorConfig(Section):
@@ -282,5 +282,5 @@ def book_electrical(mo, acc, a0, out, row, c0, p_elec, rating_factor, h_after, d
     if rating_factor < 1.0:
         acc[a0 + RATING_LIMITED] += dt
     if row >= 0:
-        out[row, c0 + ELEC_POWER] = p_elec * 1e-3
+        out[row, c0 + ELEC_POWER] = p_elec * KW_PER_W
         out[row, c0 + OVERLOAD] = h_after

@@ -7,7 +7,7 @@ from .. import accounts as ac
 from .. import layout
 from ..components import battery, dcdc, engine, generator, inverter, motor
 from ..jit import kernel_inline
-from ..units import RPM_TO_RADPS
+from ..units import KW_PER_W, RPM_TO_RADPS
 
 
 @kernel_inline
@@ -74,8 +74,8 @@ def genset(gn, en, mo, inv, ba, dc, ct, ks, acc, key_on, engine_on, motor_ok, w_
     if row >= 0:
         out[row, ac.C_ENGINE_SPEED_RPM] = w_a / RPM_TO_RADPS
         out[row, ac.C_ENGINE_TORQUE_NM] = t_own
-        out[row, ac.C_ENGINE_POWER_KW] = t_own * w_a * 1e-3
+        out[row, ac.C_ENGINE_POWER_KW] = t_own * w_a * KW_PER_W
         out[row, ac.C_FUEL_RATE_GPS] = mdot * 1e3
         out[row, ac.C_ENGINE_EFFICIENCY] = engine.efficiency(en, t_own * w_a, p_fuel)
-        out[row, ac.C_GENERATOR_POWER_KW] = p_gen * 1e-3
+        out[row, ac.C_GENERATOR_POWER_KW] = p_gen * KW_PER_W
     return p_gen, p_fuel

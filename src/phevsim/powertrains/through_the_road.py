@@ -16,7 +16,7 @@ from .. import layout
 from ..components import alternator, battery, brakes, chassis, controller, dcdc, engine, gearing, inverter, motor
 from ..components import thermal, torque_converter, traction, transmission
 from ..jit import kernel_inline
-from ..units import RPM_TO_RADPS
+from ..units import KW_PER_W, RPM_TO_RADPS
 
 
 @kernel_inline
@@ -414,12 +414,12 @@ def mean_speed_powers(en, tr, fd, red, rd, r_f, r_r, ks, acc, v_avg, path_gear, 
     if row >= 0:
         out[row, ac.C_ENGINE_SPEED_RPM] = w_e_a / RPM_TO_RADPS
         out[row, ac.C_ENGINE_TORQUE_NM] = t_e_own + t_alt
-        out[row, ac.C_ENGINE_POWER_KW] = (t_e_own + t_alt) * w_e_a * 1e-3
+        out[row, ac.C_ENGINE_POWER_KW] = (t_e_own + t_alt) * w_e_a * KW_PER_W
         out[row, ac.C_FUEL_RATE_GPS] = mdot * 1e3
         out[row, ac.C_ENGINE_EFFICIENCY] = engine.efficiency(en, (t_e_own + t_alt) * w_e_a, p_fuel)
         out[row, ac.C_MOTOR_SPEED_RPM] = w_m_a / RPM_TO_RADPS
         out[row, ac.C_MOTOR_TORQUE_NM] = t_m
-        out[row, ac.C_MOTOR_MECH_POWER_KW] = p_m * 1e-3
+        out[row, ac.C_MOTOR_MECH_POWER_KW] = p_m * KW_PER_W
     return w_m_a, p_m, p_fuel, p_alt_in
 
 
