@@ -142,7 +142,8 @@ def run_leaves(cycle, vehicle="thesis"):
     import numpy as np
     from numba import njit
     import phevsim
-    from phevsim.components import battery, chassis, controller, driver, engine, inverter, motor, thermal
+    from phevsim import plugin
+    from phevsim.components import battery, brakes, chassis, controller, driver, engine, inverter, motor, thermal
     from phevsim.components import transmission
     from phevsim.interp import lookup1
     from phevsim.vehicle import build
@@ -234,17 +235,29 @@ def run_leaves(cycle, vehicle="thesis"):
         return s
 
     @njit
-    def l_split(vh, st, mode, accel, brake, v, soc, key, gear, w_e, w_m):
+    def l_split(vh, st, ci, co, mode, accel, brake, v, soc, key, gear, w_e, w_m):
         s = 0.0
-        r_f = vh.wheels.front_radius_m     # unpacked once, as the kernel does
-        r_r = vh.wheels.rear_radius_m
-        ct, br, mo, inv, ba, dc = vh.controller, vh.brakes, vh.motor, vh.inverter, vh.battery, vh.dcdc
-        en, tr, fd, red, rd = vh.engine, vh.transmission, vh.front_differential, vh.reducer, vh.rear_differential
-        for i in range(v.shape[0]):
-            a, b, c = controller.split(ct, br, mo, inv, ba, dc, en, tr, fd, red, rd, r_f, r_r, st, mode[i],
-                                       accel[i], brake[i], v[i], soc[i], key[i], 4, gear[i], w_e[i], w_m[i],
-                                       True, 1.0)
-            s += a + b + c
+        i = ci[0]
+        o = co[0]
+        for k in range(v.shape[0]):   # the inputs the controller step fills, then the shipped controller
+            a, b = controller.limits(vh, soc[k], key[k], w_m[k], w_m[k], True, 1.0)
+            i.mode = mode[k]
+            i.accel_pedal = accel[k]
+            i.brake_pedal = brake[k]
+            i.speed_mps = v[k]
+            i.soc = soc[k]
+            i.key = key[k]
+            i.shifter = 4
+            i.gear = gear[k]
+            i.engine_speed_radps = w_e[k]
+            i.motor_speed_radps = w_m[k]
+            i.motor_available = 1
+            i.motor_max_torque_nm = a
+            i.motor_min_torque_nm = -b
+            i.engine_max_torque_nm = engine.max_torque(vh.engine, w_e[k]) if gear[k] > 0 else 0.0
+            i.brake_force_demand_n = brakes.demand_force(vh.brakes, brake[k])
+            controller.control(vh, i, o, st)
+            s += o.engine_torque_nm + o.motor_torque_nm + o.friction_brake_n
         return s
 
     @njit
@@ -377,8 +390,9 @@ def run_leaves(cycle, vehicle="thesis"):
         ("controller.update_sport", 1.0, l_sport, (veh.controller, controller.initial_state(veh.controller, soc0),
                                                    accel, v, t, key)),
         ("transmission.select_gear", 1.0, l_gear, (veh.transmission, gear, engine_on, v, accel, w_tr_out)),
-        ("controller.split (limits, regen window, blend)", 1.0, l_split,
-         (veh, controller.initial_state(veh.controller, soc0), mode, accel, brake, v, soc, key, gear, w_e, w_m)),
+        ("controller step (controller.limits, the inputs, controller.control)", 1.0, l_split,
+         (veh, controller.initial_state(veh.controller, soc0), *plugin.records()[:2], mode, accel, brake, v, soc, key,
+          gear, w_e, w_m)),
         ("  controller.motor_torque_limits (battery-limited torque search, both directions)", 1.0, l_limits,
          (veh, soc, w_m)),
         ("  battery.power_limits (called by motor_torque_limits)", 1.0, l_plim, (veh.battery, soc)),
@@ -427,10 +441,10 @@ def run_leaves(cycle, vehicle="thesis"):
         if ns is None:
             print(f"| {name} | failed: {err} | | | |")
             continue
-        print(f"| {name.strip()}{' (part of split)' if name.startswith('  ') else ''} | {ns:.1f} | {per_step:.2f} | "
+        print(f"| {name.strip()}{' (part of the controller step)' if name.startswith('  ') else ''} | {ns:.1f} | {per_step:.2f} | "
               f"{ns * per_step:.1f} | {100 * ns * per_step / total:.0f} % |")
     print(f"\nsum of the top-level leaves: {total:.0f} ns/step (engine on {100 * share_on:.0f} % of the steps); "
-          "rows marked 'part of split' are inside controller.split and not added again")
+          "rows marked 'part of the controller step' are inside it and not added again")
 
 
 def main():

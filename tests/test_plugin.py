@@ -19,6 +19,7 @@ from entry_point import one_line_error
 
 ROOT = Path(__file__).resolve().parents[1]
 ECMS = ROOT / "examples" / "ecms.py"
+RULE_BASED = ROOT / "examples" / "rule_based.py"
 KEEP = "def control(veh, inp, out, mem):\n    mem[0] += 1.0\n"
 
 
@@ -37,6 +38,38 @@ def test_a_plugin_that_keeps_the_shipped_requests_changes_nothing(tmp_path):
         i = ac.A[name]
         assert b.accounts[i] == pytest.approx(a.accounts[i], rel=1e-9, abs=1e-6), name
     assert np.array_equal(a.timeseries.gear.to_numpy(), b.timeseries.gear.to_numpy())
+
+
+def test_the_shipped_controller_is_an_implementation_of_the_interface():
+    """examples/rule_based.py clears the requests it is handed and calls the shipped controller's
+    controller.control from its own memory: the run is the shipped one (accounts, gears, modes), in charge
+    depleting and sustaining, with the converter, engine braking and the traction limit (pttr) and without
+    (thesis)."""
+    for veh, cyc, soc0 in (("pttr", "udds", 0.25), ("thesis", "us06", None),
+                           (phevsim.load_vehicle("pttr", {"controller.mode": "cs"}), "505", 0.385)):
+        a = phevsim.simulate(veh, cyc, soc0=soc0)
+        b = phevsim.simulate(veh, cyc, soc0=soc0, controller=RULE_BASED)
+        assert b.accounts == pytest.approx(a.accounts, rel=1e-12, abs=1e-9), (veh, cyc)
+        for ch in ("gear", "mode", "engine_on", "motor_torque_nm"):
+            assert np.array_equal(a.timeseries[ch].to_numpy(), b.timeseries[ch].to_numpy()), (veh, cyc, ch)
+    assert a.summary["fuel_kg"] > 0.0
+
+
+def test_the_shipped_controller_reads_only_the_interface():
+    """controller.control reads the declared inputs and writes the declared outputs, and the powertrain's
+    controller step fills every input a plug-in reads (but the shipped requests, which plugin_requests
+    adds)."""
+    import inspect
+    import re
+    from phevsim.components import controller
+    from phevsim.powertrains import through_the_road
+    src = inspect.getsource(controller.control)
+    inputs = {n for n, *_ in controller.INPUTS}
+    read = set(re.findall(r"\binp\.(\w+)", src))
+    assert read and read <= inputs, read - inputs
+    assert set(re.findall(r"\bout\.(\w+) = ", src)) == {"engine_torque_nm", "motor_torque_nm", "friction_brake_n"}
+    filled = set(re.findall(r"^\s+i\.(\w+) = ", inspect.getsource(through_the_road.controller_requests), re.M))
+    assert filled == {n for n in inputs if not n.startswith("rule_")}, inputs ^ filled
 
 
 def test_ecms_runs_closes_its_audit_and_balances_its_charge():

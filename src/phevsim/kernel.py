@@ -127,41 +127,14 @@ def fault_step(ks, t, key, fault_t0, fault_t1, fault_until_key):
 
 
 @kernel_inline
-def plugin_requests(veh, ks, s, ci, co, cm, mode, accel, brake, key, shifter, gear, engine_on, locked,
-                    converting, motor_ok, t_mot_max, t_gen_max, w_e, w_m, cv_tr, k_shift, t_e_req, t_m_req, f_fric, dt):
-    """A plug-in controller's step: its inputs filled, ``control`` called, its outputs checked (a non-finite
-    one stops the run: ``ks.controller_error``) and held within the limits it was given. Returns its
-    (engine torque, motor torque, friction brake force); ``t_mot_max``, ``t_gen_max``: the motor's limits the
-    shipped controller's requests were held within (controller.split)."""
-    ct, en = veh.controller, veh.engine
+def plugin_requests(veh, ks, ci, co, cm, t_mot_max, t_gen_max, t_e_req, t_m_req, f_fric):
+    """A plug-in controller's step: its inputs (filled by the powertrain's controller step, which ran the
+    shipped controller) given the shipped controller's requests, ``control`` called, its outputs checked
+    (a non-finite one stops the run: ``ks.controller_error``) and held within the limits it was given.
+    Returns its (engine torque, motor torque, friction brake force); ``t_mot_max``, ``t_gen_max``: the
+    motor's limits the shipped controller's requests were held within (controller.limits)."""
     i = ci[0]
     o = co[0]
-    soc = ks.battery_soc
-    i.time_s = ks.controller_t_s
-    i.dt_s = dt
-    i.accel_pedal = accel
-    i.brake_pedal = brake
-    i.speed_mps = ks.chassis_speed_mps
-    i.soc = soc
-    i.cs_target_soc = ct.cs_target_soc
-    i.mode = mode
-    i.sport = 1 if s[controller.S_SPORT] > 0.0 else 0
-    i.key = key
-    i.shifter = shifter
-    i.gear = gear
-    i.engine_on = 1 if engine_on else 0
-    i.engine_coupled = 1 if locked else 0
-    i.converting = 1 if converting else 0
-    i.motor_available = 1 if motor_ok else 0
-    i.engine_speed_radps = w_e
-    i.motor_speed_radps = w_m
-    i.engine_max_torque_nm = engine.max_torque(en, w_e) if engine_on else 0.0
-    i.engine_min_torque_nm = engine.min_torque(en, w_e) if engine_on else 0.0
-    i.motor_max_torque_nm = t_mot_max
-    i.motor_min_torque_nm = -t_gen_max
-    i.brake_force_demand_n = brakes.demand_force(veh.brakes, brake)
-    i.shift_torque_factor = k_shift
-    i.converter_torque_ratio = cv_tr
     i.rule_engine_torque_nm = t_e_req
     i.rule_motor_torque_nm = t_m_req
     i.rule_friction_brake_n = f_fric
@@ -259,7 +232,8 @@ def non_finite(ks, i_b, p_fuel, p_elec, th_s):
 def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_end, out_every,
         fault_t0, fault_t1, fault_until_key, out, acc, ks_arr, dr_s, ct_s, th_s, ci, co, cm):
     """Simulate steps k_start..k_end-1 of dt, continuing from the loop state ``ks_arr[0]``; ``ci``,
-    ``co``, ``cm``: a plug-in controller's input and output records and its memory.
+    ``co``: the controller interface's input and output records (the shipped controller's every step, and
+    a plug-in's), ``cm``: a plug-in's memory.
     Returns (error code, time of the error)."""
     ks = ks_arr[0]
     # the components, taken out of the vehicle once (inside the loop each would cost reference counting)
@@ -277,8 +251,6 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
         key, shifter = c_key[ic], c_shift[ic]
         key_on = key != controller.KEY_OFF   # accessory, run or crank
         fault_on = fault_step(ks, t, key, fault_t0, fault_t1, fault_until_key)
-        if PLUGIN:
-            ks.controller_t_s = t
         v = ks.chassis_speed_mps
         accel, brake = driver.step(dr, dr_s, vt, vt_ahead, v, dt, c_hold[ic] > 0)
         mode, sport, engine_on, motor_ok, derate, w_m, w_m_mean, rating_m = pt.supervisor(
@@ -289,14 +261,13 @@ def run(veh, cyc_dt, c_speed, c_grade, c_key, c_shift, c_hold, dt, k_start, k_en
         w_tri, w_e, locked, converting, sync, w_sync0, w_coupled = pt.engine_coupling(
             tr, cv, fd, en, r_f, ks, gear, accel, brake, drives, sync_ok, dt, out, row)
         mode_c = controller.MODE_CD if series else mode   # (a series car's controller depletes; its genset sustains)
-        t_e_req, t_m_req, f_fric, t_mot_max, t_gen_max, cv_tr, k_shift = pt.controller_requests(
-            veh, tr, cv, ks, ct_s, mode_c, accel, brake, key, shifter, gear, w_e, w_m, motor_ok, derate, w_m_mean,
-            w_tri, locked, converting, sync)
+        t_e_req, t_m_req, f_fric, t_mot_max, t_gen_max, t_max_e = pt.controller_requests(
+            veh, tr, cv, en, ks, ct_s, ci, co, t, dt, mode_c, sport, accel, brake, key, shifter, gear, drives, w_e, w_m,
+            motor_ok, derate, w_m_mean, w_tri, locked, converting, sync)
         if PLUGIN:
-            t_e_req, t_m_req, f_fric = plugin_requests(veh, ks, ct_s, ci, co, cm, mode_c, accel, brake, key, shifter,
-                                                       gear, drives, locked, converting, motor_ok, t_mot_max,
-                                                       t_gen_max, w_e, w_m, cv_tr, k_shift, t_e_req, t_m_req, f_fric, dt)
-        t_e_req, t_alt, p_acc = pt.engine_response(en, dc, al, ks, key_on, drives, t_e_req, w_e, dt)
+            t_e_req, t_m_req, f_fric = plugin_requests(veh, ks, ci, co, cm, t_mot_max, t_gen_max, t_e_req, t_m_req,
+                                                       f_fric)
+        t_e_req, t_alt, p_acc = pt.engine_response(en, dc, al, ks, key_on, drives, t_e_req, w_e, t_max_e, dt)
         if PLUGIN and ks.controller_error > 0:
             return ERR_CONTROLLER, t
         w_e, w_e0, t_e, t_e_own, t_tri, path_gear, slipping, t_cmd, overrun, w_pump_prev = pt.engine_path(

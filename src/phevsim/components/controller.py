@@ -385,33 +385,51 @@ def assist_fade(ct, soc):
 
 
 @kernel_inline
-def split(veh, s, mode, accel, brake, v, soc, key, shifter, gear, w_engine, w_motor, motor_ok, derate,
-          w_motor_mean=-1.0, engine_locked=False, battery_h=0.0, engine_tr=1.0, shift_factor=1.0,
-          engine_creeps=False):
-    """Torque requests for this step: (engine torque, motor torque, friction brake force [N], and the motor's
-    motoring and generating limits they were held within [N m]) of the vehicle ``veh`` (its packed
-    components: vehicle.Vehicle).
-    ``w_motor_mean``: the motor speed expected over the step (for its battery-power limit; default: w_motor).
-    ``engine_locked``: the running engine is coupled to the wheels (gear engaged, clutch locked); with
-    engine braking (``engine.engine_braking``) a closed throttle then asks for :data:`CLOSED_THROTTLE`
-    and the braking demand is reduced by the engine's braking force. ``battery_h``: the pack's rating
-    state (battery.rating_step). ``engine_tr``: the torque converter's torque ratio at its present speed ratio
-    (1 locked or without one): the engine's torque at the turbine is that times its own, and the request
-    returned is the engine's own. ``shift_factor``: the share of the engine's torque a shift in progress
-    passes (its cut), which the motor fills in CS with ``cs_shift_torque_fill``. ``engine_creeps``: the running
-    engine creeps the car through a torque converter in gear, so the motor gives no creep of its own."""
-    ct, br, mo, inv, ba, dc, en = veh.controller, veh.brakes, veh.motor, veh.inverter, veh.battery, veh.dcdc, veh.engine
-    tr, fd, rd, rr = veh.transmission, veh.front_differential, veh.reducer, veh.rear_differential
-    r_front, r_rear = veh.wheels.front_radius_m, veh.wheels.rear_radius_m
-    propel = (key == KEY_RUN) and (shifter == SHIFT_DRIVE)
+def limits(veh, soc, key, w_motor, w_motor_mean, motor_ok, derate, battery_h=0.0):
+    """The motor's motoring and generating torque limits [N m, >= 0 but for an empty pack's motoring
+    limit] that this step's requests are held within (the interface's ``motor_max_torque_nm`` and minus
+    ``motor_min_torque_nm``): the torque curve at the motor's speed with the ``derate`` (thermal and
+    rating), and the pack's discharge and charge power in its rating state ``battery_h`` less the
+    accessories' load; at the larger of the motor's speed and ``w_motor_mean``, the speed expected over
+    the step. Both 0 with the motor unavailable or disabled."""
+    mo, inv, ba, dc = veh.motor, veh.inverter, veh.battery, veh.dcdc
     key_on = key != KEY_OFF
     p_aux = dcdc.input_power(dc, dcdc.accessory_power(dc, key_on), key_on)
-    regen_ok = update_regen(mo, s, w_motor) and motor_ok
     t_mot_max, t_gen_max = motor_torque_limits(mo, inv, ba, dc, soc, max(w_motor, w_motor_mean), p_aux, derate,
                                                battery_h)
-    if not motor_ok or not ct.motor_enabled:
-        t_mot_max = 0.0
-        t_gen_max = 0.0
+    if not motor_ok or not veh.controller.motor_enabled:
+        return 0.0, 0.0
+    return t_mot_max, t_gen_max
+
+
+@kernel_inline
+def control(veh, inp, out, s):
+    """The shipped rule-based controller as an implementation of the plug-in interface (:data:`INPUTS`,
+    :data:`OUTPUTS`; docs/controllers.md): this step's engine torque, motor torque and friction brake
+    force from the inputs ``inp``, written into ``out``, of the vehicle ``veh`` (its packed components:
+    vehicle.Vehicle). ``s``: its memory, the controller's state (:data:`N_STATE` values: the
+    regeneration window, the motor's last available force; the mode and sport state the loop's
+    supervisor keeps with :func:`update_mode` and :func:`update_sport` are read from ``inp``). It leaves
+    ``out.engine_on`` and ``out.gear`` as they are: the engine's on/off and the gear are the mode logic's
+    and the shift schedule's.
+
+    With engine braking (``engine.engine_braking``) and the engine turned by the wheels
+    (``inp.engine_dragged``), a closed throttle asks for :data:`CLOSED_THROTTLE` and the braking demand
+    is reduced by the engine's braking force. The engine's available force counts the converter's torque
+    ratio (``inp.converter_torque_ratio``: its torque at the turbine is that times its own; the request
+    returned is the engine's own); the motor fills the share a shift cuts (``inp.shift_torque_factor``)
+    in CS with ``cs_shift_torque_fill``; an engine that creeps the car through the open converter in
+    gear (``inp.converting``) leaves the motor no creep of its own."""
+    ct, br, mo, inv, dc = veh.controller, veh.brakes, veh.motor, veh.inverter, veh.dcdc
+    tr, fd, rd, rr, en = veh.transmission, veh.front_differential, veh.reducer, veh.rear_differential, veh.engine
+    r_front, r_rear = veh.wheels.front_radius_m, veh.wheels.rear_radius_m
+    mode, accel, brake, v, soc = inp.mode, inp.accel_pedal, inp.brake_pedal, inp.speed_mps, inp.soc
+    key, gear, w_motor = inp.key, inp.gear, inp.motor_speed_radps
+    motor_ok = inp.motor_available > 0
+    engine_tr, shift_factor = inp.converter_torque_ratio, inp.shift_torque_factor
+    t_mot_max, t_gen_max = inp.motor_max_torque_nm, -inp.motor_min_torque_nm
+    propel = (key == KEY_RUN) and (inp.shifter == SHIFT_DRIVE)
+    regen_ok = update_regen(mo, s, w_motor) and motor_ok
     f_mot_max = motor_wheel_force(rd, rr, r_rear, t_mot_max)
     s[S_F_MOTOR_MAX] = f_mot_max
     f_gen_max = -motor_wheel_force(rd, rr, r_rear, -t_gen_max) if regen_ok else 0.0
@@ -419,17 +437,17 @@ def split(veh, s, mode, accel, brake, v, soc, key, shifter, gear, w_engine, w_mo
         f_gen_max *= min(max((ct.cs_target_soc + ct.regen_band - soc) / ct.regen_band, 0.0), 1.0)
     f_eng_max = 0.0
     if gear > 0:
-        f_eng_max = engine_wheel_force(tr, fd, r_front, gear, engine_tr * engine.max_torque(en, w_engine))
+        f_eng_max = engine_wheel_force(tr, fd, r_front, gear, engine_tr * inp.engine_max_torque_nm)
 
     # engine braking: the braking force of the closed-throttle, fuel-cut engine (0 without the feature)
     f_eng_brake = 0.0
-    if en.engine_braking and engine_locked and gear > 0:
-        f_eng_brake = -engine_wheel_force(tr, fd, r_front, gear, engine.min_torque(en, w_engine))
+    if en.engine_braking and inp.engine_dragged > 0 and gear > 0:
+        f_eng_brake = -engine_wheel_force(tr, fd, r_front, gear, inp.engine_min_torque_nm)
 
     f_motor = 0.0
     f_engine = 0.0
     f_friction = 0.0
-    f_b = brakes.demand_force(br, brake)
+    f_b = inp.brake_force_demand_n
     if f_b > 0.0:
         f_b = max(f_b - f_eng_brake, 0.0)
         f_regen = min(f_b, f_gen_max * ct.regen_fraction)
@@ -438,8 +456,7 @@ def split(veh, s, mode, accel, brake, v, soc, key, shifter, gear, w_engine, w_mo
     elif propel:
         if ct.pedal_exponent != 1.0 and accel > 0.0:
             accel = accel ** ct.pedal_exponent
-        sport = s[S_SPORT] > 0.0
-        if sport:
+        if inp.sport > 0:
             f_motor = accel * f_mot_max
             f_engine = accel * f_eng_max
             if mode == MODE_CS:   # the pack's floor holds in sport mode too
@@ -450,7 +467,8 @@ def split(veh, s, mode, accel, brake, v, soc, key, shifter, gear, w_engine, w_mo
             f_dem = accel * (f_mot_max + f_eng_max)
             f_chg = 0.0
             if v > ct.v_charge_min:
-                p_drain = p_aux if dc.from_pack else 0.0
+                key_on = key != KEY_OFF
+                p_drain = dcdc.input_power(dc, dcdc.accessory_power(dc, key_on), key_on) if dc.from_pack else 0.0
                 if motor_ok:
                     p_drain += inverter.dc_power(inv, motor.electrical_power(mo, w_motor, 0.0))
                 f_chg = cs_battery_power(ct, soc, p_drain) / v
@@ -467,7 +485,7 @@ def split(veh, s, mode, accel, brake, v, soc, key, shifter, gear, w_engine, w_mo
                 f_motor = -f_gen_max
                 f_engine = min(max((f_dem - f_motor) / k_eng if k_eng > 0.0 else 0.0, 0.0), f_eng_max)
     if (propel and accel <= 0.0 and not brakes.switch_on(br, brake) and v < ct.creep_speed_mps and motor_ok
-            and not engine_creeps):
+            and inp.converting == 0):
         f_creep = min(ct.creep_force_n * (1.0 - v / ct.creep_speed_mps), f_mot_max)
         f_motor += f_creep * assist_share(ct, soc) if mode == MODE_CS else f_creep
     t_engine = engine_torque_for_force(tr, fd, r_front, gear, f_engine) / engine_tr if gear > 0 else 0.0
@@ -476,7 +494,9 @@ def split(veh, s, mode, accel, brake, v, soc, key, shifter, gear, w_engine, w_mo
     t_motor = motor_torque_for_force(rd, rr, r_rear, f_motor)
     if t_mot_max < 0.0 and motor_ok:   # (an empty pack: the motor generates its own no-load loss)
         t_motor = min(t_motor, t_mot_max)
-    return t_engine, t_motor, f_friction, t_mot_max, t_gen_max
+    out.engine_torque_nm = t_engine
+    out.motor_torque_nm = t_motor
+    out.friction_brake_n = f_friction
 
 
 # ---- the plug-in controller's interface (phevsim.plugin; docs/controllers.md)
@@ -500,12 +520,15 @@ INPUTS = (
     ("gear", np.int64, 0, "engaged gear (0: neutral)"),
     ("engine_on", np.int64, 0, "the engine runs this step (1)"),
     ("engine_coupled", np.int64, 0, "the running engine is locked to the wheels, gear engaged (1)"),
+    ("engine_dragged", np.int64, 0, "the wheels turn the engine: locked, or in a downshift's synchronisation, so "
+                                    "its closed-throttle torque brakes the car (1)"),
     ("converting", np.int64, 0, "the engine drives through the open torque converter (1)"),
     ("motor_available", np.int64, 0, "the motor may be used (no fault, not shut down by temperature) (1)"),
     ("engine_speed_radps", np.float64, 0.0, "the engine's speed for this step's requests [rad/s]"),
     ("motor_speed_radps", np.float64, 0.0, "the motor's speed [rad/s]"),
-    ("engine_max_torque_nm", np.float64, 0.0, "the engine's full-load torque at its speed [N m]"),
-    ("engine_min_torque_nm", np.float64, 0.0, "the closed-throttle torque at its speed (negative with engine braking) [N m]"),
+    ("engine_max_torque_nm", np.float64, 0.0, "the engine's full-load torque at its speed (0 with the engine off) [N m]"),
+    ("engine_min_torque_nm", np.float64, 0.0, "the closed-throttle torque at its speed (negative with engine braking; "
+                                              "0 with the engine off) [N m]"),
     ("motor_max_torque_nm", np.float64, 0.0, "the motor's motoring limit now: curve, derate, pack power [N m]"),
     ("motor_min_torque_nm", np.float64, 0.0, "the motor's generating limit now (<= 0): curve, derate, pack charge power [N m]"),
     ("brake_force_demand_n", np.float64, 0.0, "the braking force the brake pedal asks for at the wheels [N]"),
@@ -527,7 +550,6 @@ MEMORY_SIZE = 64
 STATE = (
     ("engine_request", np.int64, -1, "the plug-in's engine on/off request (-1: none)"),
     ("gear_request", np.int64, 0, "the plug-in's gear request (0: none)"),
-    ("t_s", np.float64, 0.0, "time of the step in progress (for an error's message)"),
     ("error", np.int64, 0, "1 + the index in OUTPUTS of the plug-in's first non-finite output (0: none)"),
 )
 

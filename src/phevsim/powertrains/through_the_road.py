@@ -139,11 +139,14 @@ def engine_coupling(tr, cv, fd, en, r_f, ks, gear, accel, brake, engine_on, sync
 
 
 @kernel_inline
-def controller_requests(veh, tr, cv, ks, ct_s, mode, accel, brake, key, shifter, gear, w_e, w_m, motor_ok, derate,
-                        w_m_mean, w_tri, locked, converting, sync):
-    """The shipped supervisory controller's requests, told what the engine's path passes: (engine torque,
-    motor torque, friction brake force, the motor's motoring and generating limits they were held within,
-    the open converter's torque ratio, the share of the engine's torque a shift in progress passes)."""
+def controller_requests(veh, tr, cv, en, ks, ct_s, ci, co, t, dt, mode, sport, accel, brake, key, shifter, gear,
+                        engine_on, w_e, w_m, motor_ok, derate, w_m_mean, w_tri, locked, converting, sync):
+    """The supervisory controller's step through its interface (controller.INPUTS, OUTPUTS): the input
+    record ``ci[0]`` filled with what the engine's path passes and the motor's limits, the shipped
+    controller (controller.control, its memory the controller's state ``ct_s``) writing its requests
+    into ``co[0]``. Returns (engine torque, motor torque, friction brake force, the motor's motoring and
+    generating limits they are held within, the engine's full-load torque at its speed (0 off))."""
+    i = ci[0]
     shifting, shift_up = ks.transmission_shifting, ks.transmission_shift_up
     t_in_gear = ks.transmission_t_in_gear_s
     # what the controller knows of the engine's path: the open converter's torque ratio at its last speed
@@ -153,24 +156,52 @@ def controller_requests(veh, tr, cv, ks, ct_s, mode, accel, brake, key, shifter,
     k_shift = transmission.shift_torque_factor(tr, t_in_gear, shifting, ks.transmission_shift_cut)
     if converting and shifting and not shift_up:
         k_shift = 1.0   # (a downshift through the open converter flares the engine uncut)
-    e_locked = locked or (sync and not shift_up)
-    t_e_req, t_m_req, f_fric, t_mot_max, t_gen_max = controller.split(
-        veh, ct_s, mode, accel, brake, ks.chassis_speed_mps, ks.battery_soc, key, shifter, gear, w_e, w_m, motor_ok,
-        derate, w_m_mean, e_locked, ks.battery_rating, cv_tr, k_shift, converting)
-    return t_e_req, t_m_req, f_fric, t_mot_max, t_gen_max, cv_tr, k_shift
+    soc = ks.battery_soc
+    t_mot_max, t_gen_max = controller.limits(veh, soc, key, w_m, w_m_mean, motor_ok, derate, ks.battery_rating)
+    t_max_e = engine.max_torque(en, w_e) if engine_on else 0.0
+    i.time_s = t
+    i.dt_s = dt
+    i.accel_pedal = accel
+    i.brake_pedal = brake
+    i.speed_mps = ks.chassis_speed_mps
+    i.soc = soc
+    i.cs_target_soc = veh.controller.cs_target_soc
+    i.mode = mode
+    i.sport = 1 if sport else 0
+    i.key = key
+    i.shifter = shifter
+    i.gear = gear
+    i.engine_on = 1 if engine_on else 0
+    i.engine_coupled = 1 if locked else 0
+    i.engine_dragged = 1 if (locked or (sync and not shift_up)) else 0
+    i.converting = 1 if converting else 0
+    i.motor_available = 1 if motor_ok else 0
+    i.engine_speed_radps = w_e
+    i.motor_speed_radps = w_m
+    i.engine_max_torque_nm = t_max_e
+    i.engine_min_torque_nm = engine.min_torque(en, w_e) if engine_on else 0.0
+    i.motor_max_torque_nm = t_mot_max
+    i.motor_min_torque_nm = -t_gen_max
+    i.brake_force_demand_n = brakes.demand_force(veh.brakes, brake)
+    i.shift_torque_factor = k_shift
+    i.converter_torque_ratio = cv_tr
+    o = co[0]
+    controller.control(veh, i, o, ct_s)
+    return o.engine_torque_nm, o.motor_torque_nm, o.friction_brake_n, t_mot_max, t_gen_max, t_max_e
 
 
 @kernel_inline
-def engine_response(en, dc, al, ks, key_on, engine_on, t_e_req, w_e, dt):
+def engine_response(en, dc, al, ks, key_on, engine_on, t_e_req, w_e, t_max_e, dt):
     """The engine's torque after its air path's response to the request, the alternator's load on it and
-    the accessories' power: (engine torque, alternator torque, accessories' power)."""
+    the accessories' power: (engine torque, alternator torque, accessories' power). ``t_max_e``: the
+    engine's full-load torque at its speed ``w_e``."""
     t_e_req = engine.torque_response(en, t_e_req, ks.engine_torque_nm if engine_on else 0.0, dt)
     ks.engine_torque_nm = max(t_e_req, 0.0) if engine_on else 0.0   # the air path's torque (spark cuts act on top)
     # the alternator's load (a conventional vehicle's 12 V supply) on the running engine
     p_acc = dcdc.accessory_power(dc, key_on)
     t_alt = 0.0
     if engine_on:
-        t_alt = alternator.load_torque(al, p_acc, w_e, engine.max_torque(en, w_e))
+        t_alt = alternator.load_torque(al, p_acc, w_e, t_max_e)
     return t_e_req, t_alt, p_acc
 
 
