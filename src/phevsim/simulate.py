@@ -22,6 +22,7 @@ from . import cycles as cyc
 from . import kernel
 from . import metrics
 from . import plausibility as plaus
+from . import plugin
 from .audit import Audit
 from .components import controller as ctrl_mod, driver, thermal
 from .errors import InputError, SimulationError
@@ -279,9 +280,8 @@ def simulate(vehicle=cfgmod.DEFAULT_VEHICLE, cycle="udds", dt_s: float = 0.01, o
     ks = kernel.initial_state(v0_mps, soc0)
     loop = kernel
     if controller is not None:
-        from . import plugin
         loop = plugin.load(controller)
-    ci, co, cm = _plugin_records() if controller is None else plugin.records()
+    ci, co, cm = plugin.records()   # (the controller's records, written every step: one set per run)
     args = (np.ascontiguousarray(sp, float), np.ascontiguousarray(gr, float), np.ascontiguousarray(key, np.int64),
             np.ascontiguousarray(sh, np.int64), np.ascontiguousarray(hold, np.int64))
     n_chunks = max(1, min(200, n_steps // 20000)) if progress is not None else 1
@@ -342,18 +342,6 @@ def simulate(vehicle=cfgmod.DEFAULT_VEHICLE, cycle="udds", dt_s: float = 0.01, o
 
 
 _announced = False
-
-
-_RECORDS = None
-
-
-def _plugin_records():
-    """The plug-in's records the loop is given (unused without a plug-in: shared, never written)."""
-    global _RECORDS
-    if _RECORDS is None:
-        from . import plugin
-        _RECORDS = plugin.records()
-    return _RECORDS
 
 
 def _announce_plugin(loop, path):
