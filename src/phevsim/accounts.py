@@ -50,11 +50,15 @@ for _i, _n in enumerate(CHANNELS):
     globals()[f"C_{_n.upper()}"] = _i
 # a group's first account and channel, A0_<GROUP> and C0_<GROUP>: a component that books its own accounts
 # and writes its own channels is given these and adds its own offsets (layout.offset); a group's
-# declarations are laid out together, in their order
+# declarations are laid out together, in their order (checked here: a group's offsets are contiguous). A
+# group that declares none gets the end of the layout, which no offset can be added to (layout.offset
+# refuses a name its group does not declare)
 for _g, _ in BOOK_GROUPS:
     _own = [i for i, (o, _a) in enumerate(_accounts) if o == _g]
+    assert _own == list(range(_own[0], _own[0] + len(_own))) if _own else True, f"{_g}'s accounts are not contiguous"
     globals()[f"A0_{_g.upper()}"] = _own[0] if _own else N_ACCOUNTS
     _own = [i for i, (o, _c) in enumerate(_channels) if o == _g]
+    assert _own == list(range(_own[0], _own[0] + len(_own))) if _own else True, f"{_g}'s channels are not contiguous"
     globals()[f"C0_{_g.upper()}"] = _own[0] if _own else N_CHANNELS
 del _i, _n, _g, _own
 

@@ -9,6 +9,7 @@ RPM_TO_RADPS = 2.0 * math.pi / 60.0
 J_PER_WH = 3600.0
 J_PER_KWH = 3.6e6
 KW_PER_W = 1e-3
+G_PER_KG = 1000.0
 WH_PER_KWH = 1000.0
 DEG_TO_RAD = math.pi / 180.0
 J_PER_MJ = 1.0e6

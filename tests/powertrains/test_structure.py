@@ -43,6 +43,16 @@ def test_the_tests_mirror_the_source_tree():
     assert len(names) == len(set(names)), "a test file name twice"
 
 
+def test_no_powertrain_step_books_an_account_by_name():
+    """The powertrains' steps compute; the components book their own accounts (their ``book`` functions,
+    from their group's first account): no account is indexed by name, and no two-way flow is split, in a
+    topology's module."""
+    from phevsim import powertrains
+    for path in sorted(Path(powertrains.__file__).parent.glob("*.py")):
+        src = path.read_text(encoding="utf-8")
+        assert "acc[" not in src and "book_signed" not in src, path.name
+
+
 def test_the_bus_step_books_through_its_components():
     """The high-voltage bus's step computes the powers; the motor's electrical side, the inverter, the pack,
     the DC-DC, the alternator and the cooling loop book their own accounts and write their own channels

@@ -16,7 +16,8 @@ from typing import NamedTuple
 
 from pydantic import Field
 
-from ..jit import kernel
+from .. import layout
+from ..jit import kernel, kernel_inline
 from ..layout import Account, Channel
 from ..schema import Section
 
@@ -92,3 +93,19 @@ ACCOUNTS = (
 CHANNELS = (
     Channel("friction_brake_force_n", "N", "float", "zero", "the friction brakes' force at the tyres"),
 )
+
+
+# where the brakes book their accounts and write their channel, within their own declarations
+FRONT, REAR = layout.offset(ACCOUNTS, "brake_front"), layout.offset(ACCOUNTS, "brake_rear")
+FORCE = layout.offset(CHANNELS, "friction_brake_force_n")
+
+
+@kernel_inline
+def book(acc, a0, out, row, c0, share, f_front_n, f_rear_n, v_avg, dt):
+    """Books the friction brakes' work at the step's mean speed ``v_avg`` for the ``share`` of the step they
+    acted (the car may stop within it) into their accounts, from ``acc[a0]``, and writes their force in an
+    output row (``row >= 0``), from ``out[row, c0]``."""
+    acc[a0 + FRONT] += share * f_front_n * v_avg * dt
+    acc[a0 + REAR] += share * f_rear_n * v_avg * dt
+    if row >= 0:
+        out[row, c0 + FORCE] = share * (f_front_n + f_rear_n)

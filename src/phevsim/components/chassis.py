@@ -18,7 +18,8 @@ from typing import NamedTuple
 import numpy as np
 from pydantic import Field
 
-from ..jit import kernel
+from .. import layout
+from ..jit import kernel, kernel_inline
 from ..layout import Account, Channel
 from ..schema import Section
 
@@ -149,3 +150,59 @@ CHANNELS = (
     Channel("rear_force_n", "N", "float", "zero", "the rear axle's longitudinal force at the tyres"),
     Channel("effective_mass_kg", "kg", "float", "held", "the mass with the rotating parts' inertia through the engaged gears"),
 )
+
+
+# where the chassis books its accounts and writes its channels, within its own declarations
+AERO, ROLLING, PARASITIC = (layout.offset(ACCOUNTS, "aero"), layout.offset(ACCOUNTS, "rolling"),
+                            layout.offset(ACCOUNTS, "parasitic"))
+KE_START, GRADE_POS, GRADE_NEG = (layout.offset(ACCOUNTS, "ke_start"), layout.offset(ACCOUNTS, "grade_pos"),
+                                  layout.offset(ACCOUNTS, "grade_neg"))
+KINETIC_STEPS, SHIFT_EXCHANGE = layout.offset(ACCOUNTS, "kinetic_steps"), layout.offset(ACCOUNTS, "shift_exchange")
+TRACTIVE_POS, TRACTIVE_NEG = layout.offset(ACCOUNTS, "tractive_pos"), layout.offset(ACCOUNTS, "tractive_neg")
+REQUIRED_POS, REQUIRED_NEG = layout.offset(ACCOUNTS, "required_pos"), layout.offset(ACCOUNTS, "required_neg")
+FRONT_FORCE, REAR_FORCE = layout.offset(CHANNELS, "front_force_n"), layout.offset(CHANNELS, "rear_force_n")
+EFFECTIVE_MASS = layout.offset(CHANNELS, "effective_mass_kg")
+
+
+@kernel_inline
+def book_mass_change(acc, a0, m_eff_prev, m_eff, v):
+    """Books a change of the effective mass at speed ``v`` (a shift, a clutch's change): the kinetic energy
+    the rotating parts exchange with the car, into the chassis's accounts from ``acc[a0]``; at the first
+    step (``m_eff_prev`` < 0) the kinetic energy at the start."""
+    if m_eff_prev > 0.0 and m_eff != m_eff_prev:
+        acc[a0 + SHIFT_EXCHANGE] += 0.5 * (m_eff_prev - m_eff) * v * v
+    elif m_eff_prev < 0.0:
+        acc[a0 + KE_START] = 0.5 * m_eff * v * v
+
+
+@kernel_inline
+def book_exchange(acc, a0, e_j):
+    """Books ``e_j`` [J] of kinetic energy the car's effective mass takes from a rotor that leaves it (an
+    engine's rotor at a decoupling; negative when one joins it)."""
+    acc[a0 + SHIFT_EXCHANGE] += e_j
+
+
+@kernel_inline
+def book(acc, a0, out, row, c0, m_eff, v, v_new, share, f_roll, f_aero, f_grade, f_parasitic, f_front, f_rear,
+         p_required, dt):
+    """Books the chassis's step into its accounts, from ``acc[a0]``, and writes its channels in an output row
+    (``row >= 0``), from ``out[row, c0]``: the road load's work at the step's mean speed (rolling and
+    parasitic drag for the ``share`` of the step they acted), the potential and kinetic energy's changes,
+    the work the driven trace required (``p_required`` [W]), the axles' forces and the effective mass."""
+    v_avg = 0.5 * (v + v_new)
+    acc[a0 + AERO] += f_aero * v_avg * dt
+    acc[a0 + ROLLING] += share * f_roll * v_avg * dt
+    acc[a0 + PARASITIC] += share * f_parasitic * v_avg * dt
+    layout.book_signed(acc, a0 + GRADE_POS, a0 + GRADE_NEG, f_grade * v_avg, dt)
+    acc[a0 + KINETIC_STEPS] += 0.5 * m_eff * (v_new * v_new - v * v)
+    layout.book_signed(acc, a0 + REQUIRED_POS, a0 + REQUIRED_NEG, p_required, dt)
+    if row >= 0:
+        out[row, c0 + FRONT_FORCE] = f_front
+        out[row, c0 + REAR_FORCE] = f_rear
+        out[row, c0 + EFFECTIVE_MASS] = m_eff
+
+
+@kernel_inline
+def book_tractive(acc, a0, p_wheels, dt):
+    """Books the driveline's power at the wheels [W] (> 0 driving, both axles) into the chassis's accounts."""
+    layout.book_signed(acc, a0 + TRACTIVE_POS, a0 + TRACTIVE_NEG, p_wheels, dt)

@@ -45,7 +45,9 @@ def accessory_power(dc, key_on):
 @kernel
 def input_power(dc, p_out, key_on):
     """DC-DC input [W] from the pack for an accessory output ``p_out`` with the key on or off (0 when the
-    accessories are on the alternator)."""
+    accessories are on the alternator). The shipped converter's input does not depend on the key beyond
+    ``p_out`` (0 with the key off); ``key_on`` is passed for a converter whose does, such as one with a
+    no-load loss while it is switched on (docs/contributing.md's worked example)."""
     if not dc.from_pack:
         return 0.0
     return p_out / dc.efficiency

@@ -30,10 +30,11 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from ..interp import lookup1, lookup2
-from ..jit import kernel
+from .. import layout
+from ..jit import kernel, kernel_inline
 from ..layout import Account, AuditRow, Channel
 from ..schema import Section
-from ..units import BAR_PA, M3_PER_L, RPM_TO_RADPS
+from ..units import BAR_PA, G_PER_KG, KW_PER_W, M3_PER_L, RPM_TO_RADPS
 
 
 # fuels chosen by name, with their own properties: (lower heating value J/kg, density kg/L). E85: the
@@ -297,3 +298,46 @@ CHANNELS = (
     Channel("fuel_rate_gps", "g/s", "float", "zero", "fuel mass flow"),
     Channel("engine_efficiency", "-", "float", "held", "brake thermal efficiency"),
 )
+
+
+# where the engine books its accounts and writes its channels, within its own declarations
+FUEL, FUEL_KG = layout.offset(ACCOUNTS, "fuel"), layout.offset(ACCOUNTS, "fuel_kg")
+OUT_POS, OUT_NEG = layout.offset(ACCOUNTS, "engine_out_pos"), layout.offset(ACCOUNTS, "engine_out_neg")
+PUMP_IN_POS, PUMP_IN_NEG = layout.offset(ACCOUNTS, "pump_in_pos"), layout.offset(ACCOUNTS, "pump_in_neg")
+ROTOR_STEPS, ROTOR_TRANSFERS = layout.offset(ACCOUNTS, "engine_rotor_steps"), layout.offset(ACCOUNTS, "engine_rotor_transfers")
+SPEED, TORQUE, POWER = (layout.offset(CHANNELS, "engine_speed_rpm"), layout.offset(CHANNELS, "engine_torque_nm"),
+                        layout.offset(CHANNELS, "engine_power_kw"))
+FUEL_RATE, EFFICIENCY = layout.offset(CHANNELS, "fuel_rate_gps"), layout.offset(CHANNELS, "engine_efficiency")
+
+
+@kernel_inline
+def book(en, acc, a0, out, row, c0, w, t_out, t_alt, mdot, p_fuel, dt):
+    """Books the engine's step into its accounts, from ``acc[a0]``, and writes its channels in an output row
+    (``row >= 0``), from ``out[row, c0]``: the fuel (``mdot`` [kg/s], its power ``p_fuel`` [W]) and the
+    crankshaft's output at the speed ``w`` [rad/s] where it is booked, ``t_out`` [N m] into the driveline or
+    the generator (the alternator's ``t_alt`` on top: its own account)."""
+    acc[a0 + FUEL] += p_fuel * dt
+    acc[a0 + FUEL_KG] += mdot * dt
+    layout.book_signed(acc, a0 + OUT_POS, a0 + OUT_NEG, t_out * w, dt)
+    if row >= 0:
+        out[row, c0 + SPEED] = w / RPM_TO_RADPS
+        out[row, c0 + TORQUE] = t_out + t_alt
+        out[row, c0 + POWER] = (t_out + t_alt) * w * KW_PER_W
+        out[row, c0 + FUEL_RATE] = mdot * G_PER_KG
+        out[row, c0 + EFFICIENCY] = efficiency(en, (t_out + t_alt) * w, p_fuel)
+
+
+@kernel_inline
+def book_pump_in(acc, a0, p_pump, dt):
+    """Books what enters the launch clutch or the converter's pump [W] (the engine's output less its rotor's
+    change; > 0 driving) into the engine's accounts, from ``acc[a0]``."""
+    layout.book_signed(acc, a0 + PUMP_IN_POS, a0 + PUMP_IN_NEG, p_pump, dt)
+
+
+@kernel_inline
+def book_rotor(acc, a0, e_steps_j, e_transfer_j):
+    """Books the free rotor's energy change this step (``e_steps_j`` [J], spun up by the engine's own torque
+    beyond what it passes on) and what moves into it when it uncouples from the car (``e_transfer_j``,
+    negative when it couples and gives it back) into the engine's accounts, from ``acc[a0]``."""
+    acc[a0 + ROTOR_STEPS] += e_steps_j
+    acc[a0 + ROTOR_TRANSFERS] += e_transfer_j

@@ -12,7 +12,8 @@ from typing import NamedTuple
 
 from pydantic import Field
 
-from ..jit import kernel
+from .. import layout
+from ..jit import kernel, kernel_inline
 from ..layout import Account, AuditRow
 from ..schema import Section
 
@@ -93,3 +94,18 @@ AUDIT_ROWS = (
     AuditRow("rear_differential", {"reducer_out_pos": 1.0}, {"reducer_out_neg": 1.0}, {"rear_diff_out_pos": 1.0},
              {"rear_diff_out_neg": 1.0}),
 )
+
+
+# where the gear stages book their accounts, within their own declarations
+FRONT_DIFF_POS, FRONT_DIFF_NEG = layout.offset(ACCOUNTS, "front_diff_out_pos"), layout.offset(ACCOUNTS, "front_diff_out_neg")
+REDUCER_POS, REDUCER_NEG = layout.offset(ACCOUNTS, "reducer_out_pos"), layout.offset(ACCOUNTS, "reducer_out_neg")
+REAR_DIFF_POS, REAR_DIFF_NEG = layout.offset(ACCOUNTS, "rear_diff_out_pos"), layout.offset(ACCOUNTS, "rear_diff_out_neg")
+
+
+@kernel_inline
+def book(acc, a0, p_front_diff, p_reducer, p_rear_diff, dt):
+    """Books the output powers [W] (> 0 driving) of the front differential, the rear reducer and the rear
+    differential into the gear stages' accounts, from ``acc[a0]``."""
+    layout.book_signed(acc, a0 + FRONT_DIFF_POS, a0 + FRONT_DIFF_NEG, p_front_diff, dt)
+    layout.book_signed(acc, a0 + REDUCER_POS, a0 + REDUCER_NEG, p_reducer, dt)
+    layout.book_signed(acc, a0 + REAR_DIFF_POS, a0 + REAR_DIFF_NEG, p_rear_diff, dt)

@@ -31,10 +31,11 @@ from pydantic import Field
 from scipy.interpolate import RegularGridInterpolator
 
 from ..interp import lookup1
-from ..jit import kernel
+from .. import layout
+from ..jit import kernel, kernel_inline
 from ..layout import Account, AuditRow, Channel
 from ..schema import Section
-from ..units import RPM_TO_RADPS
+from ..units import KW_PER_W, RPM_TO_RADPS
 
 N_LINE = 61           # points of the operating line, from no power to the most the genset gives
 N_LINE_SPEEDS = 240   # engine speeds tried for each power
@@ -164,3 +165,18 @@ AUDIT_ROWS = (
 CHANNELS = (
     Channel("generator_power_kw", "kW", "float", "zero", "the generator's power to the bus"),
 )
+
+
+# where the generator books its accounts and writes its channel, within its own declarations
+IN, OUT = layout.offset(ACCOUNTS, "generator_in"), layout.offset(ACCOUNTS, "generator_out")
+POWER = layout.offset(CHANNELS, "generator_power_kw")
+
+
+@kernel_inline
+def book(acc, a0, out, row, c0, p_shaft, p_bus, dt):
+    """Books the engine's shaft power into the generator and the generator's output to the bus [W] into its
+    accounts, from ``acc[a0]``, and writes its power in an output row (``row >= 0``), from ``out[row, c0]``."""
+    acc[a0 + IN] += p_shaft * dt
+    acc[a0 + OUT] += p_bus * dt
+    if row >= 0:
+        out[row, c0 + POWER] = p_bus * KW_PER_W

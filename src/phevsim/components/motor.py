@@ -271,6 +271,22 @@ CHANNELS = (
 ELEC_POS, ELEC_NEG = layout.offset(ACCOUNTS, "motor_elec_pos"), layout.offset(ACCOUNTS, "motor_elec_neg")
 RATING_LIMITED = layout.offset(ACCOUNTS, "motor_rating_limited_s")
 ELEC_POWER, OVERLOAD = layout.offset(CHANNELS, "motor_elec_power_kw"), layout.offset(CHANNELS, "motor_overload")
+MECH_POS, MECH_NEG = layout.offset(ACCOUNTS, "motor_mech_pos"), layout.offset(ACCOUNTS, "motor_mech_neg")
+SPEED, TORQUE, MECH_POWER = (layout.offset(CHANNELS, "motor_speed_rpm"), layout.offset(CHANNELS, "motor_torque_nm"),
+                             layout.offset(CHANNELS, "motor_mech_power_kw"))
+
+
+@kernel_inline
+def book_mechanical(acc, a0, out, row, c0, w, t, dt):
+    """Books the motor's shaft power at the speed ``w`` [rad/s] where it is booked (the step's mean) and
+    torque ``t`` [N m] (> 0 motoring) into its accounts, from ``acc[a0]``, and writes its shaft channels in
+    an output row (``row >= 0``), from ``out[row, c0]``."""
+    p = t * w
+    layout.book_signed(acc, a0 + MECH_POS, a0 + MECH_NEG, p, dt)
+    if row >= 0:
+        out[row, c0 + SPEED] = w / RPM_TO_RADPS
+        out[row, c0 + TORQUE] = t
+        out[row, c0 + MECH_POWER] = p * KW_PER_W
 
 
 @kernel_inline

@@ -35,7 +35,8 @@ from typing import NamedTuple
 
 from pydantic import Field
 
-from ..jit import kernel
+from .. import layout
+from ..jit import kernel, kernel_inline
 from ..layout import Account, AuditRow
 from ..schema import Section
 from ..units import DEG_TO_RAD
@@ -126,3 +127,14 @@ AUDIT_ROWS = (
     # in: the driveline's positive work at the wheels; out: what reaches the car
     AuditRow("tyres", {"tractive_pos": 1.0}, {}, {"tractive_pos": 1.0, "tyre_slip": -1.0}, {}),
 )
+
+
+# where the tyres book their account, within their own declarations
+TYRE_SLIP = layout.offset(ACCOUNTS, "tyre_slip")
+
+
+@kernel_inline
+def book(acc, a0, f_slip_n, v_avg, dt):
+    """Books the driven tyres' slip loss (``f_slip_n`` [N] at the car's mean speed ``v_avg``) into their
+    account, from ``acc[a0]``."""
+    acc[a0 + TYRE_SLIP] += f_slip_n * v_avg * dt

@@ -54,7 +54,8 @@ from typing import Annotated, Literal, NamedTuple
 import numpy as np
 from pydantic import Field, model_validator
 
-from ..jit import kernel
+from .. import layout
+from ..jit import kernel, kernel_inline
 from ..layout import Account, AuditRow, Channel
 from ..schema import Section
 from . import engine
@@ -447,3 +448,16 @@ CHANNELS = (
             "0 while the launch clutch slips, an unlocked converter converts, a gear change synchronises, in "
             "neutral and with the engine off"),
 )
+
+
+# where the transmission books its accounts, within its own declarations
+CLUTCH_POS, CLUTCH_NEG = layout.offset(ACCOUNTS, "clutch_out_pos"), layout.offset(ACCOUNTS, "clutch_out_neg")
+OUT_POS, OUT_NEG = layout.offset(ACCOUNTS, "transmission_out_pos"), layout.offset(ACCOUNTS, "transmission_out_neg")
+
+
+@kernel_inline
+def book(acc, a0, p_clutch_out, p_out, dt):
+    """Books the launch clutch's (or converter's) output into the gearbox and the gearbox's output [W]
+    (> 0 driving) into the transmission's accounts, from ``acc[a0]``."""
+    layout.book_signed(acc, a0 + CLUTCH_POS, a0 + CLUTCH_NEG, p_clutch_out, dt)
+    layout.book_signed(acc, a0 + OUT_POS, a0 + OUT_NEG, p_out, dt)

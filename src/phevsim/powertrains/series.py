@@ -4,10 +4,8 @@ powertrain's steps (:mod:`phevsim.powertrains.through_the_road`) with the engine
 axle and the controller in charge depletion; :func:`genset` runs between the axles' books and the bus.
 """
 from .. import accounts as ac
-from .. import layout
-from ..components import battery, dcdc, engine, generator, inverter, motor
+from ..components import battery, chassis, dcdc, engine, generator, inverter, motor
 from ..jit import kernel_inline
-from ..units import KW_PER_W, RPM_TO_RADPS
 
 
 @kernel_inline
@@ -20,17 +18,16 @@ def genset(gn, en, mo, inv, ba, dc, ct, ks, acc, key_on, engine_on, motor_ok, w_
     if not engine_on:
         if w0 > 0.0:   # stopped: the rotor's energy leaves with it (as at a decoupling)
             e_rot = engine.rotor_energy(en, w0)
-            acc[ac.A_ENGINE_ROTOR_TRANSFERS] -= e_rot
-            acc[ac.A_SHIFT_EXCHANGE] += e_rot
+            engine.book_rotor(acc, ac.A0_ENGINE, 0.0, -e_rot)
+            chassis.book_exchange(acc, ac.A0_CHASSIS, e_rot)
         ks.generator_speed_radps = 0.0
-        if row >= 0:
-            out[row, ac.C_GENERATOR_POWER_KW] = 0.0
+        generator.book(acc, ac.A0_GENERATOR, out, row, ac.C0_GENERATOR, 0.0, 0.0, dt)
         return 0.0, 0.0
     if w0 <= 0.0:   # started: the rotor turns at idle (as the parallel car's starts)
         w0 = en.idle_radps
         e_rot = engine.rotor_energy(en, w0)
-        acc[ac.A_ENGINE_ROTOR_TRANSFERS] += e_rot
-        acc[ac.A_SHIFT_EXCHANGE] -= e_rot
+        engine.book_rotor(acc, ac.A0_ENGINE, 0.0, e_rot)
+        chassis.book_exchange(acc, ac.A0_CHASSIS, -e_rot)
     soc = ks.battery_soc
     p_elec = motor.electrical_power(mo, w_m_a, t_m) if motor_ok else 0.0
     p_demand = inverter.dc_power(inv, p_elec) + dcdc.input_power(dc, p_acc, key_on)
@@ -64,18 +61,8 @@ def genset(gn, en, mo, inv, ba, dc, ct, ks, acc, key_on, engine_on, motor_ok, w_
     p_gen = generator.bus_power(gn, p_gen_sh)
     mdot = engine.fuel_rate(en, w_a, t_own)
     p_fuel = mdot * en.lhv_j_per_kg
-    acc[ac.A_FUEL] += p_fuel * dt
-    acc[ac.A_FUEL_KG] += mdot * dt
-    layout.book_signed(acc, ac.A_ENGINE_OUT_POS, ac.A_ENGINE_OUT_NEG, t_own * w_a, dt)
-    acc[ac.A_ENGINE_ROTOR_STEPS] += t_acc * w_a * dt
-    acc[ac.A_GENERATOR_IN] += p_gen_sh * dt
-    acc[ac.A_GENERATOR_OUT] += p_gen * dt
+    engine.book(en, acc, ac.A0_ENGINE, out, row, ac.C0_ENGINE, w_a, t_own, 0.0, mdot, p_fuel, dt)
+    engine.book_rotor(acc, ac.A0_ENGINE, t_acc * w_a * dt, 0.0)
+    generator.book(acc, ac.A0_GENERATOR, out, row, ac.C0_GENERATOR, p_gen_sh, p_gen, dt)
     ks.generator_speed_radps = w1
-    if row >= 0:
-        out[row, ac.C_ENGINE_SPEED_RPM] = w_a / RPM_TO_RADPS
-        out[row, ac.C_ENGINE_TORQUE_NM] = t_own
-        out[row, ac.C_ENGINE_POWER_KW] = t_own * w_a * KW_PER_W
-        out[row, ac.C_FUEL_RATE_GPS] = mdot * 1e3
-        out[row, ac.C_ENGINE_EFFICIENCY] = engine.efficiency(en, t_own * w_a, p_fuel)
-        out[row, ac.C_GENERATOR_POWER_KW] = p_gen * KW_PER_W
     return p_gen, p_fuel

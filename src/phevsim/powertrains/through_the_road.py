@@ -12,11 +12,9 @@ the physics lives in the components they call. A series hybrid runs the same ste
 driving the wheels.
 """
 from .. import accounts as ac
-from .. import layout
 from ..components import alternator, battery, brakes, chassis, controller, dcdc, engine, gearing, inverter, motor
 from ..components import thermal, torque_converter, traction, transmission
 from ..jit import kernel_inline
-from ..units import KW_PER_W, RPM_TO_RADPS
 
 
 @kernel_inline
@@ -368,11 +366,7 @@ def chassis_step(ch, wh, tr, en, fd, red, rd, mo, ks, acc, grade, gear, locked, 
         fd, transmission.output_inertia(tr, gear, en.inertia_kgm2 if locked else 0.0))
     j_rear = wh.axle_inertia_kgm2 + gearing.stage_inertia(rd, gearing.stage_inertia(red, mo.inertia_kgm2))
     m_eff = chassis.effective_mass(ch, j_front, r_f, j_rear, r_r)
-    m_eff_prev = ks.chassis_m_eff_kg
-    if m_eff_prev > 0.0 and m_eff != m_eff_prev:
-        acc[ac.A_SHIFT_EXCHANGE] += 0.5 * (m_eff_prev - m_eff) * v * v
-    elif m_eff_prev < 0.0:
-        acc[ac.A_KE_START] = 0.5 * m_eff * v * v
+    chassis.book_mass_change(acc, ac.A0_CHASSIS, ks.chassis_m_eff_kg, m_eff, v)
     ks.chassis_m_eff_kg = m_eff
     f_roll, f_aero, f_grade = chassis.road_load(ch, v, grade)
     f_drive = f_front + f_rear - f_slip - f_aero - f_grade
@@ -380,22 +374,13 @@ def chassis_step(ch, wh, tr, en, fd, red, rd, mo, ks, acc, grade, gear, locked, 
     v_new, share = chassis.step(m_eff, v, f_drive, f_roll + f_par + f_bf + f_br, dt)
     v_avg = 0.5 * (v + v_new)
     ks.chassis_accel_mps2 = (v_new - v) / dt
-    acc[ac.A_AERO] += f_aero * v_avg * dt
-    acc[ac.A_ROLLING] += share * f_roll * v_avg * dt
-    acc[ac.A_PARASITIC] += share * f_par * v_avg * dt
-    acc[ac.A_TYRE_SLIP] += f_slip * v_avg * dt
-    acc[ac.A_BRAKE_FRONT] += share * f_bf * v_avg * dt
-    acc[ac.A_BRAKE_REAR] += share * f_br * v_avg * dt
-    layout.book_signed(acc, ac.A_GRADE_POS, ac.A_GRADE_NEG, f_grade * v_avg, dt)
-    acc[ac.A_KINETIC_STEPS] += 0.5 * m_eff * (v_new * v_new - v * v)
     p_req = chassis.required_power(m_eff, v, v_new, dt, f_aero, f_grade, share * (f_roll + f_par))
-    layout.book_signed(acc, ac.A_REQUIRED_POS, ac.A_REQUIRED_NEG, p_req, dt)
+    chassis.book(acc, ac.A0_CHASSIS, out, row, ac.C0_CHASSIS, m_eff, v, v_new, share, f_roll, f_aero, f_grade, f_par,
+                 f_front, f_rear, p_req, dt)
+    traction.book(acc, ac.A0_TRACTION, f_slip, v_avg, dt)
+    brakes.book(acc, ac.A0_BRAKES, out, row, ac.C0_BRAKES, share, f_bf, f_br, v_avg, dt)
     if row >= 0:
         out[row, ac.C_GRADE] = grade
-        out[row, ac.C_FRICTION_BRAKE_FORCE_N] = share * (f_bf + f_br)
-        out[row, ac.C_FRONT_FORCE_N] = f_front
-        out[row, ac.C_REAR_FORCE_N] = f_rear
-        out[row, ac.C_EFFECTIVE_MASS_KG] = m_eff
     return v_new, v_avg, m_eff
 
 
@@ -413,17 +398,16 @@ def mean_speed_powers(en, tr, fd, red, rd, r_f, r_r, ks, acc, v_avg, path_gear, 
     rotor_free = converting or slipping   # the engine's rotor turns apart from the wheels
     w_e_a = w_tri_a if locked else (0.5 * (w_e0 + w_e) if rotor_free else w_e)
     w_m_a = wr_a * (red.ratio * rd.ratio)
-    p_eng = t_e_own * w_e_a   # the engine's work; unlocked, part of it spins up its rotor
     if rotor_free:
-        acc[ac.A_ENGINE_ROTOR_STEPS] += (t_e_own - t_e) * w_e_a * dt
+        e_rot = 0.0
         if not ks.engine_rotor_free:   # the rotor's energy leaves the vehicle's effective mass (or the idling engine)
             e_rot = engine.rotor_energy(en, w_e0)
-            acc[ac.A_ENGINE_ROTOR_TRANSFERS] += e_rot
-            acc[ac.A_SHIFT_EXCHANGE] -= e_rot
+            chassis.book_exchange(acc, ac.A0_CHASSIS, -e_rot)
+        engine.book_rotor(acc, ac.A0_ENGINE, (t_e_own - t_e) * w_e_a * dt, e_rot)
     elif ks.engine_rotor_free:   # lock-up (or neutral, or engine off): the rotor's energy goes back
         e_rot = engine.rotor_energy(en, w_pump_prev)
-        acc[ac.A_ENGINE_ROTOR_TRANSFERS] -= e_rot
-        acc[ac.A_SHIFT_EXCHANGE] += e_rot
+        engine.book_rotor(acc, ac.A0_ENGINE, 0.0, -e_rot)
+        chassis.book_exchange(acc, ac.A0_CHASSIS, e_rot)
     ks.engine_rotor_free = rotor_free
     p_alt_in = t_alt * w_e_a
     p_fd = t_fd_out * wf_a
@@ -431,26 +415,13 @@ def mean_speed_powers(en, tr, fd, red, rd, r_f, r_r, ks, acc, v_avg, path_gear, 
     p_rd = t_rd_out * wr_a
     mdot = engine.fuel_rate(en, w_e_a, t_e_own + t_alt) if engine_on else 0.0
     p_fuel = mdot * en.lhv_j_per_kg
-    acc[ac.A_FUEL] += p_fuel * dt
-    acc[ac.A_FUEL_KG] += mdot * dt
-    layout.book_signed(acc, ac.A_ENGINE_OUT_POS, ac.A_ENGINE_OUT_NEG, p_eng, dt)
-    layout.book_signed(acc, ac.A_PUMP_IN_POS, ac.A_PUMP_IN_NEG, t_e * w_e_a, dt)
-    layout.book_signed(acc, ac.A_CLUTCH_OUT_POS, ac.A_CLUTCH_OUT_NEG, t_tri * w_tri_a, dt)
-    layout.book_signed(acc, ac.A_TRANSMISSION_OUT_POS, ac.A_TRANSMISSION_OUT_NEG, t_tr_out * w_tro_a, dt)
-    layout.book_signed(acc, ac.A_FRONT_DIFF_OUT_POS, ac.A_FRONT_DIFF_OUT_NEG, p_fd, dt)
-    layout.book_signed(acc, ac.A_MOTOR_MECH_POS, ac.A_MOTOR_MECH_NEG, p_m, dt)
-    layout.book_signed(acc, ac.A_REDUCER_OUT_POS, ac.A_REDUCER_OUT_NEG, t_red_out * wr_a * rd.ratio, dt)
-    layout.book_signed(acc, ac.A_REAR_DIFF_OUT_POS, ac.A_REAR_DIFF_OUT_NEG, p_rd, dt)
-    layout.book_signed(acc, ac.A_TRACTIVE_POS, ac.A_TRACTIVE_NEG, p_fd + p_rd, dt)
-    if row >= 0:
-        out[row, ac.C_ENGINE_SPEED_RPM] = w_e_a / RPM_TO_RADPS
-        out[row, ac.C_ENGINE_TORQUE_NM] = t_e_own + t_alt
-        out[row, ac.C_ENGINE_POWER_KW] = (t_e_own + t_alt) * w_e_a * KW_PER_W
-        out[row, ac.C_FUEL_RATE_GPS] = mdot * 1e3
-        out[row, ac.C_ENGINE_EFFICIENCY] = engine.efficiency(en, (t_e_own + t_alt) * w_e_a, p_fuel)
-        out[row, ac.C_MOTOR_SPEED_RPM] = w_m_a / RPM_TO_RADPS
-        out[row, ac.C_MOTOR_TORQUE_NM] = t_m
-        out[row, ac.C_MOTOR_MECH_POWER_KW] = p_m * KW_PER_W
+    # the engine's own work (unlocked, part of it spins up its rotor), what it passes on, and the driveline
+    engine.book(en, acc, ac.A0_ENGINE, out, row, ac.C0_ENGINE, w_e_a, t_e_own, t_alt, mdot, p_fuel, dt)
+    engine.book_pump_in(acc, ac.A0_ENGINE, t_e * w_e_a, dt)
+    transmission.book(acc, ac.A0_TRANSMISSION, t_tri * w_tri_a, t_tr_out * w_tro_a, dt)
+    motor.book_mechanical(acc, ac.A0_MOTOR, out, row, ac.C0_MOTOR, w_m_a, t_m, dt)
+    gearing.book(acc, ac.A0_GEARING, p_fd, t_red_out * wr_a * rd.ratio, p_rd, dt)
+    chassis.book_tractive(acc, ac.A0_CHASSIS, p_fd + p_rd, dt)
     return w_m_a, p_m, p_fuel, p_alt_in
 
 
