@@ -97,11 +97,18 @@ class Page:
 
     # ---- actions
     def type_into(self, element, text):
+        """Types ``text`` over the field's content, then Enter. A number field the page re-renders between
+        keystrokes (its callback answering "0." while "0.8" is typed, on a loaded machine) can lose the
+        first ones: the field is read back and typed again, up to three times, until it holds the text."""
         from selenium.webdriver.common.keys import Keys
-        element.click()
-        element.send_keys(Keys.CONTROL, "a")
-        element.send_keys(Keys.DELETE)
-        element.send_keys(str(text))
+        for _ in range(3):
+            element.click()
+            element.send_keys(Keys.CONTROL, "a")
+            element.send_keys(Keys.DELETE)
+            element.send_keys(str(text))
+            if element.get_attribute("value") == str(text):
+                break
+            time.sleep(0.5)
         element.send_keys(Keys.ENTER)
 
     def set(self, id_, text):
