@@ -8,7 +8,7 @@ prints one JSON object on its last stdout line. Modes:
   result. Run with an empty ``NUMBA_CACHE_DIR`` it measures the cold start (compile); run again with
   the same directory, the second process that loads the cache.
 - ``warm``: one (cycle, dt) configuration: a warm-up call, then ``repeats`` timed calls of
-  ``phevsim.simulate``, each split into phases (vehicle packing, cycle resampling, compiled kernel,
+  ``phevsim.core.simulate``, each split into phases (vehicle packing, cycle resampling, compiled kernel,
   DataFrame, summary + audit, the rest); the process's peak RSS.
 - ``memory``: one call in a fresh process; RSS after import, peak RSS, the output array size.
 - ``chassis``: the resolved chassis of a vehicle (for the FASTSim cross-check).
@@ -92,8 +92,8 @@ class _ModuleProxy:
 
 
 def _instrument():
-    """Per-phase timers around the calls phevsim.simulate makes (bench-side only; src untouched)."""
-    sim = sys.modules["phevsim.simulate"]
+    """Per-phase timers around the calls phevsim.core.simulate makes (bench-side only; src untouched)."""
+    sim = sys.modules["phevsim.core.simulate"]
     timers = {}
     kproxy = _ModuleProxy(sim.kernel, ["run"])
     sim.kernel = kproxy
@@ -139,7 +139,7 @@ def mode_warm(args):
 def mode_memory(args):
     import numpy as np
     import phevsim
-    from phevsim import accounts as ac
+    from phevsim.core import accounts as ac
     rss_import = rss_now_mb()
     cyc = phevsim.load_cycle(args["cycle"])
     dt, out_dt = args["dt"], args["output_dt"]
@@ -243,7 +243,7 @@ def mode_presets(args):
     warm E&EC (with its trailer, 100 % SOC) of each preset in turn, ``repeats`` times after a warm-up; wall
     and CPU time of each call."""
     import phevsim
-    from phevsim.eec import eec_vehicle
+    from phevsim.events.eec import eec_vehicle
     names = args.get("presets", ["pttr", "thesis"])
     cyc = phevsim.load_cycle(args.get("cycle", "eec"))
     vehs = {n: eec_vehicle(n) for n in names}

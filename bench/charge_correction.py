@@ -5,7 +5,7 @@
 Runs each cycle charge sustaining (controller forced to CS) from several initial SOCs around the CS
 target, and fits fuel energy against net battery energy (SAE J1711's regression of fuel against the
 net energy change): the slope is the fuel energy one kWh of battery energy costs, its inverse the
-path efficiency from fuel to stored battery energy. phevsim.metrics.CHARGE_CORRECTION_EFFICIENCY
+path efficiency from fuel to stored battery energy. phevsim.events.metrics.CHARGE_CORRECTION_EFFICIENCY
 is the figure this prints for thesis (docs/model.md, "Charge balance").
 """
 from __future__ import annotations

@@ -6,7 +6,7 @@ Each commit's ``src/`` is exported (``git archive``) into a temporary folder and
 in a fresh process with its own numba cache, so every commit is compiled from its own source. The
 commits are measured in turn, round after round, so a drift of the machine spreads over all of
 them: run-to-run noise on this virtual machine reaches a third (docs/performance.md). Prints, per
-round and commit, the fastest of ``--repeats`` warm runs of ``phevsim.eec.run_eec("thesis")``.
+round and commit, the fastest of ``--repeats`` warm runs of ``phevsim.events.eec.run_eec("thesis")``.
 """
 from __future__ import annotations
 
@@ -21,7 +21,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 TIMER = """
 import sys, time
-from phevsim.eec import run_eec
+try:
+    from phevsim.events.eec import run_eec
+except ImportError:   # (a commit before the layout of subpackages)
+    from phevsim.eec import run_eec
 run_eec("thesis")
 best = float("inf")
 for _ in range(int(sys.argv[1])):

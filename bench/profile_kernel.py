@@ -7,7 +7,7 @@ numba has no line profiler, so this script answers the question two ways, both w
 1. Compiler variants: the whole kernel is compiled again with other numba options (``error_model``
    'numpy' instead of 'python', which drops the zero-division check of every float division;
    ``fastmath``; ``inline='always'``, numba-level inlining, everywhere or in a few modules) by
-   swapping the decorator in ``phevsim.jit`` before phevsim is imported, each in a fresh process
+   swapping the decorator in ``phevsim.core.jit`` before phevsim is imported, each in a fresh process
    with an empty cache. Reports the kernel time, the compile time and how far the summary moved.
 2. Leaf costs: each component function the loop calls, timed alone in a compiled loop over the
    operating points of a recorded run (ns per call, less an empty loop), times the number of calls
@@ -45,10 +45,10 @@ VARIANTS = {
 
 # ---------------------------------------------------------------------------------------------------
 def _import_phevsim_with(options):
-    """Import phevsim with ``phevsim.jit.kernel`` compiling with extra numba options."""
+    """Import phevsim with ``phevsim.core.jit.kernel`` compiling with extra numba options."""
     import importlib.util
     path = Path(importlib.util.find_spec("phevsim").submodule_search_locations[0])   # not executed
-    spec = importlib.util.spec_from_file_location("phevsim.jit", path / "jit.py")
+    spec = importlib.util.spec_from_file_location("phevsim.core.jit", path / "jit.py")
     jit = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(jit)
     from numba import njit
@@ -63,7 +63,7 @@ def _import_phevsim_with(options):
             opts["inline"] = inline
         return njit(cache=True, nogil=True, **opts)(fn)
     jit.kernel = kernel
-    sys.modules["phevsim.jit"] = jit
+    sys.modules["phevsim.core.jit"] = jit
     import phevsim
     return phevsim
 
@@ -72,13 +72,13 @@ def variant_worker(options, cycle, repeats, vehicle="thesis"):
     import time as _t
     t0 = _t.perf_counter()
     phevsim = _import_phevsim_with(options)
-    sim = sys.modules["phevsim.simulate"]
+    sim = sys.modules["phevsim.core.simulate"]
     real_run = sim.kernel.run
     spent = [0.0]
 
     class K:
         def __getattr__(self, n):
-            return getattr(sys.modules["phevsim.kernel"], n)
+            return getattr(sys.modules["phevsim.core.kernel"], n)
 
         def run(self, *a):
             t = _t.perf_counter()
@@ -142,11 +142,11 @@ def run_leaves(cycle, vehicle="thesis"):
     import numpy as np
     from numba import njit
     import phevsim
-    from phevsim import plugin
+    from phevsim.core import plugin
     from phevsim.components import battery, brakes, chassis, controller, driver, engine, inverter, motor, thermal
     from phevsim.components import transmission
-    from phevsim.interp import lookup1
-    from phevsim.vehicle import build
+    from phevsim.core.interp import lookup1
+    from phevsim.vehicle.pack import build
 
     cfg = phevsim.load_vehicle(vehicle)
     veh = build(cfg)

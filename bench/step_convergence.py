@@ -6,7 +6,7 @@ Cases: UDDS in charge depleting (electric Wh/km, trace miss), UDDS charge sustai
 (fuel L/100 km, corrected for the net battery energy), HWFET charge depleting (Wh/km) and the
 performance events (0-60 mph, 60-0 mph). The error of a figure is (value - reference) / reference in %;
 the trace miss is compared in points. docs/model.md ("Time step") quotes the table this prints and
-phevsim.plausibility's converged step comes from it.
+phevsim.vehicle.plausibility's converged step comes from it.
 """
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ import json
 import sys
 
 import phevsim
-from phevsim.performance import run_performance
+from phevsim.events.performance import run_performance
 
 STEPS = (0.002, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.5)
 

@@ -39,7 +39,7 @@ def overhead(n: int) -> dict:
     import numpy as np
 
     import phevsim
-    from phevsim import kernel
+    from phevsim.core import kernel
     from phevsim.studies.events import Context, run_sample
     from phevsim.studies.spec import load_study
     study = load_study({"name": "bench", "vehicle": "thesis", "events": [{"type": "cycle", "cycle": "udds",

@@ -9,7 +9,7 @@ import phevsim
 from phevsim.cli import app
 from phevsim.cycles import load_cycle, read_csv
 from phevsim.errors import InputError, SimulationError
-from phevsim.simulate import simulate
+from phevsim.core.simulate import simulate
 
 import entry_point
 from entry_point import cli
@@ -245,7 +245,7 @@ def test_soc_leaving_its_range_stops_the_run():
 
 
 def test_eec_trailer_override_is_refused_not_dropped():
-    from phevsim.eec import eec_vehicle
+    from phevsim.events.eec import eec_vehicle
     with pytest.raises(InputError, match="--no-trailer"):
         eec_vehicle("thesis", ["trailer.enabled=false"])
     assert eec_vehicle("thesis", trailer=False).trailer.enabled is False
@@ -314,7 +314,7 @@ def test_calibrate_energy_on_a_car_without_a_motor():
 
 
 def test_the_vehicle_help_lists_every_preset():
-    from phevsim.config import preset_names
+    from phevsim.vehicle.config import preset_names
     r = runner.invoke(app, ["run", "--help"])
     assert r.exit_code == 0
     text = " ".join(r.stdout.split())

@@ -3,7 +3,7 @@ from pathlib import Path
 
 from typer.testing import CliRunner
 
-from phevsim import config
+from phevsim.vehicle.pack import config
 from phevsim.cli import app
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "parameters.md"
@@ -19,7 +19,7 @@ def test_the_doc_carries_the_tables_the_command_writes():
 
 def test_every_parameter_and_preset_is_in_the_tables():
     text = DOC.read_text(encoding="utf-8")
-    from phevsim.schema import field_catalogue
+    from phevsim.core.schema import field_catalogue
     for row in field_catalogue(config.VehicleConfig):
         assert f"| `{row['path']}` |" in text, row["path"]
     header = next(line for line in text.splitlines() if line.startswith("| field |"))

@@ -1,5 +1,5 @@
 """The fuzz campaign: random vehicles, cycles, steps and switches through the whole simulation, with the
-property tests' strategies (tests/test_vehicle_properties.py), and the plausibility warnings checked
+property tests' strategies (tests/vehicle/test_vehicle_properties.py), and the plausibility warnings checked
 against the physics they guard.
 
 Every drawn case must:
@@ -35,7 +35,7 @@ import numpy as np
 from hypothesis import HealthCheck, assume, given, note, seed, settings
 from hypothesis import strategies as st
 
-from phevsim import plausibility as plaus
+from phevsim.vehicle.pack import plausibility as plaus
 from phevsim.errors import InputError
 from test_vehicle_properties import (CHECKS, check_all, check_audit, check_finite, dts, load, make_cycle,
                                      random_segments, run, soc0s, vehicles)
@@ -170,7 +170,7 @@ def test_fuzz_broken_brakes_fire_the_grip_warning(preset, force, mu, dt):
 def test_fuzz_performance_events_state_their_grip(veh, mode, dt):
     """The performance events of random vehicles: the braking and launch figures carry the grip warning
     exactly when they pass mu x (1 + margin), with the traction limit on or off."""
-    from phevsim.performance import run_performance
+    from phevsim.events.performance import run_performance
     preset, ov = veh
     if preset == "stock" and mode == "hybrid":
         mode = "engine"

@@ -13,7 +13,7 @@ import numba
 import pytest
 
 import phevsim
-from phevsim import jit
+from phevsim.core import jit
 
 ROOT = Path(phevsim.__file__).parent
 
@@ -87,10 +87,10 @@ def find_cycles(graph: dict[str, set[str]]) -> list[list[str]]:
 
 def test_the_graph_reads_relative_imports_and_imports_inside_functions():
     g = import_graph()
-    assert "phevsim.components.engine" in g["phevsim.kernel"]   # from .components import ..., engine
-    assert "phevsim.jit" in g["phevsim.components.engine"]      # from ..jit import kernel
-    assert "phevsim.gui" in g["phevsim.cli"]                     # inside the gui command: from .gui import serve
-    assert "phevsim.performance" in g["phevsim.cli"]
+    assert "phevsim.components.engine" in g["phevsim.core.kernel"]   # from .components import ..., engine
+    assert "phevsim.core.jit" in g["phevsim.components.engine"]      # from ..jit import kernel
+    assert "phevsim.gui" in g["phevsim.cli.gui"]                     # inside the gui command: from .gui import serve
+    assert "phevsim.events.performance" in g["phevsim.cli.events"]
 
 
 def test_the_cycle_finder_names_a_cycle():
@@ -116,7 +116,7 @@ def test_the_cache_key_is_the_one_numba_uses():
     assert numba.config.CACHE_DIR.endswith("numba-" + jit._source_hash())
 
 
-@pytest.mark.parametrize("edited", ["cli.py", "report.py", "cli_common.py", "gui/app.py"])
+@pytest.mark.parametrize("edited", ["cli/main.py", "cli/run.py", "reporting/report.py", "cli/common.py", "validation/io.py", "gui/app.py"])
 def test_editing_a_module_the_kernel_does_not_reach_keeps_the_cache_key(package_copy, edited):
     key = jit._source_hash(package_copy)
     assert key == jit._source_hash()   # the copy has the same sources
@@ -125,7 +125,7 @@ def test_editing_a_module_the_kernel_does_not_reach_keeps_the_cache_key(package_
     assert jit._source_hash(package_copy) == key
 
 
-@pytest.mark.parametrize("edited", ["kernel.py", "components/engine.py", "interp.py", "accounts.py"])
+@pytest.mark.parametrize("edited", ["core/kernel.py", "components/engine.py", "core/interp.py", "core/accounts.py"])
 def test_editing_a_source_of_the_kernel_changes_the_cache_key(package_copy, edited):
     key = jit._source_hash(package_copy)
     f = package_copy / edited

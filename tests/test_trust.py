@@ -18,15 +18,16 @@ import pytest
 from typer.testing import CliRunner
 
 import phevsim
-from phevsim import metrics, plausibility as plaus
-from phevsim.atomic import atomic_path, write_frame
-from phevsim.cli import app, cli_message
+from phevsim.events import metrics
+from phevsim.vehicle.pack import plausibility as plaus
+from phevsim.reporting.atomic import atomic_path, write_frame
+from phevsim.cli.common import app, cli_message
 from phevsim.errors import InputError
-from phevsim.performance import run_performance
+from phevsim.events.performance import run_performance
 
 from entry_point import cli
 
-simmod = importlib.import_module("phevsim.simulate")   # the module (phevsim.simulate is the function)
+simmod = importlib.import_module("phevsim.core.simulate")   # the module (phevsim.simulate is the function)
 
 runner = CliRunner()
 
@@ -100,7 +101,7 @@ def test_charge_sustaining_run_has_the_charge_balance_thesis():
     assert s["charge_sustaining"] is True and s["soc_end"] > s["soc_start"]
     nec = s["net_energy_pct_of_fuel"]
     # SAE J1711's net energy change: the charge the pack took (SOC) x its capacity x its nominal voltage
-    from phevsim.metrics import net_energy_change_kwh
+    from phevsim.events.metrics import net_energy_change_kwh
     v = phevsim.load_vehicle("thesis")
     nec_kwh = net_energy_change_kwh(v, s["soc_start"], s["soc_end"])
     assert nec == pytest.approx(100 * nec_kwh / s["fuel_energy_kwh"])
@@ -121,9 +122,9 @@ def test_charge_depleting_run_has_no_cs_figures_thesis():
 
 
 def test_eec_cs_figures_thesis():
-    from phevsim.eec import run_eec
+    from phevsim.events.eec import run_eec
     from phevsim.components import controller as ctl
-    from phevsim.metrics import net_energy_change_kwh
+    from phevsim.events.metrics import net_energy_change_kwh
     m, res = run_eec("thesis")
     a = res.account
     # the CS part's NEC (J1711): from the SOC at the switch to the end
@@ -137,7 +138,7 @@ def test_eec_cs_figures_thesis():
 
 
 def test_four_cycle_cs_figures_stock():
-    from phevsim.eec import four_cycle
+    from phevsim.events.eec import four_cycle
     r = four_cycle("stock")
     for row in r["cycles"]:
         assert row["cs_net_energy_pct_of_fuel"] is not None and row["cs_fuel_lge_per_100km_corrected"] is not None
@@ -483,8 +484,8 @@ def test_rules_across_fields_thesis(ov, match):
 
 
 def test_compile_notice_when_the_cache_is_cold(tmp_path, monkeypatch, capsys):
-    from phevsim import jit
-    probe = "import phevsim.jit as j, phevsim.kernel as k; print(j.cache_is_cold(k.run))"
+    from phevsim.core import jit
+    probe = "import phevsim.core.jit as j, phevsim.core.kernel as k; print(j.cache_is_cold(k.run))"
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
     cold = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, env=env)
     assert cold.stdout.strip() == "True"
@@ -499,7 +500,7 @@ def test_compile_notice_when_the_cache_is_cold(tmp_path, monkeypatch, capsys):
 
 # ------------------------------------------------------------------------------------------------ plots
 def test_plots_without_a_motor_have_no_motor_panel_stock(tmp_path):
-    from phevsim.plotting import plot_run
+    from phevsim.reporting.plotting import plot_run
     import matplotlib.pyplot as plt
     made = []
     orig = plt.Figure.savefig
@@ -519,7 +520,7 @@ def test_plots_without_a_motor_have_no_motor_panel_stock(tmp_path):
 
 
 def test_integer_axes():
-    from phevsim.plotting import integer_axis
+    from phevsim.reporting.plotting import integer_axis
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots()
     integer_axis(ax, [0, 1, 3, 6], {0: "N"})
@@ -529,7 +530,7 @@ def test_integer_axes():
 
 
 def test_report_road_rows_are_named():
-    from phevsim.report import _audit_html
+    from phevsim.reporting.report import _audit_html
     a = phevsim.simulate("thesis", "505").audit.as_dict()
     h = _audit_html(a)
     assert "tractive_pos_kwh" not in h and "tractive energy, positive" in h

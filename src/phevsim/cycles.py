@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from .components.controller import (KEY_ACC, KEY_CRANK, KEY_OFF, KEY_RUN, SHIFT_DRIVE, SHIFT_NEUTRAL,
-                                     SHIFT_PARK)
+                                    SHIFT_PARK)
 from .errors import InputError, read_user_text
 from .units import MPH_TO_MPS, SPEED_UNITS
 
@@ -381,14 +381,14 @@ def _wltc1():
                                            ("low1_again", end, float(t[-1]))])
 
 
-# the performance events' cycle (phevsim.performance measures its events)
+# the performance events' cycle (phevsim.events.performance measures its events)
 LAUNCH_T = 20.0
 LAUNCH_TARGET_MPH = 70.0
 LAUNCH_TARGET_RANGE_MPH = (50.0, 100.0)   # above the pass's steady 50 mph, so the hold ends by a fall
 
 
 def performance_cycle(launch_target_mph: float = LAUNCH_TARGET_MPH) -> Cycle:
-    """The performance events' target trace at 10 Hz (its phases: ``phevsim.performance``): rest, the
+    """The performance events' target trace at 10 Hz (its phases: ``phevsim.events.performance``): rest, the
     sport-mode pulse, the launch to ``launch_target_mph``, the 50-70 mph pass and the stop from 60 mph."""
     lo, hi = LAUNCH_TARGET_RANGE_MPH
     if not (lo < launch_target_mph <= hi):   # also refuses NaN

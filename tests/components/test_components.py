@@ -14,7 +14,7 @@ import phevsim
 from phevsim.components import battery, brakes, chassis, dcdc, driver, engine, gearing, inverter, motor
 from phevsim.components import transmission, wheels
 from phevsim.units import J_PER_KWH, MPH_TO_MPS, RPM_TO_RADPS
-from phevsim.vehicle import build
+from phevsim.vehicle.pack import build
 
 PROPS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 FEW = settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -175,7 +175,7 @@ _TRS = {m: _tr(m) for m in ("eco", "normal", "sport")}
 
 def test_shift_maps_on_the_stock_car():
     """docs/model.md, "Eco and sport shift-map pairs": the mpg of each map, and the launch unchanged."""
-    from phevsim.performance import run_performance
+    from phevsim.events.performance import run_performance
     mpg = {}
     for m in ("normal", "eco", "sport"):
         r = phevsim.simulate(phevsim.load_vehicle("stock", {"transmission.shift_map": m}), "udds")
@@ -1114,7 +1114,7 @@ def test_axle_loads_conserve_the_weight_and_move_forward_when_braking(a, grade, 
 
 
 def test_brake_split_from_load_moves_the_stop_s_braking_to_the_front():
-    from phevsim.performance import run_performance
+    from phevsim.events.performance import run_performance
     fixed, r0 = run_performance("thesis", "hybrid")
     load, r1 = run_performance("thesis", "hybrid", {"brakes.split_from_load": True})
 
@@ -1223,7 +1223,7 @@ def test_the_traction_limit_cuts_the_drive_not_the_rotor():
     cut but its rotor still follows the slip speed: at the end, at rest in 1st with the clutch slipping at
     idle, the rotor's stored energy is exactly the idling rotor's (it was 10 J short when the cut scaled
     the rotor's share too)."""
-    from phevsim.performance import run_performance
+    from phevsim.events.performance import run_performance
     _, r = run_performance("stock", "engine", {**CLUTCH_STOCK, "traction.enabled": True,
                                                "traction.friction_coefficient": 0.5})
     en = phevsim.load_vehicle("stock").engine
@@ -1364,7 +1364,7 @@ def test_an_upshift_inertia_phase_passes_the_rotor_energy_to_the_wheels():
     engine-only performance event (with the launch clutch), whose upshifts booked over 100 kJ of rotor energy
     as a loss, books a few kJ (the launches' idling rotor and the input shaft's jumps); the engine slows over each shift
     instead of jumping; the clutch's slip loss grows; the launch is quicker; the audit closes."""
-    from phevsim.performance import run_performance
+    from phevsim.events.performance import run_performance
     off, r_off = run_performance("stock", "engine", {**CLUTCH_STOCK})
     on, r_on = run_performance("stock", "engine", {**CLUTCH_STOCK, "transmission.upshift_sync": True})
     a_off, a_on = r_off.audit.as_dict(), r_on.audit.as_dict()

@@ -13,9 +13,9 @@ from hypothesis import strategies as st
 import phevsim
 from phevsim.components import battery, motor, rating
 from phevsim.errors import InputError
-from phevsim.performance import run_performance
+from phevsim.events.performance import run_performance
 from phevsim.units import MPH_TO_MPS, RPM_TO_RADPS
-from phevsim.vehicle import build
+from phevsim.vehicle.pack import build
 
 finite = dict(allow_nan=False, allow_infinity=False)
 PROPS = settings(max_examples=200, deadline=None)
@@ -25,7 +25,7 @@ BA = build(phevsim.load_vehicle("thesis", RATED)).battery
 
 
 def test_on_in_the_complete_model_off_in_the_reference_models():
-    from phevsim.config import preset_names
+    from phevsim.vehicle.config import preset_names
     assert {"thesis", "original", "stock", "pttr"} <= set(preset_names())
     for p in ("thesis", "original"):
         v = phevsim.load_vehicle(p)

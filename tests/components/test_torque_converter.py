@@ -12,9 +12,9 @@ from hypothesis import strategies as st
 import phevsim
 from phevsim.components import torque_converter as tcm
 from phevsim.errors import InputError
-from phevsim.performance import run_performance
+from phevsim.events.performance import run_performance
 from phevsim.units import RPM_TO_RADPS
-from phevsim.vehicle import build
+from phevsim.vehicle.pack import build
 
 finite = dict(allow_nan=False, allow_infinity=False)
 # the stock car with its converter alone (no engine braking: the converter's own laws; the fuel cut has its test)
@@ -24,7 +24,7 @@ PROPS = settings(max_examples=200, deadline=None)
 
 
 def test_on_in_the_complete_model_and_the_stock_car_off_in_the_reference_models():
-    from phevsim.config import preset_names
+    from phevsim.vehicle.config import preset_names
     assert {"thesis", "original", "stock", "pttr"} <= set(preset_names())
     for p in ("thesis", "original"):
         assert phevsim.load_vehicle(p).torque_converter.enabled is False

@@ -94,9 +94,9 @@ def _every_second(res):
 def run_case(case) -> dict:
     """{"accounts": {name: value}, "summary": {path: value}, "timeseries": {channel: array}} of a case."""
     import phevsim
-    from phevsim import accounts as ac
-    from phevsim.eec import run_eec
-    from phevsim.performance import run_performance
+    from phevsim.core import accounts as ac
+    from phevsim.events.eec import run_eec
+    from phevsim.events.performance import run_performance
     p, ev, dt = case
     veh = phevsim.load_vehicle(p)
     if ev.startswith("cycle:"):

@@ -18,7 +18,7 @@ import yaml
 import selenium.webdriver  # noqa: F401  (these tests drive Chromium through selenium: conftest.browser_factory)
 
 import phevsim
-from phevsim.config import DEFAULT_VEHICLE
+from phevsim.vehicle.config import DEFAULT_VEHICLE
 from phevsim.gui import views as V
 
 from .conftest import VIEW_TIMEOUT_S, phevsim_exe
@@ -268,7 +268,7 @@ def test_events_views_report_and_measured_log(gui_url, browser_factory, tmp_path
     p.choose("val-cycle", "505")
     p.run_and_wait("val-run")
     p.wait(lambda: shown_cells(p, "val-signals") and p.css("#val-graph .main-svg"), VIEW_TIMEOUT_S, "the comparison")
-    from phevsim.scoreboard import compare_log
+    from phevsim.calibration.scoreboard import compare_log
     ref = compare_log("thesis", None, log, cmap, cycle="505").as_dict()
     assert abs(ref["alignment"]["global"]["offset_s"] - 7.5) < 0.2
     shown = shown_cells(p, "val-source") | shown_cells(p, "val-signals")

@@ -7,9 +7,9 @@ import pytest
 import phevsim
 from phevsim.components import generator
 from phevsim.errors import InputError
-from phevsim.metrics import net_energy_change_kwh
+from phevsim.events.metrics import net_energy_change_kwh
 from phevsim.units import RPM_TO_RADPS
-from phevsim.vehicle import build
+from phevsim.vehicle.pack import build
 
 DT = 0.02
 
@@ -97,7 +97,7 @@ def test_the_operating_line_is_the_least_fuel_speed(series):
 
 
 def test_the_eec_closes_and_its_cs_part_ends_near_the_target(series):
-    from phevsim.eec import run_eec
+    from phevsim.events.eec import run_eec
     metrics, res = run_eec(series, dt_s=0.1)
     s, ts = res.summary, res.timeseries
     assert abs(s["audit_residual_pct"]) < 1e-6

@@ -15,9 +15,9 @@ def _functions(path):
 
 
 def test_the_loop_is_short_and_composes_the_powertrains_steps():
-    run = dict(_functions(ROOT / "kernel.py"))["run"]
+    run = dict(_functions(ROOT / "core" / "kernel.py"))["run"]
     assert run <= 120, f"kernel.run has {run} lines"
-    src = (ROOT / "kernel.py").read_text(encoding="utf-8")
+    src = (ROOT / "core" / "kernel.py").read_text(encoding="utf-8")
     steps = [n for n, _ in _functions(ROOT / "powertrains" / "through_the_road.py")]
     assert len(steps) >= 10
     for name in steps:   # every subsystem step of the topology is called by the loop

@@ -3,8 +3,8 @@ import numpy as np
 import pytest
 
 import phevsim
-from phevsim.simulate import RunCache
-from phevsim.vehicle import PackCache, Vehicle, build
+from phevsim.core.simulate import RunCache
+from phevsim.vehicle.pack import PackCache, Vehicle, build
 
 
 @pytest.mark.parametrize("vehicle,cycle,soc0", [("thesis", "udds", None), ("stock", "hwfet", None),

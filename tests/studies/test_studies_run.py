@@ -167,7 +167,7 @@ def test_grid_and_pareto_on_two_events(client, tmp_path):  # noqa: F811
     r = run_study(d, client=client, out=tmp_path / "o")
     t = r.table
     assert len(t) == 6 and (t["status"] == "ok").all()
-    from phevsim.performance import run_performance
+    from phevsim.events.performance import run_performance
     row = t.iloc[2]
     figs, _ = run_performance("thesis", "motor", {"motor.peak_torque_nm": 343.4, "chassis.mass_kg": 2100.0}, dt_s=0.05)
     assert row["performance.accel_0_60_mph_s"] == figs["accel_0_60_mph_s"]
@@ -217,7 +217,7 @@ def test_calibration_fits_within_bounds_and_writes_a_vehicle_the_cli_accepts(cli
     veh = phevsim.load_vehicle(str(out / "_vehicle.yaml"))
     assert veh.motor.peak_torque_nm == p["fitted"]
     # the figure table is that vehicle's own figures, fit and held out
-    from phevsim.scoreboard import simulate_figures
+    from phevsim.calibration.scoreboard import simulate_figures
     run = simulate_figures(str(out / "_vehicle.yaml"), None, ("performance", "parameter"), dt_s=0.05)
     rows = {f["figure"]: f for f in s["figures"]}
     assert rows["accel_0_60_motor_s"]["split"] == "fit" and rows["accel_0_60_hybrid_s"]["split"] == "held_out"
@@ -240,7 +240,7 @@ def test_calibration_fits_within_bounds_and_writes_a_vehicle_the_cli_accepts(cli
 
 
 def test_eec_and_four_cycle_events_equal_their_commands(client, tmp_path):  # noqa: F811
-    from phevsim.eec import four_cycle, run_eec
+    from phevsim.events.eec import four_cycle, run_eec
     d = {"name": "events", "vehicle": "thesis",
          "events": [{"type": "eec", "dt_s": 0.1}, {"type": "four_cycle", "dt_s": 0.1}],
          "outputs": ["eec.cd_range_km", "eec.uf_total_wh_per_km", "eec.soc_used_pct[1]",

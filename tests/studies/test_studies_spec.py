@@ -111,8 +111,8 @@ def _numeric_keys(d):
 
 
 def test_the_event_keys_are_the_keys_the_events_return():
-    from phevsim.eec import eec_metrics, eec_vehicle, four_cycle
-    from phevsim.performance import run_performance
+    from phevsim.events.eec import eec_metrics, eec_vehicle, four_cycle
+    from phevsim.events.performance import run_performance
     r = phevsim.simulate("thesis", "udds", dt_s=0.1)
     assert set(specmod.CYCLE_KEYS) == _numeric_keys(r.summary) - {"dt_s"}
     figs, _ = run_performance("thesis", "hybrid", dt_s=0.05)

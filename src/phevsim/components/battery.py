@@ -24,11 +24,11 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from . import rating
-from .. import layout
-from ..interp import lookup1
-from ..jit import kernel_inline
-from ..layout import Account, AuditRow, Channel
-from ..schema import Section
+from ..core import layout
+from ..core.interp import lookup1
+from ..core.jit import kernel_inline
+from ..core.layout import Account, AuditRow, Channel
+from ..core.schema import Section
 from ..units import C_PER_AH, KW_PER_W
 
 

@@ -2,7 +2,7 @@
 turns battery energy into wall (AC) energy for the energy metrics."""
 from pydantic import Field
 
-from ..schema import Section
+from ..core.schema import Section
 
 
 class ChargerConfig(Section):

@@ -30,9 +30,9 @@ from typing import NamedTuple
 import numpy as np
 from pydantic import Field, model_validator
 
-from ..jit import kernel_inline
-from ..layout import Account, Channel
-from ..schema import Section
+from ..core.jit import kernel_inline
+from ..core.layout import Account, Channel
+from ..core.schema import Section
 from . import battery, brakes, dcdc, engine, gearing, inverter, motor, transmission
 
 MODE_CD = 0
@@ -499,7 +499,7 @@ def control(veh, inp, out, s):
     out.friction_brake_n = f_friction
 
 
-# ---- the plug-in controller's interface (phevsim.plugin; docs/controllers.md)
+# ---- the plug-in controller's interface (phevsim.core.plugin; docs/controllers.md)
 # A plug-in controller is a Python function ``control(veh, inp, out, mem)`` that numba compiles into the
 # loop. Each step it reads ``inp`` (one record of the fields below) and writes ``out``; ``mem`` is a
 # float64 array of MEMORY_SIZE values it keeps between steps (zero at the start). The shipped

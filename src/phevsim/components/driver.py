@@ -8,7 +8,7 @@ With ``anti_windup`` (both presets) dI/dt = 0 while |u| >= 100 % and u has the s
 One signed pedal position moves at most full travel per ``pedal_full_travel_s``, so going from
 accelerator to brake passes through zero: the two pedals are never pressed together.
 
-The seven fixes of the thesis are parameters (see :mod:`phevsim.advancements`):
+The seven fixes of the thesis are parameters (see :mod:`phevsim.vehicle.advancements`):
 
 1. ``reset_integral_when_stopped``: reset I when the vehicle is stopped (original: when the target is 0);
 2. ``hold_at_stop``: with the target zero now and ``lookahead_s`` ahead, and the brake at 100 % (the
@@ -21,9 +21,9 @@ The seven fixes of the thesis are parameters (see :mod:`phevsim.advancements`):
 Not a thesis fix but a property of *who* drives: ``speed_bias_pct``, the driver aims at
 (1 + bias/100) x the schedule (now and ahead). A dyno driver follows the schedule (0, the default
 on every cycle); the human who drove the on-road E&EC drove 1 % less distance than its schedule,
-so the E&EC event (``phevsim.eec.eec_vehicle``: ``phevsim eec``, ``validate``, ``report``,
+so the E&EC event (``phevsim.events.eec.eec_vehicle``: ``phevsim eec``, ``validate``, ``report``,
 ``advancements``, the calibrations) applies its tuned on-road value
-(:data:`phevsim.eec.EEC_DRIVER_SPEED_BIAS_PCT`) when the vehicle leaves it unset; ``phevsim run
+(:data:`phevsim.events.eec.EEC_DRIVER_SPEED_BIAS_PCT`) when the vehicle leaves it unset; ``phevsim run
 --cycle eec`` drives the bare schedule (no trailer, no bias). Trace-following metrics are always against the schedule itself.
 """
 from typing import NamedTuple
@@ -31,9 +31,9 @@ from typing import NamedTuple
 import numpy as np
 from pydantic import Field
 
-from ..jit import kernel
-from ..layout import Account, Channel
-from ..schema import Section
+from ..core.jit import kernel
+from ..core.layout import Account, Channel
+from ..core.schema import Section
 
 
 class DriverConfig(Section):

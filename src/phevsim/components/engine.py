@@ -29,11 +29,11 @@ from typing import Annotated, ClassVar, NamedTuple
 import numpy as np
 from pydantic import Field, model_validator
 
-from ..interp import lookup1, lookup2
-from .. import layout
-from ..jit import kernel, kernel_inline
-from ..layout import Account, AuditRow, Channel
-from ..schema import Section
+from ..core.interp import lookup1, lookup2
+from ..core import layout
+from ..core.jit import kernel, kernel_inline
+from ..core.layout import Account, AuditRow, Channel
+from ..core.schema import Section
 from ..units import BAR_PA, G_PER_KG, KW_PER_W, M3_PER_L, RPM_TO_RADPS
 
 

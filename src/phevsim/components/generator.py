@@ -30,11 +30,11 @@ import numpy as np
 from pydantic import Field
 from scipy.interpolate import RegularGridInterpolator
 
-from ..interp import lookup1
-from .. import layout
-from ..jit import kernel, kernel_inline
-from ..layout import Account, AuditRow, Channel
-from ..schema import Section
+from ..core.interp import lookup1
+from ..core import layout
+from ..core.jit import kernel, kernel_inline
+from ..core.layout import Account, AuditRow, Channel
+from ..core.schema import Section
 from ..units import KW_PER_W, RPM_TO_RADPS
 
 N_LINE = 61           # points of the operating line, from no power to the most the genset gives

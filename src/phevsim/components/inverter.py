@@ -9,10 +9,10 @@ from typing import NamedTuple
 
 from pydantic import Field
 
-from .. import layout
-from ..jit import kernel, kernel_inline
-from ..layout import Account, AuditRow, Channel
-from ..schema import Section
+from ..core import layout
+from ..core.jit import kernel, kernel_inline
+from ..core.layout import Account, AuditRow, Channel
+from ..core.schema import Section
 from ..units import KW_PER_W
 
 

@@ -24,11 +24,11 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from . import rating
-from .. import layout
-from ..interp import cell, lookup2
-from ..jit import kernel, kernel_inline
-from ..layout import Account, AuditRow, Channel
-from ..schema import Section
+from ..core import layout
+from ..core.interp import cell, lookup2
+from ..core.jit import kernel, kernel_inline
+from ..core.layout import Account, AuditRow, Channel
+from ..core.schema import Section
 from ..units import KW_PER_W, RPM_TO_RADPS
 
 

@@ -26,7 +26,7 @@ factors multiply.
 """
 import math
 
-from ..jit import kernel_inline
+from ..core.jit import kernel_inline
 
 KNEE = 0.9   # h at which the limit starts to fall from peak to continuous
 MIN_CONTINUOUS_SHARE = 0.05   # a continuous rating below 5 % of the peak is refused

@@ -35,10 +35,10 @@ from typing import Annotated, NamedTuple
 import numpy as np
 from pydantic import Field, model_validator
 
-from ..interp import lookup1, lookup1_slope
-from ..jit import kernel, kernel_inline
-from ..layout import Channel
-from ..schema import Section
+from ..core.interp import lookup1, lookup1_slope
+from ..core.jit import kernel, kernel_inline
+from ..core.layout import Channel
+from ..core.schema import Section
 from ..units import RPM_TO_RADPS
 from . import engine
 

@@ -35,10 +35,10 @@ from typing import NamedTuple
 
 from pydantic import Field
 
-from .. import layout
-from ..jit import kernel, kernel_inline
-from ..layout import Account, AuditRow
-from ..schema import Section
+from ..core import layout
+from ..core.jit import kernel, kernel_inline
+from ..core.layout import Account, AuditRow
+from ..core.schema import Section
 from ..units import DEG_TO_RAD
 
 

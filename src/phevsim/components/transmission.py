@@ -54,10 +54,10 @@ from typing import Annotated, Literal, NamedTuple
 import numpy as np
 from pydantic import Field, model_validator
 
-from .. import layout
-from ..jit import kernel, kernel_inline
-from ..layout import Account, AuditRow, Channel
-from ..schema import Section
+from ..core import layout
+from ..core.jit import kernel, kernel_inline
+from ..core.layout import Account, AuditRow, Channel
+from ..core.schema import Section
 from . import engine
 from .gearing import input_torque as stage_input_torque
 from .gearing import output_torque as stage_output_torque

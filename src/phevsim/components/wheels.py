@@ -4,8 +4,8 @@ from typing import NamedTuple
 
 from pydantic import Field
 
-from ..jit import kernel
-from ..schema import Section
+from ..core.jit import kernel
+from ..core.schema import Section
 
 
 class WheelsConfig(Section):

@@ -11,10 +11,10 @@ from __future__ import annotations
 
 from dash import Dash, dcc, html
 
-from .. import config as cfgmod
+from ..vehicle import config as cfgmod
 from .. import cycles as cycmod
 from ..errors import InputError
-from ..simulate import load_vehicle
+from ..core.simulate import load_vehicle
 from . import compare, downloads, jobs, page, results, run_panel, validation_panel, vehicle_panel
 from . import editor as ed
 from .sessions import MAX_RUNS_PER_SESSION, MAX_UPLOAD_BYTES, SessionStore

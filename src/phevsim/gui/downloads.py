@@ -6,7 +6,7 @@ import io
 
 from dash import Input, Output, State, ctx, dcc, html, no_update
 
-from .. import config as cfgmod
+from ..vehicle import config as cfgmod
 from ..errors import InputError
 from .page import clean_msg, safe_filename
 

@@ -16,11 +16,11 @@ import re
 import yaml
 from pydantic import ValidationError
 
-from .. import advancements as adv
-from .. import config as cfgmod
+from ..vehicle import advancements as adv
+from ..vehicle import config as cfgmod
 from ..errors import InputError
-from ..schema import field_catalogue
-from ..simulate import load_vehicle
+from ..core.schema import field_catalogue
+from ..core.simulate import load_vehicle
 
 ADV_PREFIX = "advancements."
 

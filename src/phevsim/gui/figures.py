@@ -115,7 +115,7 @@ def _line(df, col, x_range, name, color, dash=None, width=1.2, showlegend=True, 
 def axis_title(col: str) -> str:
     label, unit = CHANNEL_LABELS.get(col, (col, None))
     if unit is None:
-        from ..schema import unit_of
+        from ..core.schema import unit_of
         unit = unit_of(col)
     return f"{label} [{unit}]" if unit and unit != "-" else label
 

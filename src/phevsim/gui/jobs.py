@@ -44,14 +44,14 @@ def _warm_up():
     import numpy as np
 
     import phevsim
-    from phevsim.config import DEFAULT_VEHICLE
+    from phevsim.vehicle.config import DEFAULT_VEHICLE
     c = phevsim.Cycle("warm-up", np.array([0.0, 1.0, 2.0]), np.array([0.0, 1.0, 0.0]))
     phevsim.simulate(DEFAULT_VEHICLE, c)
 
 
 def _payload(kind, res, extra=None) -> dict:
     """What the server keeps of a run: plain data (a Result holds closures and cannot be pickled)."""
-    from phevsim.config import dump_yaml
+    from phevsim.vehicle.config import dump_yaml
     return {"kind": kind, "summary": res.summary, "audit": res.audit.as_dict(), "timeseries": res.timeseries,
             "vehicle": res.vehicle, "vehicle_yaml": dump_yaml(res.vehicle), "cycle": res.cycle.name,
             "segments": list(res.cycle.segments), "dt_s": res.dt_s, "output_dt_s": res.output_dt_s,
@@ -93,7 +93,7 @@ def _run_cycle(p, progress):
 
 
 def _run_performance(p, progress):
-    from phevsim import performance as perfmod
+    from phevsim.events import performance as perfmod
     overrides = ["traction.enabled=true"] if p.get("traction") else None
     figs, res = perfmod.run_performance(p["vehicle"], p["mode"], overrides, dt_s=p["dt_s"],
                                         soc0=p.get("soc0", 0.9), launch_target_mph=p["launch_target_mph"])
@@ -104,8 +104,8 @@ def _run_eec(p, progress):
     """eec.run_eec, with the output interval the GUI lets the user choose."""
     import phevsim
     from phevsim import cycles as cycmod
-    from phevsim import eec as eecmod
-    from phevsim.metrics import energy_factors, utility_factor
+    from phevsim.events import eec as eecmod
+    from phevsim.events.metrics import energy_factors, utility_factor
     utility_factor(1.0, p["uf_curve"])       # a bad curve or factor set fails before the simulation
     energy_factors(p["factors"])
     veh = eecmod.eec_vehicle(p["vehicle"], None, trailer=p["trailer"])
@@ -115,8 +115,8 @@ def _run_eec(p, progress):
 
 
 def _run_four_cycle(p, progress):
-    from phevsim import eec as eecmod
-    from phevsim.config import dump_yaml
+    from phevsim.events import eec as eecmod
+    from phevsim.vehicle.config import dump_yaml
     r = eecmod.four_cycle(p["vehicle"], None, dt_s=p["dt_s"])
     return {"kind": "four_cycle", "figures": r, "vehicle": p["vehicle"], "vehicle_yaml": dump_yaml(p["vehicle"]),
             "cycle": "4-cycle", "dt_s": p["dt_s"]}
@@ -126,7 +126,7 @@ def _run_report(p, progress):
     import tempfile
     from pathlib import Path
 
-    from phevsim.report import build_report
+    from phevsim.reporting.report import build_report
     with tempfile.TemporaryDirectory(prefix="phevsim-report-", dir=p.get("tmp_dir")) as d:
         out = build_report(p["vehicle_file"], None, Path(d) / "report", dt_s=p["dt_s"],
                            eec_progress=_steps_progress(progress))
@@ -137,7 +137,7 @@ def _run_report(p, progress):
 
 
 def _run_validate(p, progress):
-    from phevsim.scoreboard import compare_log
+    from phevsim.calibration.scoreboard import compare_log
     cmp = compare_log(p["vehicle"], None, p["data"], p.get("channel_map"), cycle=p.get("cycle"),
                       segments=p.get("segments", "auto"), filter=p.get("filter"), offset_s=p.get("offset_s"),
                       soc0=p.get("soc0"), dt_s=p["dt_s"])

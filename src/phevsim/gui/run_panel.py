@@ -39,7 +39,7 @@ def _eec_duration_s() -> float:
 def left_panel(cycle_opts: list) -> list:
     """The left panel's event part: the event, each event's inputs (only the chosen event's shown), the
     initial SOC, time step and output interval, Run / Cancel, the progress bar and the status."""
-    from ..metrics import UTILITY_FACTORS
+    from ..events.metrics import UTILITY_FACTORS
     factors = list(yaml.safe_load(res.files("phevsim").joinpath("data", "energy_factors.yaml").read_text()))
     return [
         html.H2("Event"),

@@ -3,9 +3,9 @@ comparison with a measured log. Each spec is {purpose, kind, label, params (for 
 (the params kept with the run)}; a wrong input raises :class:`.page.FieldError` naming it."""
 from __future__ import annotations
 
-from .. import config as cfgmod
+from ..vehicle import config as cfgmod
 from ..errors import InputError
-from ..simulate import Fault
+from ..core.simulate import Fault
 from .page import FieldError, clean_msg, number, safe_filename, strip_option
 
 

@@ -5,9 +5,9 @@ from __future__ import annotations
 
 from dash import ALL, Input, Output, State, ctx, dcc, html, no_update
 
-from .. import config as cfgmod
+from ..vehicle import config as cfgmod
 from ..errors import InputError
-from ..simulate import load_vehicle
+from ..core.simulate import load_vehicle
 from . import editor as ed
 from .page import clean_msg, field, upload
 from .sessions import UploadError

@@ -5,8 +5,8 @@ import math
 
 from dash import dcc, html
 
-from ..report import EEC_ROWS, PERF_ROWS, SUMMARY_ROWS
-from ..schema import unit_of
+from ..reporting.report import EEC_ROWS, PERF_ROWS, SUMMARY_ROWS
+from ..core.schema import unit_of
 from . import figures as F
 
 SUMMARY_LABELS = {k: (label, unit) for k, label, unit in SUMMARY_ROWS}
@@ -39,7 +39,7 @@ def _unit(key: str, labels: dict) -> str:
 def _label(key: str, labels: dict) -> str:
     if key in labels:
         return labels[key][0]
-    from ..schema import UNIT_SUFFIXES
+    from ..core.schema import UNIT_SUFFIXES
     for suffix, _ in UNIT_SUFFIXES:   # the unit has its own column
         if key.endswith(suffix):
             key = key[:-len(suffix)]

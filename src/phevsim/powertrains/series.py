@@ -3,9 +3,9 @@ wheels; the rear motor drives (docs/spec.md §2). The rest of the car runs the t
 powertrain's steps (:mod:`phevsim.powertrains.through_the_road`) with the engine decoupled from the front
 axle and the controller in charge depletion; :func:`genset` runs between the axles' books and the bus.
 """
-from .. import accounts as ac
+from ..core import accounts as ac
 from ..components import battery, chassis, dcdc, engine, generator, inverter, motor
-from ..jit import kernel_inline
+from ..core.jit import kernel_inline
 
 
 @kernel_inline

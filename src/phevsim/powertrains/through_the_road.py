@@ -1,7 +1,7 @@
 """The parallel through-the-road powertrain: the engine drives the front axle through the torque converter
 and the automatic, the rear motor the rear axle, the road couples them (docs/spec.md §2). Its subsystem
 steps, each a short inlined function with its inputs and outputs named, in the order the loop
-(:func:`phevsim.kernel.run`) composes them:
+(:func:`phevsim.core.kernel.run`) composes them:
 
 supervisor -> gear_selection -> engine_coupling -> controller_requests -> (a plug-in controller) ->
 engine_response -> engine_path -> motor_torque -> traction_and_brakes -> chassis_step -> mean_speed_powers
@@ -11,10 +11,10 @@ Each books its accounts and writes the time-series channels it finalises into th
 the physics lives in the components they call. A series hybrid runs the same steps with the engine never
 driving the wheels.
 """
-from .. import accounts as ac
+from ..core import accounts as ac
 from ..components import alternator, battery, brakes, chassis, controller, dcdc, engine, gearing, inverter, motor
 from ..components import thermal, torque_converter, traction, transmission
-from ..jit import kernel_inline
+from ..core.jit import kernel_inline
 
 
 @kernel_inline

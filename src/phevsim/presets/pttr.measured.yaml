@@ -1,8 +1,8 @@
 # The measured figures of the car the presets model: the converted PTTR PHEV (a 2013 mid-size sedan with
 # its front engine and 6-speed automatic, a rear 115 kW motor and a 19 kWh LFP pack). This is the
 # calibration set: every tuned value of thesis.yaml and pttr.yaml was tuned against a figure here
-# (docs/calibration.md), and `phevsim validate` (phevsim.scoreboard) compares every preset with them.
-# Read by phevsim.measured; phevsim.scoreboard, phevsim.eec and phevsim.calibration take their measured
+# (docs/calibration.md), and `phevsim validate` (phevsim.calibration.scoreboard) compares every preset with them.
+# Read by phevsim.vehicle.measured; phevsim.calibration.scoreboard, phevsim.events.eec and phevsim.calibration take their measured
 # numbers from here and nowhere else. Each figure: value (a number, or a list of numbers), unit ("-" for
 # a dimensionless one), label (how tables show it) and source (where the figure comes from).
 # This file is data, not a vehicle: it is not a preset (`phevsim vehicle list` does not show it).

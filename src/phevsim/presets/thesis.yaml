@@ -1,7 +1,7 @@
 # phevsim preset "thesis": the PTTR PHEV reference vehicle, the reference team's final model. This file is
 # complete: it writes every value of the vehicle (it has no base), with the reference tier's advancements
 # on. The values of the parameters the advancements govern are the values with them; without them they
-# come from the advancement table (phevsim/advancements.py), and `original` is this vehicle with them off.
+# come from the advancement table (phevsim/vehicle/advancements.py), and `original` is this vehicle with them off.
 # The complete model's parameters (torque converter, engine braking, traction limit, motor loss model,
 # ratings...) are written here as the thesis vehicle has them, without the complete tier: `pttr` turns
 # them on. `phevsim vehicle fields --vehicle thesis` lists every value with its unit, range and meaning.

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..jsonsafe import clean
+from ..reporting.jsonsafe import clean
 from .spec import Study
 from .storage import ok_values
 

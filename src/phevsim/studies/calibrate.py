@@ -6,7 +6,7 @@ held-out check.
     calibrate:
       parameters:                                   # section.field: {low, high}
         motor.peak_torque_nm: {low: 300, high: 400}
-      fit: [accel_0_60_motor_s]                     # figures of phevsim.scoreboard.FIGURES
+      fit: [accel_0_60_motor_s]                     # figures of phevsim.calibration.scoreboard.FIGURES
       held_out: [accel_0_60_hybrid_s]               # reported, never fitted
       budget: {evaluations: 40, time_s: 600}        # either or both
       popsize: 5                                    # candidates per generation per parameter
@@ -47,7 +47,7 @@ import numpy as np
 import pandas as pd
 import yaml
 
-from .. import config as cfgmod
+from ..vehicle import config as cfgmod
 from ..errors import InputError, SimulationError
 from .spec import Study, StudyError
 
@@ -55,7 +55,7 @@ MISSING_FIGURE_PCT = 1000.0   # a figure the candidate does not reach (0-60 mph 
 
 
 def _groups(keys) -> tuple:
-    from ..scoreboard import FIGURE, GROUPS
+    from ..calibration.scoreboard import FIGURE, GROUPS
     need = {FIGURE[k].group for k in keys}
     return tuple(g for g in GROUPS if g in need)
 
@@ -66,7 +66,7 @@ def evaluate_figures(payload: dict, client_version: str, values: dict) -> dict:
     mine = _worker_version()
     if mine != client_version:
         raise VersionMismatch(f"worker {_worker_name()} runs phevsim {mine}, the client {client_version}")
-    from ..scoreboard import simulate_figures
+    from ..calibration.scoreboard import simulate_figures
     t0 = time.perf_counter()
     try:
         run = simulate_figures(payload["vehicle"], {k: float(v) for k, v in values.items()}, payload["groups"],
@@ -78,7 +78,7 @@ def evaluate_figures(payload: dict, client_version: str, values: dict) -> dict:
 
 
 def pct_errors(figs: dict, keys) -> dict:
-    from ..scoreboard import FIGURE
+    from ..calibration.scoreboard import FIGURE
     out = {}
     for k in keys:
         v = figs.get(k)
@@ -126,8 +126,8 @@ def run_calibration(study: Study, workers=None, scheduler=None, out=None, force:
                     console=None, processes: bool = True, client=None):
     from scipy.optimize import differential_evolution
 
-    from ..scoreboard import FIGURE
-    from ..jsonsafe import clean
+    from ..calibration.scoreboard import FIGURE
+    from ..reporting.jsonsafe import clean
     from .cluster import check_workers, open_client, version_fingerprint
     from .storage import StudyResult, default_out
     from .storage import ANALYSIS, CAL_EVALUATIONS, CAL_VEHICLE, atomic_parquet, atomic_text, clear_folder, holds_results
@@ -282,8 +282,8 @@ class _Objective:
 
 
 def _calibration_report(study: Study, s: dict, table: pd.DataFrame, out_dir: Path) -> list:
-    from ..report import _num
-    from ..report import table as html_table
+    from ..reporting.report import _num
+    from ..reporting.report import table as html_table
     from .plots import _plt, _save
     from .report import page
     files = []
@@ -308,7 +308,7 @@ def _calibration_report(study: Study, s: dict, table: pd.DataFrame, out_dir: Pat
                         "-" if r["base_error_pct"] is None else f"{r['base_error_pct']:+.2f} %", _num(r["fitted"], 4),
                         "-" if r["fitted_error_pct"] is None else f"{r['fitted_error_pct']:+.2f} %"]
                        for r in s["figures"]], numeric={2, 3, 4, 5, 6})
-    from ..report import img
+    from ..reporting.report import img
     body = (f"<h2>Calibration {study.spec.name}</h2><p class=\"meta\">vehicle <code>{s['vehicle']}</code>; "
             f"{s['evaluations']} evaluations in {s['generations']} generations, {s['elapsed_s']:.1f} s on "
             f"{s['workers']} workers; stopped: {s['stopped']}; fitted vehicle <code>_vehicle.yaml</code> in the "

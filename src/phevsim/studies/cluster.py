@@ -55,7 +55,7 @@ def _warm_worker(client_version: str, compile_kernel: bool) -> dict:
         import numpy as np
 
         from ..cycles import Cycle
-        from ..simulate import load_vehicle, simulate
+        from ..core.simulate import load_vehicle, simulate
         simulate(load_vehicle("thesis"), Cycle("warm", np.array([0.0, 1.0]), np.array([0.0, 1.0])), dt_s=0.1,
                  summary_only=True)
     return {"version": v, "pid": os.getpid(), "host": socket.gethostname()}

@@ -5,7 +5,7 @@ once, a ``simulate.RunCache`` of packed components and resampled cycles), so tha
 rebuilds only what its inputs change. The vehicle of a sample is resolved from the base vehicle's
 files with the sample's inputs as overrides, exactly as ``phevsim run --vehicle V --set ...`` and
 ``phevsim.load_vehicle(V, overrides)`` resolve it; a cycle event returns the same summary as
-``phevsim.simulate`` (its summary-only path skips the time-series table).
+``phevsim.core.simulate`` (its summary-only path skips the time-series table).
 
 A sample whose inputs break a vehicle rule, or whose simulation goes non-finite, is a failed sample:
 ``status`` "failed" and the one-line message in ``error``; the study goes on.
@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 import re
 
-from .. import config as cfgmod
+from ..vehicle import config as cfgmod
 from ..errors import InputError, SimulationError
 from .samplers import value_of
 
@@ -41,7 +41,7 @@ class Context:
 
     def __init__(self, payload: dict):
         from .. import cycles as cycmod
-        from ..simulate import RunCache
+        from ..core.simulate import RunCache
         from .spec import EVENT_MODELS
         self.payload = payload
         self.events = [EVENT_MODELS[e["type"]].model_validate(e) for e in payload["events"]]
@@ -105,21 +105,21 @@ class Context:
         return out
 
     def _run(self, ev, veh) -> dict:
-        from ..simulate import simulate
+        from ..core.simulate import simulate
         if ev.type == "cycle":
             return simulate(veh, self.cycles[ev.cycle], dt_s=ev.dt_s, soc0=ev.soc0, summary_only=True,
                             cache=self.cache).summary
         if ev.type == "performance":
-            from ..performance import run_performance
+            from ..events.performance import run_performance
             ov = ["traction.enabled=true"] if ev.traction else None
             figs, _ = run_performance(veh, ev.mode, ov, dt_s=ev.dt_s, launch_target_mph=ev.launch_target_mph)
             return figs
         if ev.type == "eec":
-            from ..eec import run_eec
+            from ..events.eec import run_eec
             m, _ = run_eec(veh, None, trailer=ev.trailer, uf_curve=ev.uf, factors=ev.factors, dt_s=ev.dt_s)
             return m
         if ev.type == "four_cycle":
-            from ..eec import four_cycle
+            from ..events.eec import four_cycle
             return four_cycle(veh, None, dt_s=ev.dt_s)
         raise InputError(f"unknown event type {ev.type!r}")
 

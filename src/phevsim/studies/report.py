@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from ..report import CSS, _e, _num, img, table
+from ..reporting.report import CSS, _e, _num, img, table
 from .spec import Study
 
 

@@ -27,7 +27,7 @@ from pathlib import Path
 import pandas as pd
 
 from ..errors import InputError
-from ..jsonsafe import clean
+from ..reporting.jsonsafe import clean
 from .cluster import VersionMismatch, _worker_name, _worker_version, check_workers, open_client, version_fingerprint
 from .samplers import design as make_design
 from .samplers import sample_count

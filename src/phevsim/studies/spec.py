@@ -29,8 +29,8 @@ from typing import Any, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from .. import advancements as adv
-from .. import config as cfgmod
+from ..vehicle import advancements as adv
+from ..vehicle import config as cfgmod
 from ..errors import InputError, read_user_text
 
 
@@ -242,7 +242,7 @@ class Study:
             if typ == "cycle":
                 model = model.model_copy(update={"cycle": self._cycle_ref(model.cycle, f"events[{i}].cycle")})
             if typ == "eec":
-                from ..metrics import UTILITY_FACTORS, energy_factors
+                from ..events.metrics import UTILITY_FACTORS, energy_factors
                 if model.uf not in UTILITY_FACTORS:
                     self.fail(f"events[{i}].uf", f"{model.uf!r}: choose {', '.join(UTILITY_FACTORS)}")
                 try:
@@ -388,14 +388,14 @@ class Study:
                 self.fail(f"monte_carlo.percentiles[{i}]", f"{p:g}: a percentile is between 0 and 100")
 
     def _check_calibration(self):
-        from ..scoreboard import FIGURE
+        from ..calibration.scoreboard import FIGURE
         c = self.spec.calibrate
         if self.spec.inputs or self.spec.analysis:
             self.fail("calibrate", "a calibration study fits calibrate.parameters: leave inputs and analysis out")
         if not c.parameters:
             self.fail("calibrate.parameters", "give at least one parameter with its bounds")
         leaves = vehicle_leaf_paths()
-        from ..schema import field_catalogue
+        from ..core.schema import field_catalogue
         types = {r["path"]: r["type"] for r in field_catalogue(cfgmod.VehicleConfig)}
         for path, b in c.parameters.items():
             key = f"calibrate.parameters.{path}"
@@ -473,7 +473,7 @@ def vehicle_leaf_paths() -> set:
     """Every ``section.field`` a vehicle has (schema.field_catalogue) and every ``advancements.NAME``."""
     global _LEAVES
     if _LEAVES is None:
-        from ..schema import field_catalogue
+        from ..core.schema import field_catalogue
         _LEAVES = {r["path"] for r in field_catalogue(cfgmod.VehicleConfig)} - {"advancements", "name", "description"}
         _LEAVES |= {f"advancements.{n}" for n in adv.ADVANCEMENTS} | {"advancements.all"}
     return _LEAVES

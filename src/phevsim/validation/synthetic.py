@@ -83,7 +83,7 @@ def make_log() -> pd.DataFrame:
 
 
 def write(folder) -> tuple[Path, Path]:
-    from ..atomic import write_text
+    from ..reporting.atomic import write_text
     folder = Path(folder)
     log, cmap = folder / LOG_NAME, folder / MAP_NAME
     write_text(log, make_log().to_csv(index=False))

@@ -1,0 +1,1 @@
+"""Calibration against the measured figures: the scoreboard, the tuning, the advancement study."""

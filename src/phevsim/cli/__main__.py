@@ -1,0 +1,4 @@
+"""``python -m phevsim.cli``: the command line."""
+from .main import main
+
+main()

@@ -1,0 +1,128 @@
+"""The one place that decides how phevsim's kernel is compiled.
+
+Every function of the hot loop is decorated with :func:`kernel` (or :func:`kernel_inline`, the same
+inlined into its callers): numba ``njit`` with an on-disk cache. With ``NUMBA_DISABLE_JIT=1`` numba turns the decorator into a no-op, so the same code runs as
+plain Python for debugging and coverage.
+
+numba's cache only notices changes to the file of the function it compiled, not to the functions
+it inlined from other modules. phevsim therefore keeps its cache in a folder named after a hash of
+the source files the compiled loop reaches: the loop's module and every module of the package it
+imports, followed through their imports (read from the source, not by importing it). Any edit to a
+component starts a fresh cache; an edit to the command line, the reports or the measured-data layer
+does not. The folder is under ``$NUMBA_CACHE_DIR`` if set, else ``~/.cache/phevsim``.
+"""
+import hashlib
+import os
+import sys
+from pathlib import Path
+
+import numba
+from numba import njit
+
+
+PACKAGE_ROOT = Path(__file__).resolve().parent.parent   # the phevsim package's folder
+KERNEL_ROOTS = ("core.kernel",)   # the compiled loop's modules; everything they import is hashed with them
+KERNEL_ENTRY = ("core.kernel", "run")   # the compiled loop's module and function: its cache index marks a warm cache
+
+
+def _module_file(root: Path, dotted: str) -> Path | None:
+    base = root.joinpath(*dotted.split("."))
+    for p in (base.with_suffix(".py"), base / "__init__.py"):
+        if p.is_file():
+            return p
+    return None
+
+
+def kernel_sources(root: Path | None = None) -> list[Path]:
+    """The package's source files the compiled loop reaches: the modules of :data:`KERNEL_ROOTS` and,
+    transitively, every module of the package they import (relative or ``phevsim.`` imports, at any
+    depth of the file, read with :mod:`ast`)."""
+    import ast
+    root = root or PACKAGE_ROOT
+    todo, seen = list(KERNEL_ROOTS), {}
+    while todo:
+        mod = todo.pop()
+        if mod in seen:
+            continue
+        path = _module_file(root, mod)
+        if path is None:
+            continue
+        seen[mod] = path
+        pkg = mod.split(".")[:-1] if path.name != "__init__.py" else mod.split(".")
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom):
+                if node.level:
+                    base = pkg[:len(pkg) - node.level + 1] + (node.module.split(".") if node.module else [])
+                elif node.module and node.module.split(".")[0] == "phevsim":
+                    base = node.module.split(".")[1:]
+                else:
+                    continue
+                if base:   # (``from . import x``: x, not the package's own __init__)
+                    todo.append(".".join(base))
+                todo.extend(".".join(base + [a.name]) for a in node.names)
+            elif isinstance(node, ast.Import):
+                todo.extend(".".join(a.name.split(".")[1:]) for a in node.names if a.name.startswith("phevsim."))
+    return sorted(set(seen.values()))
+
+
+def _source_hash(root: Path | None = None) -> str:
+    """The cache key: numba's version and the path and content of every file of :func:`kernel_sources`
+    (of the package at ``root``, default this one)."""
+    h = hashlib.sha1(numba.__version__.encode())
+    root = root or PACKAGE_ROOT
+    for p in kernel_sources(root):
+        h.update(p.relative_to(root).as_posix().encode())
+        h.update(p.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def _cache_dir() -> str:
+    base = os.environ.get("NUMBA_CACHE_DIR") or os.path.join(
+        os.environ.get("XDG_CACHE_HOME", os.path.expanduser("~/.cache")), "phevsim")
+    return os.path.join(base, "numba-" + _source_hash())
+
+
+numba.config.CACHE_DIR = _cache_dir()
+
+
+def cache_is_cold(dispatcher=None) -> bool:
+    """True when the compiled loop is not in the cache yet (no index file of ``kernel.run`` in the folder
+    numba keeps it in, under the cache folder named after the sources' hash) and not compiled in this
+    process: the next run compiles. One directory listing, no loading of the compiled code. Without
+    ``dispatcher``: :data:`KERNEL_ENTRY`'s (read by name: the kernel imports this module, not the other
+    way round)."""
+    if os.environ.get("NUMBA_DISABLE_JIT") == "1":
+        return False
+    if dispatcher is None:   # the loaded kernel's, if it is loaded (this module does not import the kernel)
+        dispatcher = getattr(sys.modules.get(f"{PACKAGE_ROOT.name}.{KERNEL_ENTRY[0]}"), KERNEL_ENTRY[1], None)
+    if dispatcher is None:   # not loaded: its index file anywhere under the cache folder
+        folder, stem, name = numba.config.CACHE_DIR, KERNEL_ENTRY[0].rpartition(".")[2], KERNEL_ENTRY[1]
+    else:
+        if getattr(dispatcher, "signatures", None):
+            return False
+        try:
+            from numba.core.caching import _UserProvidedCacheLocator
+            loc = _UserProvidedCacheLocator.from_function(dispatcher.py_func, dispatcher.py_func.__code__.co_filename)
+            folder = loc.get_cache_path()
+        except Exception:   # another numba layout: look anywhere under the cache folder
+            folder = numba.config.CACHE_DIR
+        name = dispatcher.py_func.__qualname__
+        stem = os.path.splitext(os.path.basename(dispatcher.py_func.__code__.co_filename))[0]
+    for _, _, files in os.walk(folder):
+        if any(f.startswith(f"{stem}.{name}-") and f.endswith(".nbi") for f in files):
+            return False
+    return True
+
+
+def kernel(fn):
+    # error_model="numpy": a float division by zero gives inf/nan, which the kernel's non-finite
+    # guard reports with the time and the component, instead of raising inside the compiled loop
+    return njit(cache=True, nogil=True, error_model="numpy")(fn)
+
+
+def kernel_inline(fn):
+    """:func:`kernel`, inlined by numba into its callers (``inline="always"``, before LLVM). Used for
+    the small hot helpers called many times a step (the table look-ups, the battery, the controller):
+    their call overhead with NamedTuple arguments was about a third of the loop (docs/performance.md);
+    inlining them costs compile time (cold start about 20 s instead of 13 s) and changes no result."""
+    return njit(cache=True, nogil=True, error_model="numpy", inline="always")(fn)

@@ -1,0 +1,1 @@
+"""The events: the performance events, the E&EC and the metrics computed on runs."""

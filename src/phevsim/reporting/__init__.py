@@ -1,0 +1,1 @@
+"""Output: the HTML report, the plots, atomic writes and JSON-safe values."""

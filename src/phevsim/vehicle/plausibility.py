@@ -1,0 +1,211 @@
+"""Plausibility checks: every result is checked against the physics the model knows, and a figure that
+goes beyond it is stated with a warning instead of being printed as if it were fine.
+
+A warning is a dict ``{code, figure, value, limit, message}``: ``figure`` names the result it concerns
+(a summary key, a performance figure), ``value`` and ``limit`` are numbers in the unit of that figure
+(or null), ``message`` says what is wrong in one line. ``Result.summary["warnings"]``, the performance
+figures, the E&EC metrics, the four-cycle and compare all carry a ``warnings`` list; the command line
+prints them under its tables. The codes (README, "Plausibility warnings"):
+
+* ``decel_beyond_grip`` / ``accel_beyond_grip``: the peak deceleration (acceleration) is above what the
+  tyres can give, ``traction.friction_coefficient`` g (mu x the whole weight on driven wheels), with a
+  margin of :data:`GRIP_MARGIN` for the aerodynamic drag and rolling resistance that help a stop.
+  Checked whether the traction limit is on or not: with it off the model lets the tyres do what the
+  brakes or the drive ask (``thesis`` and ``original`` have no tyre limit, so this fires on their stops).
+* ``front_axle_beyond_grip`` / ``rear_axle_beyond_grip``: one axle's drive (or regenerative) force
+  above mu x that axle's dynamic load (static share, longitudinal weight transfer with the measured
+  acceleration, ``traction`` geometry), by more than :data:`GRIP_MARGIN`.
+* ``power_beyond_sources``: the wheels received more power than the engine's full-load curve and the
+  motor's ``max_power_kw`` can give together (+ :data:`POWER_MARGIN`).
+* ``trace_miss``: the driver was more than 2 mph off the target for more than
+  :data:`TRACE_MISS_LIMIT_PCT` % of the driving time: the figures are of a different cycle than named.
+* ``time_step``: the step is beyond the range where the results have converged
+  (:data:`CONVERGED_DT_S`, measured by ``bench/step_convergence.py``, table in docs/model.md); a step
+  above :data:`MAX_DT_S` is refused.
+* ``charge_not_balanced``: a charge-sustaining fuel figure whose net battery energy is above
+  :data:`NEC_LIMIT_PCT` % of the fuel energy (SAE J1711's charge-balance criterion): read the corrected
+  figure beside it.
+* ``per_km_null``: a per-km figure is null because the distance is below :data:`MIN_DISTANCE_PER_KM_M`;
+  ``pct_of_tractive_null``: a %-of-tractive figure is null because the positive tractive energy is below
+  :data:`MIN_TRACTIVE_FOR_PCT_KWH`.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..units import STANDARD_GRAVITY_MPS2
+
+GRIP_MARGIN = 0.05
+POWER_MARGIN = 0.05
+TRACE_MISS_LIMIT_PCT = 2.0
+# the longest step whose figures are all within 1.1 % of the 0.002 s run (energy figures within 0.03 %) (docs/model.md, "Time step")
+CONVERGED_DT_S = 0.02
+MAX_DT_S = 0.5
+NEC_LIMIT_PCT = 1.0
+MIN_DISTANCE_PER_KM_M = 100.0
+MIN_TRACTIVE_FOR_PCT_KWH = 0.01
+
+
+def warning(code: str, figure: str, value, limit, message: str) -> dict:
+    f = (lambda x: None if x is None or (isinstance(x, float) and not math.isfinite(x)) else float(x))
+    return {"code": code, "figure": figure, "value": f(value), "limit": f(limit), "message": message}
+
+
+# ------------------------------------------------------------------------------------------------ grip
+def grip_limit_g(cfg) -> float:
+    """The tyres' limit in g: mu, whether the traction limit is on or not."""
+    return float(cfg.traction.friction_coefficient)
+
+
+def check_grip(cfg, peak_accel_g, peak_decel_g, accel_figure: str, decel_figure: str) -> list[dict]:
+    mu = grip_limit_g(cfg)
+    lim = mu * (1.0 + GRIP_MARGIN)
+    off = "" if cfg.traction.enabled else " (the traction limit is off: the model does not cut the force)"
+    out = []
+    if peak_decel_g is not None and peak_decel_g > lim:
+        out.append(warning("decel_beyond_grip", decel_figure, peak_decel_g, lim,
+                           f"{decel_figure} {peak_decel_g:.2f} g is above the tyres' grip, mu "
+                           f"{mu:g} (traction.friction_coefficient) + {100 * GRIP_MARGIN:g} %{off}; the braking "
+                           "figures are beyond what the tyres can do"))
+    if peak_accel_g is not None and peak_accel_g > lim:
+        out.append(warning("accel_beyond_grip", accel_figure, peak_accel_g, lim,
+                           f"{accel_figure} {peak_accel_g:.2f} g is above the tyres' grip, mu {mu:g} "
+                           f"(traction.friction_coefficient) + {100 * GRIP_MARGIN:g} %{off}; the acceleration "
+                           "figures are beyond what the tyres can do"))
+    return out
+
+
+def peaks(df, cfg) -> dict:
+    """Peak figures of a full time series, for the checks (computed before any channel selection):
+    peak acceleration and deceleration [g] while moving, the axles' largest force / grip ratio, and
+    the largest wheel power [kW]."""
+    t = np.asarray(df["time_s"], float)   # (a DataFrame, or a mapping of the record's columns)
+    v = np.asarray(df["speed_mps"], float)
+    out = {"peak_accel_g": None, "peak_decel_g": None, "front_grip_ratio": None, "rear_grip_ratio": None,
+           "peak_wheel_power_kw": None}
+    if len(t) < 2:
+        return out
+    a = np.diff(v) / np.maximum(np.diff(t), 1e-12)
+    g = STANDARD_GRAVITY_MPS2
+    out["peak_accel_g"] = float(max(a.max(), 0.0) / g)
+    out["peak_decel_g"] = float(max(-a.min(), 0.0) / g)
+    tr = cfg.traction
+    m = cfg.chassis.mass_kg
+    mu = tr.friction_coefficient
+    # the acceleration reached at each row, within the grip (beyond it the vehicle-level check speaks;
+    # the weight transfer of an impossible deceleration would unload an axle to nothing)
+    a_mid = np.clip(np.concatenate([[0.0], a]), -mu * g, mu * g)
+    gr = np.asarray(df["grade"], float) if "grade" in df else np.zeros_like(v)
+    cos = 1.0 / np.sqrt(1.0 + gr * gr)
+    transfer = m * a_mid * tr.cg_height_m / tr.wheelbase_m
+    fz_f = np.maximum(m * cfg.chassis.gravity_mps2 * cos * tr.front_weight_fraction - transfer, 1e-6)
+    fz_r = np.maximum(m * cfg.chassis.gravity_mps2 * cos * (1.0 - tr.front_weight_fraction) + transfer, 1e-6)
+    moving = v > 0.1
+    if "front_force_n" in df and moving.any():
+        ff = np.abs(np.asarray(df["front_force_n"], float))
+        fr = np.abs(np.asarray(df["rear_force_n"], float))
+        out["front_grip_ratio"] = float((ff[moving] / (mu * fz_f[moving])).max())
+        out["rear_grip_ratio"] = float((fr[moving] / (mu * fz_r[moving])).max())
+        p = (np.asarray(df["front_force_n"], float) + np.asarray(df["rear_force_n"], float)) * v
+        out["peak_wheel_power_kw"] = float(max(p.max(), 0.0) / 1000.0)
+    return out
+
+
+def check_axles(cfg, pk: dict) -> list[dict]:
+    out = []
+    lim = 1.0 + GRIP_MARGIN
+    for axle in ("front", "rear"):
+        r = pk.get(f"{axle}_grip_ratio")
+        if r is not None and r > lim:
+            out.append(warning(f"{axle}_axle_beyond_grip", f"{axle}_force_n", r, lim,
+                               f"the {axle} axle's force reached {r:.2f} x its grip (mu "
+                               f"{cfg.traction.friction_coefficient:g} x its dynamic load): beyond what its "
+                               "tyres can transmit" + ("" if cfg.traction.enabled else
+                                                        " (the traction limit is off)")))
+    return out
+
+
+# ----------------------------------------------------------------------------------------------- power
+def source_power_kw(cfg) -> float:
+    """The most the sources can give the wheels: the engine's full-load power plus the motor's."""
+    from ..components import engine as engine_mod
+    from ..units import RPM_TO_RADPS
+    rpm = np.linspace(cfg.engine.idle_speed_rpm, cfg.engine.max_speed_rpm, 400)
+    p_eng = float((engine_mod.wot_torque_curve_nm(cfg.engine, rpm) * rpm * RPM_TO_RADPS).max()) / 1000.0
+    p_mot = float(cfg.motor.max_power_kw) if cfg.controller.motor_enabled else 0.0
+    return p_eng + p_mot
+
+
+def check_power(cfg, pk: dict) -> list[dict]:
+    p = pk.get("peak_wheel_power_kw")
+    if p is None:
+        return []
+    src = source_power_kw(cfg)
+    lim = src * (1.0 + POWER_MARGIN)
+    if p > lim:
+        return [warning("power_beyond_sources", "peak_wheel_power_kw", p, lim,
+                        f"the wheels received {p:.0f} kW, more than the engine's full-load power and the "
+                        f"motor's max_power_kw give together ({src:.0f} kW): energy from nowhere")]
+    return []
+
+
+# ----------------------------------------------------------------------------------------- step, trace
+def check_step(dt_s: float) -> list[dict]:
+    if dt_s > CONVERGED_DT_S + 1e-12:
+        return [warning("time_step", "dt_s", dt_s, CONVERGED_DT_S,
+                        f"time step {dt_s:g} s is beyond {CONVERGED_DT_S:g} s, the longest step whose figures "
+                        "are all within 1.1 % of a 0.002 s run (docs/model.md, 'Time step'): the results have not "
+                        "converged; use a shorter step")]
+    return []
+
+
+def check_trace(summary: dict) -> list[dict]:
+    miss = summary.get("trace_miss_pct")
+    if miss is not None and miss > TRACE_MISS_LIMIT_PCT:
+        return [warning("trace_miss", "trace_miss_pct", miss, TRACE_MISS_LIMIT_PCT,
+                        f"the vehicle was more than 2 mph off the target for {miss:.1f} % of the driving time "
+                        f"(above {TRACE_MISS_LIMIT_PCT:g} %): its figures are not those of the cycle as scheduled")]
+    return []
+
+
+def check_charge_balance(figure: str, nec_pct) -> list[dict]:
+    if nec_pct is not None and abs(nec_pct) > NEC_LIMIT_PCT:
+        return [warning("charge_not_balanced", figure, nec_pct, NEC_LIMIT_PCT,
+                        f"the net battery energy is {nec_pct:+.1f} % of the fuel energy (|NEC| above "
+                        f"{NEC_LIMIT_PCT:g} %, SAE J1711): the raw fuel figure is not charge-balanced; "
+                        "read the corrected one")]
+    return []
+
+
+def null_notes(summary: dict, distance_m: float, tractive_kwh: float, per_km_keys, pct_keys) -> list[dict]:
+    out = []
+    if distance_m < MIN_DISTANCE_PER_KM_M:
+        for k in per_km_keys:
+            if k in summary and summary[k] is None:
+                out.append(warning("per_km_null", k, distance_m, MIN_DISTANCE_PER_KM_M,
+                                   f"{k} is null: {distance_m:.1f} m driven, below the {MIN_DISTANCE_PER_KM_M:g} m "
+                                   "a per-km figure needs"))
+    if tractive_kwh < MIN_TRACTIVE_FOR_PCT_KWH:
+        for k in pct_keys:
+            if k in summary and summary[k] is None:
+                out.append(warning("pct_of_tractive_null", k, tractive_kwh, MIN_TRACTIVE_FOR_PCT_KWH,
+                                   f"{k} is null: the positive tractive energy, {1000 * tractive_kwh:.2f} Wh, is "
+                                   f"below the {1000 * MIN_TRACTIVE_FOR_PCT_KWH:g} Wh a % of it needs"))
+    return out
+
+
+def run_warnings(cfg, summary: dict, pk: dict, dt_s: float) -> list[dict]:
+    """The warnings of one simulation (``Result.summary["warnings"]``)."""
+    w = check_step(dt_s)
+    w += check_grip(cfg, pk.get("peak_accel_g"), pk.get("peak_decel_g"), "peak_accel_g", "peak_decel_g")
+    w += check_axles(cfg, pk)
+    w += check_power(cfg, pk)
+    w += check_trace(summary)
+    w += check_charge_balance("fuel_l_per_100km", summary.get("net_energy_pct_of_fuel"))
+    return w
+
+
+def format_warning(w: dict) -> str:
+    return f"warning [{w['code']}] {w['message']}"

@@ -1,0 +1,152 @@
+"""`phevsim report`: a self-contained HTML report (figures embedded as PNG data URIs, no external
+reference, no script), with the measured-log comparison; not overwritten without --force; rendered
+by a headless browser when one is installed."""
+import base64
+import io
+import json
+import shutil
+import subprocess
+from html.parser import HTMLParser
+from pathlib import Path
+
+import numpy as np
+import pytest
+from matplotlib import image as mpimg
+from typer.testing import CliRunner
+
+from phevsim.cli import app
+from phevsim.reporting.report import png_data_uri, table
+from test_scoreboard import eec_log
+
+runner = CliRunner()
+
+
+class Collect(HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.tags = []          # (tag, attrs)
+        self.text = []
+        self.errors = []
+
+    def handle_starttag(self, tag, attrs):
+        self.tags.append((tag, dict(attrs)))
+
+    def handle_startendtag(self, tag, attrs):
+        self.tags.append((tag, dict(attrs)))
+
+    def handle_data(self, data):
+        self.text.append(data)
+
+
+def parse(path: Path) -> Collect:
+    p = Collect()
+    p.feed(path.read_text(encoding="utf-8"))
+    p.close()
+    return p
+
+
+def decode_png(uri: str) -> np.ndarray:
+    head, b64 = uri.split(",", 1)
+    assert head == "data:image/png;base64"
+    raw = base64.b64decode(b64, validate=True)
+    assert raw[:8] == b"\x89PNG\r\n\x1a\n"
+    return mpimg.imread(io.BytesIO(raw), format="png")
+
+
+@pytest.fixture(scope="module")
+def report_dir(tmp_path_factory):
+    d = tmp_path_factory.mktemp("report")
+    csv, cmap = eec_log(d)
+    out = d / "rep"
+    r = runner.invoke(app, ["report", "--vehicle", "thesis", "--out", str(out), "--data", str(csv), "--map", str(cmap),
+                            "--filter", "moving_average:3", "--json"])
+    assert r.exit_code == 0, r.output
+    info = json.loads(r.stdout)
+    assert info["report"] == str(out / "index.html")
+    return out, info
+
+
+def test_report_is_self_contained(report_dir):
+    out, info = report_dir
+    p = parse(out / "index.html")
+    tags = [t for t, _ in p.tags]
+    assert "script" not in tags and "link" not in tags and "iframe" not in tags and "object" not in tags
+    imgs = [a for t, a in p.tags if t == "img"]
+    assert len(imgs) == info["figures"] == 5
+    for t, a in p.tags:
+        for k, v in a.items():
+            if k == "href" and t == "a" and v.startswith("#"):
+                continue                                  # the contents: links within the page
+            if k in ("src", "href", "srcset", "data", "action", "poster"):
+                assert v.startswith("data:image/png;base64,"), (t, k, v[:60])
+            assert "http://" not in (v or "") and "https://" not in (v or "")
+    html_text = (out / "index.html").read_text(encoding="utf-8")
+    assert "url(" not in html_text and "@import" not in html_text
+    for a in imgs:
+        im = decode_png(a["src"])
+        assert im.shape[0] > 200 and im.shape[1] > 500
+        assert float(np.std(im[..., :3])) > 0.02          # not a blank canvas
+        assert a.get("alt")
+
+
+def test_report_sections_and_tables(report_dir):
+    out, info = report_dir
+    text = " ".join(parse(out / "index.html").text)
+    for s in ("Scoreboard: the measured figures of the calibration set", "Performance events", "Emissions & Energy Consumption event",
+              "Energy audit of the E&EC event", "Comparison with the measured log", "trace following: performance, hybrid",
+              "trace following: E&EC", "alignment (offset = t_measured - t_simulated)", "per signal", "per segment"):
+        assert s in text, s
+    for s in ("0-60 mph, motor only", "CD -> CS switch", "SOC used, period 1", "AC charging efficiency",
+              "rear_differential", "inverter", "closure residual", "tractive energy, positive", "city_highway_6",
+              "battery_current_a", "moving_average:3", "Contents", "Plausibility warnings"):
+        assert s in text, s
+    rows = {r["metric"]: r for r in info["scoreboard"]}
+    assert len(rows) == 13
+    assert f"{rows['cd_range_km']['simulated']:.2f}" in text
+
+
+def test_report_refuses_to_overwrite_without_force(report_dir, tmp_path):
+    out, _ = report_dir
+    index = out / "index.html"
+    before = index.read_bytes()
+    r = runner.invoke(app, ["report", "--out", str(out)])
+    assert r.exit_code == 2 and "--force" in r.output and len(r.output.strip().splitlines()) == 1
+    assert index.read_bytes() == before
+    r = runner.invoke(app, ["report", "--out", str(tmp_path / "x"), "--map", "m.yaml"])
+    assert r.exit_code == 2 and "--data" in r.output
+    # with --force it is rewritten (here without a log: 4 figures, no comparison section)
+    r = runner.invoke(app, ["report", "--out", str(out), "--force", "--vehicle", "original", "--json"])
+    assert r.exit_code == 0, r.output
+    assert json.loads(r.stdout)["figures"] == 4
+    text = " ".join(parse(index).text)
+    assert "phevsim validation report: original" in text and "Comparison with the measured log" not in text
+
+
+def test_table_escapes_and_png_uri():
+    h = table(["a", "b"], [["<x>", 1.5]])
+    assert "&lt;x&gt;" in h and "<x>" not in h
+    with pytest.raises(ValueError):
+        png_data_uri(b"GIF89a")
+
+
+def _browser():
+    for c in ("/usr/bin/chromium", shutil.which("chromium"), shutil.which("chromium-browser"),
+              shutil.which("google-chrome")):
+        if c and Path(c).exists():
+            return c
+    return None
+
+
+@pytest.mark.skipif(_browser() is None, reason="no headless browser (/usr/bin/chromium) installed")
+def test_report_renders_in_headless_chromium(report_dir, tmp_path):
+    out, _ = report_dir
+    shot = tmp_path / "shot.png"
+    cmd = [_browser(), "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+           "--disable-component-update", "--disable-sync", "--no-first-run", f"--user-data-dir={tmp_path / 'profile'}",
+           f"--screenshot={shot}", "--window-size=1200,4000", (out / "index.html").resolve().as_uri()]
+    subprocess.run(cmd, check=True, timeout=120, capture_output=True)
+    im = mpimg.imread(shot)
+    assert im.shape[0] >= 3000 and im.shape[1] >= 1000
+    rgb = im[..., :3]
+    assert float(np.std(rgb)) > 0.05
+    assert float(np.mean(rgb.min(axis=-1) < 0.9)) > 0.02         # a visible share of non-white pixels
