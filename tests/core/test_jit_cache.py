@@ -1,5 +1,6 @@
 """The kernel's compile cache is keyed on the source files the compiled loop reaches, not on the whole
 package: editing the command line, the reports or the measured-data layer keeps the cache valid."""
+import os
 import shutil
 from pathlib import Path
 
@@ -36,3 +37,16 @@ def test_editing_the_cli_leaves_the_cache_key_and_editing_a_component_changes_it
     assert [p.read_bytes() for p in jit.kernel_sources(pkg)] == before
     eng = pkg / "components" / "engine.py"
     assert eng in jit.kernel_sources(pkg)
+
+
+def test_the_cold_cache_probe_takes_a_plain_function_in_the_loops_place(monkeypatch):
+    """A benchmark or a profiler that wraps the loop in a Python function (as bench/study_bench.py does) must
+    not break the first run's compile notice: the probe reads the wrapper's own code."""
+    from phevsim.core import kernel
+    real = kernel.run
+
+    def timed_run(*a):
+        return real(*a)
+    monkeypatch.setattr(kernel, "run", timed_run)
+    compiled = os.environ.get("NUMBA_DISABLE_JIT") != "1"
+    assert jit.cache_is_cold() is compiled   # (no cache index for the wrapper's file: as if it would compile)

@@ -100,14 +100,15 @@ def cache_is_cold(dispatcher=None) -> bool:
     else:
         if getattr(dispatcher, "signatures", None):
             return False
+        py = getattr(dispatcher, "py_func", dispatcher)   # (a plain function: a wrapper a benchmark put in its place)
         try:
             from numba.core.caching import _UserProvidedCacheLocator
-            loc = _UserProvidedCacheLocator.from_function(dispatcher.py_func, dispatcher.py_func.__code__.co_filename)
+            loc = _UserProvidedCacheLocator.from_function(py, py.__code__.co_filename)
             folder = loc.get_cache_path()
         except Exception:   # another numba layout: look anywhere under the cache folder
             folder = numba.config.CACHE_DIR
-        name = dispatcher.py_func.__qualname__
-        stem = os.path.splitext(os.path.basename(dispatcher.py_func.__code__.co_filename))[0]
+        name = py.__qualname__
+        stem = os.path.splitext(os.path.basename(py.__code__.co_filename))[0]
     for _, _, files in os.walk(folder):
         if any(f.startswith(f"{stem}.{name}-") and f.endswith(".nbi") for f in files):
             return False
