@@ -20,7 +20,9 @@ from entry_point import one_line_error
 ROOT = Path(__file__).resolve().parents[2]
 ECMS = ROOT / "examples" / "ecms.py"
 RULE_BASED = ROOT / "examples" / "rule_based.py"
-KEEP = "def control(veh, inp, out, mem):\n    mem[0] += 1.0\n"
+# (it creates an array: a plug-in's loop runs with numba's reference-counted memory, the shipped one without)
+KEEP = ("import numpy as np\n\n\ndef control(veh, inp, out, mem):\n    scratch = np.zeros(2)\n"
+        "    scratch[0] = 1.0\n    mem[0] += scratch[0]\n")
 
 
 def _cli(*args, cwd=None):

@@ -115,10 +115,19 @@ def cache_is_cold(dispatcher=None) -> bool:
     return True
 
 
+# The loop creates no array: every array it touches is made by the caller, who keeps it alive for the
+# call. So it is compiled without numba's reference-counted memory (``_nrt=False``): with it, every pass
+# of a component's packed data (a NamedTuple holding its maps) into an inlined step increfs and decrefs
+# each of its arrays, an atomic operation each, and those were more than half of a step's time
+# (docs/performance.md). A plug-in controller's loop keeps them (:func:`kernel_with_nrt`): a user's
+# control may create arrays.
+OPTIONS = {"cache": True, "nogil": True, "error_model": "numpy", "_nrt": False}
+
+
 def kernel(fn):
     # error_model="numpy": a float division by zero gives inf/nan, which the kernel's non-finite
     # guard reports with the time and the component, instead of raising inside the compiled loop
-    return njit(cache=True, nogil=True, error_model="numpy")(fn)
+    return njit(**OPTIONS)(fn)
 
 
 def kernel_inline(fn):
@@ -126,4 +135,15 @@ def kernel_inline(fn):
     the small hot helpers called many times a step (the table look-ups, the battery, the controller):
     their call overhead with NamedTuple arguments was about a third of the loop (docs/performance.md);
     inlining them costs compile time (cold start about 20 s instead of 13 s) and changes no result."""
-    return njit(cache=True, nogil=True, error_model="numpy", inline="always")(fn)
+    return njit(**OPTIONS, inline="always")(fn)
+
+
+def kernel_with_nrt(fn):
+    """:func:`kernel` with numba's reference-counted memory: a plug-in controller's loop, whose control
+    may create arrays."""
+    return njit(**dict(OPTIONS, _nrt=True))(fn)
+
+
+def kernel_inline_with_nrt(fn):
+    """:func:`kernel_inline` with numba's reference-counted memory (a plug-in controller's functions)."""
+    return njit(**dict(OPTIONS, _nrt=True), inline="always")(fn)

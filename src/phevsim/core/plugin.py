@@ -79,6 +79,12 @@ def _kernel_source(user_module: str) -> str:
     src = re.sub(r"^from \. import", "from phevsim.core import", src, flags=re.M)
     src = re.sub(r"^from \.(\w)", r"from phevsim.core.\1", src, flags=re.M)
     src = src.replace("\nPLUGIN = False\n", "\nPLUGIN = True\n", 1)
+    # the plug-in's loop with numba's reference-counted memory: a user's control may create arrays
+    src, n = re.subn(r"^from phevsim\.core\.jit import kernel, kernel_inline$",
+                     "from phevsim.core.jit import kernel_with_nrt as kernel, kernel_inline_with_nrt as kernel_inline",
+                     src, count=1, flags=re.M)
+    if n != 1:
+        raise RuntimeError("kernel.py does not import its decorators as the plug-in's copy expects")
     bind = (f"from {user_module} import control as _user_control\n"
             "_plugin_control = kernel_inline(_user_control)\n")
     src, n = _STUB.subn(bind, src, count=1)
@@ -121,7 +127,7 @@ def load(path) -> types.ModuleType:
     if params is None or len(params) != len(PARAMETERS):
         raise InputError(f"controller {p}: control must take (veh, inp, out, mem); it takes "
                          f"({', '.join(params or [])})")
-    from .jit import kernel_inline
+    from .jit import kernel_inline_with_nrt as kernel_inline
     for name, obj in list(vars(user).items()):   # the file's other functions: compiled where they are called
         if isinstance(obj, types.FunctionType) and obj.__module__ == user_name and name != "control":
             setattr(user, name, kernel_inline(obj))
