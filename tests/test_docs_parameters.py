@@ -3,7 +3,7 @@ from pathlib import Path
 
 from typer.testing import CliRunner
 
-from phevsim.vehicle.pack import config
+from phevsim.vehicle import config
 from phevsim.cli import app
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "parameters.md"

@@ -35,7 +35,7 @@ import numpy as np
 from hypothesis import HealthCheck, assume, given, note, seed, settings
 from hypothesis import strategies as st
 
-from phevsim.vehicle.pack import plausibility as plaus
+from phevsim.vehicle import plausibility as plaus
 from phevsim.errors import InputError
 from test_vehicle_properties import (CHECKS, check_all, check_audit, check_finite, dts, load, make_cycle,
                                      random_segments, run, soc0s, vehicles)

@@ -19,7 +19,7 @@ from typer.testing import CliRunner
 
 import phevsim
 from phevsim.events import metrics
-from phevsim.vehicle.pack import plausibility as plaus
+from phevsim.vehicle import plausibility as plaus
 from phevsim.reporting.atomic import atomic_path, write_frame
 from phevsim.cli.common import app, cli_message
 from phevsim.errors import InputError

@@ -2,7 +2,7 @@
 `phevsim vehicle fields` prints and the GUI's editor reads)."""
 import pytest
 
-from phevsim.vehicle.pack import config
+from phevsim.vehicle import config
 from phevsim.vehicle.config import VehicleConfig
 from phevsim.core.schema import declared_unit, field_catalogue
 

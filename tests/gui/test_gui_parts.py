@@ -16,7 +16,7 @@ import pandas as pd
 import pytest
 
 import phevsim
-from phevsim.vehicle.pack import config as cfgmod
+from phevsim.vehicle import config as cfgmod
 from phevsim.gui import editor as ed
 from phevsim.gui import figures as F
 from phevsim.gui import jobs

@@ -4,7 +4,7 @@ import yaml
 
 import phevsim
 from phevsim import InputError
-from phevsim.vehicle.pack import config as cfgmod
+from phevsim.vehicle import config as cfgmod
 from phevsim.vehicle.advancements import ADVANCEMENTS
 
 META = {"name", "description", "advancements"}
@@ -384,7 +384,7 @@ def test_the_field_catalogue_lists_every_parameter_with_its_unit_bounds_and_valu
 
 # ---- one source per value: complete thesis, presets naming their base, the table's values without ----
 def _own(name):
-    from phevsim.vehicle.pack import preset_files
+    from phevsim.vehicle import preset_files
     return preset_files.own_values(name)
 
 
@@ -419,7 +419,7 @@ def test_a_derived_preset_names_its_base_and_writes_only_what_differs(name):
 
 
 def test_the_table_holds_the_values_without_and_the_presets_the_values_with():
-    from phevsim.vehicle.pack import preset_files
+    from phevsim.vehicle import preset_files
     for name, a in ADVANCEMENTS.items():
         without_preset, with_preset, _ = cfgmod.adv.TIERS[a.tier]
         for p in a.paths:

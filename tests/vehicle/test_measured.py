@@ -7,9 +7,9 @@ import yaml
 from importlib import resources
 
 from phevsim.calibration import calibrate as cal
-from phevsim.vehicle.pack import config
+from phevsim.vehicle import config
 from phevsim.events import eec
-from phevsim.vehicle.pack import measured
+from phevsim.vehicle import measured
 from phevsim.calibration import scoreboard as sb
 from phevsim.errors import InputError
 
