@@ -9,8 +9,10 @@ import phevsim
 
 # helpers that tests of other folders share, importable from any test run (also a single file's): the
 # validation tests' synthetic logs (tests/validation/test_validation_synth.py, used by the GUI's and the trust
-# tests) and the studies' common fixtures (tests/studies/studies_common.py)
-for _shared in ("validation", "studies"):
+# tests), the studies' common fixtures (tests/studies/studies_common.py), the whole-vehicle property checks
+# (tests/vehicle/test_vehicle_properties.py, used by the fuzz campaign) and the scoreboard's measured log
+# (tests/calibration/test_scoreboard.py, used by the report's tests)
+for _shared in ("validation", "studies", "vehicle", "calibration"):
     _d = str(Path(__file__).resolve().parent / _shared)
     if _d not in sys.path:
         sys.path.insert(0, _d)
