@@ -3,6 +3,7 @@ samples are recorded, and the analyses give known answers."""
 import copy
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -254,3 +255,28 @@ def test_eec_and_four_cycle_events_equal_their_commands(client, tmp_path):  # no
         assert row["eec.soc_used_pct[1]"] == m["soc_used_pct"][1]
         assert row["four_cycle.cs_fuel_lge_per_100km"] == four_cycle("thesis", ov, dt_s=0.1)["cs_fuel_lge_per_100km"]
     assert r.table["eec.cd_range_km"].iloc[1] > r.table["eec.cd_range_km"].iloc[0]
+
+
+def test_an_interrupted_analysis_leaves_every_earlier_file_whole(client, tmp_path, monkeypatch):  # noqa: F811
+    """The analyses' tables, JSON, plots and report are written to a temporary name and renamed: a study
+    interrupted while it writes them (here: Ctrl-C inside the first plot, after the tables were written
+    again) leaves each earlier file byte for byte, and no partial file."""
+    d = {"name": "ishi", "events": [{"type": "ishigami"}], "outputs": ["ishigami.y"],
+         "inputs": {x: {"low": -1.0, "high": 1.0} for x in ("x1", "x2", "x3")},
+         "sampling": {"samples": 32, "seed": 3}, "analysis": ["monte_carlo"]}
+    out = tmp_path / "o"
+    run_study(copy.deepcopy(d), client=client, out=out)
+    before = {p: p.read_bytes() for p in (out / "_analysis").rglob("*") if p.is_file()}
+    assert any(p.suffix == ".png" for p in before) and any(p.suffix == ".csv" for p in before)
+    import matplotlib.figure
+
+    def broken_savefig(self, fname, *a, **k):
+        Path(fname).write_bytes(b"half a png")
+        raise KeyboardInterrupt
+    monkeypatch.setattr(matplotlib.figure.Figure, "savefig", broken_savefig)
+    with pytest.raises(KeyboardInterrupt):
+        run_study(copy.deepcopy(d), client=client, out=out, resume=True)
+    after = {p: p.read_bytes() for p in (out / "_analysis").rglob("*") if p.is_file()}
+    assert sorted(after) == sorted(before), "a partial file was left, or a file lost"
+    for p, b in before.items():   # (the tables before the plot were written again, whole)
+        assert p.suffix != ".png" or after[p] == b, p

@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..reporting.atomic import write_frame, write_text
 from ..reporting.jsonsafe import clean
 from .spec import Study
 from .storage import ok_values
@@ -179,7 +180,7 @@ def run_analyses(study: Study, table: pd.DataFrame, unit, out_dir) -> tuple[dict
     if "pareto" in study.analyses and complete:
         res["pareto"] = pareto(table, study)
         files.append(_csv(pd.DataFrame(res["pareto"]["front"]), out_dir / "pareto_front.csv"))
-    (out_dir / "analysis.json").write_text(json.dumps(clean(res), indent=2) + "\n", encoding="utf-8")
+    write_text(out_dir / "analysis.json", json.dumps(clean(res), indent=2) + "\n")
     files.append(out_dir / "analysis.json")
     pngs = plots.write_plots(study, table, res, out_dir / "plots")
     files.extend(pngs)
@@ -188,5 +189,4 @@ def run_analyses(study: Study, table: pd.DataFrame, unit, out_dir) -> tuple[dict
 
 
 def _csv(df: pd.DataFrame, path: Path) -> Path:
-    df.to_csv(path, index=False)
-    return path
+    return write_frame(df, path)

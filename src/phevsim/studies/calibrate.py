@@ -49,6 +49,7 @@ import yaml
 
 from ..vehicle import config as cfgmod
 from ..errors import InputError, SimulationError
+from ..reporting.atomic import write_frame, write_text
 from .spec import Study, StudyError
 
 MISSING_FIGURE_PCT = 1000.0   # a figure the candidate does not reach (0-60 mph never reached)
@@ -256,8 +257,8 @@ def run_calibration(study: Study, workers=None, scheduler=None, out=None, force:
     cfgmod.load_vehicle_config(str(veh_path))   # the file the CLI will read: checked now
     ana_dir.mkdir(exist_ok=True)
     atomic_text(ana_dir / "calibration.json", json.dumps(clean(summary), indent=2) + "\n")
-    pd.DataFrame(par_rows).to_csv(ana_dir / "calibration.csv", index=False)
-    pd.DataFrame(fig_rows).to_csv(ana_dir / "figures.csv", index=False)
+    write_frame(pd.DataFrame(par_rows), ana_dir / "calibration.csv")
+    write_frame(pd.DataFrame(fig_rows), ana_dir / "figures.csv")
     table = pd.DataFrame(evals)
     files = [out_dir / CAL_EVALUATIONS, veh_path, ana_dir / "calibration.json", ana_dir / "calibration.csv",
              ana_dir / "figures.csv"]
@@ -316,5 +317,5 @@ def _calibration_report(study: Study, s: dict, table: pd.DataFrame, out_dir: Pat
             f"<h3>fitted values against their bounds</h3>{par}<h3>figures (fit and held out)</h3>{figs}"
             + "".join(img(Path(f).read_bytes(), "objective") for f in files))
     path = out_dir / "report.html"
-    path.write_text(page(f"phevsim calibration: {study.spec.name}", body), encoding="utf-8")
+    write_text(path, page(f"phevsim calibration: {study.spec.name}", body))
     return files + [path]

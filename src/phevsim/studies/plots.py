@@ -6,6 +6,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..reporting.atomic import atomic_path
 from .spec import Study
 from .storage import ok_values
 
@@ -22,7 +23,8 @@ def _plt():
 def _save(fig, path: Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout(rect=(0, 0, 1, 0.96))
-    fig.savefig(path, dpi=90)
+    with atomic_path(path) as tmp:   # (the temporary name keeps the suffix: matplotlib's format)
+        fig.savefig(tmp, dpi=90)
     _plt().close(fig)
     return path
 

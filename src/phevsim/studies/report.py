@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from ..reporting.atomic import write_text
 from ..reporting.report import CSS, _e, _num, img, table
 from .spec import Study
 
@@ -100,5 +101,5 @@ def page(title: str, body: str) -> str:
 
 def write_report(study: Study, tbl: pd.DataFrame, res: dict, pngs, out_dir) -> Path:
     path = Path(out_dir) / "report.html"
-    path.write_text(page(f"phevsim study: {study.spec.name}", study_section(study, tbl, res, pngs)), encoding="utf-8")
+    write_text(path, page(f"phevsim study: {study.spec.name}", study_section(study, tbl, res, pngs)))
     return path

@@ -27,6 +27,7 @@ from pathlib import Path
 import pandas as pd
 
 from ..errors import InputError
+from ..reporting.atomic import write_text
 from ..reporting.jsonsafe import clean
 from .cluster import VersionMismatch, _worker_name, _worker_version, check_workers, open_client, version_fingerprint
 from .samplers import design as make_design
@@ -137,7 +138,7 @@ def run_study(source, samples: int | None = None, workers: int | None = None, sc
                       compute_s=compute_s, workers=n_workers)
     from .analysis import run_analyses
     res.analyses, res.files = run_analyses(study, table, unit, store.analysis_dir)
-    (out_dir / SUMMARY).write_text(json.dumps(clean(res.as_dict()), indent=2) + "\n", encoding="utf-8")
+    write_text(out_dir / SUMMARY, json.dumps(clean(res.as_dict()), indent=2) + "\n")
     return res
 
 
