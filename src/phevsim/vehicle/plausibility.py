@@ -35,7 +35,7 @@ import math
 
 import numpy as np
 
-from ..units import STANDARD_GRAVITY_MPS2
+from ..units import RPM_TO_RADPS, STANDARD_GRAVITY_MPS2
 
 GRIP_MARGIN = 0.05
 POWER_MARGIN = 0.05
@@ -79,15 +79,23 @@ def check_grip(cfg, peak_accel_g, peak_decel_g, accel_figure: str, decel_figure:
 
 def peaks(df, cfg) -> dict:
     """Peak figures of a full time series, for the checks (computed before any channel selection):
-    peak acceleration and deceleration [g] while moving, the axles' largest force / grip ratio, and
-    the largest wheel power [kW]."""
+    peak acceleration and deceleration [g] while moving, the axles' largest force / grip ratio, the
+    largest wheel power [kW] and the largest wheel power beyond the engine rotor's release [kW].
+
+    An axle's grip is mu times its dynamic load; the load transfer is taken at the row's acceleration and at
+    the row before's, and the smaller ratio counts: the model's axle loads follow the acceleration one step
+    late (the tyre limit of a step is set by the loads at the step before's acceleration), so a force that
+    jumps with a gear change is held to the grip of the load it had. A sustained force beyond the grip shows
+    in both. The engine rotor's release is the kinetic power its inertia gives up as it slows, -J w dw/dt
+    (an upshift's synchronisation passes it to the wheels through the clutch), counted as a source."""
     t = np.asarray(df["time_s"], float)   # (a DataFrame, or a mapping of the record's columns)
     v = np.asarray(df["speed_mps"], float)
     out = {"peak_accel_g": None, "peak_decel_g": None, "front_grip_ratio": None, "rear_grip_ratio": None,
-           "peak_wheel_power_kw": None}
+           "peak_wheel_power_kw": None, "peak_wheel_power_beyond_rotor_kw": None}
     if len(t) < 2:
         return out
-    a = np.diff(v) / np.maximum(np.diff(t), 1e-12)
+    dt = np.maximum(np.diff(t), 1e-12)
+    a = np.diff(v) / dt
     g = STANDARD_GRAVITY_MPS2
     out["peak_accel_g"] = float(max(a.max(), 0.0) / g)
     out["peak_decel_g"] = float(max(-a.min(), 0.0) / g)
@@ -96,20 +104,31 @@ def peaks(df, cfg) -> dict:
     mu = tr.friction_coefficient
     # the acceleration reached at each row, within the grip (beyond it the vehicle-level check speaks;
     # the weight transfer of an impossible deceleration would unload an axle to nothing)
-    a_mid = np.clip(np.concatenate([[0.0], a]), -mu * g, mu * g)
+    a_row = np.clip(np.concatenate([[0.0], a]), -mu * g, mu * g)
+    a_before = np.concatenate([[0.0], a_row[:-1]])
     gr = np.asarray(df["grade"], float) if "grade" in df else np.zeros_like(v)
     cos = 1.0 / np.sqrt(1.0 + gr * gr)
-    transfer = m * a_mid * tr.cg_height_m / tr.wheelbase_m
-    fz_f = np.maximum(m * cfg.chassis.gravity_mps2 * cos * tr.front_weight_fraction - transfer, 1e-6)
-    fz_r = np.maximum(m * cfg.chassis.gravity_mps2 * cos * (1.0 - tr.front_weight_fraction) + transfer, 1e-6)
     moving = v > 0.1
     if "front_force_n" in df and moving.any():
         ff = np.abs(np.asarray(df["front_force_n"], float))
         fr = np.abs(np.asarray(df["rear_force_n"], float))
-        out["front_grip_ratio"] = float((ff[moving] / (mu * fz_f[moving])).max())
-        out["rear_grip_ratio"] = float((fr[moving] / (mu * fz_r[moving])).max())
+        ratio_f, ratio_r = None, None
+        for a_t in (a_row, a_before):
+            transfer = m * a_t * tr.cg_height_m / tr.wheelbase_m
+            fz_f = np.maximum(m * cfg.chassis.gravity_mps2 * cos * tr.front_weight_fraction - transfer, 1e-6)
+            fz_r = np.maximum(m * cfg.chassis.gravity_mps2 * cos * (1.0 - tr.front_weight_fraction) + transfer, 1e-6)
+            rf, rr = ff / (mu * fz_f), fr / (mu * fz_r)
+            ratio_f = rf if ratio_f is None else np.minimum(ratio_f, rf)
+            ratio_r = rr if ratio_r is None else np.minimum(ratio_r, rr)
+        out["front_grip_ratio"] = float(ratio_f[moving].max())
+        out["rear_grip_ratio"] = float(ratio_r[moving].max())
         p = (np.asarray(df["front_force_n"], float) + np.asarray(df["rear_force_n"], float)) * v
         out["peak_wheel_power_kw"] = float(max(p.max(), 0.0) / 1000.0)
+        release = np.zeros_like(p)
+        if "engine_speed_rpm" in df:
+            w = np.asarray(df["engine_speed_rpm"], float) * RPM_TO_RADPS
+            release[1:] = np.maximum(-cfg.engine.inertia_kgm2 * (w[1:] ** 2 - w[:-1] ** 2) / (2.0 * dt), 0.0)
+        out["peak_wheel_power_beyond_rotor_kw"] = float(max((p - release).max(), 0.0) / 1000.0)
     return out
 
 
@@ -131,7 +150,6 @@ def check_axles(cfg, pk: dict) -> list[dict]:
 def source_power_kw(cfg) -> float:
     """The most the sources can give the wheels: the engine's full-load power plus the motor's."""
     from ..components import engine as engine_mod
-    from ..units import RPM_TO_RADPS
     rpm = np.linspace(cfg.engine.idle_speed_rpm, cfg.engine.max_speed_rpm, 400)
     p_eng = float((engine_mod.wot_torque_curve_nm(cfg.engine, rpm) * rpm * RPM_TO_RADPS).max()) / 1000.0
     p_mot = float(cfg.motor.max_power_kw) if cfg.controller.motor_enabled else 0.0
@@ -139,15 +157,16 @@ def source_power_kw(cfg) -> float:
 
 
 def check_power(cfg, pk: dict) -> list[dict]:
-    p = pk.get("peak_wheel_power_kw")
+    p = pk.get("peak_wheel_power_beyond_rotor_kw", pk.get("peak_wheel_power_kw"))
     if p is None:
         return []
     src = source_power_kw(cfg)
     lim = src * (1.0 + POWER_MARGIN)
     if p > lim:
         return [warning("power_beyond_sources", "peak_wheel_power_kw", p, lim,
-                        f"the wheels received {p:.0f} kW, more than the engine's full-load power and the "
-                        f"motor's max_power_kw give together ({src:.0f} kW): energy from nowhere")]
+                        f"the wheels received {p:.0f} kW beyond what the engine's rotor gave up as it slowed, more "
+                        f"than the engine's full-load power and the motor's max_power_kw give together "
+                        f"({src:.0f} kW): energy from nowhere")]
     return []
 
 
