@@ -52,6 +52,62 @@ def test_grip_warning_fires_without_a_tyre_limit_and_not_with_it():
     assert not {"decel_beyond_grip", "accel_beyond_grip"} & codes(on["warnings"])
 
 
+def test_the_complete_and_the_production_cars_own_events_carry_no_warning_of_impossible_physics():
+    """pttr (tyre limit on) and the stock car: their performance events pass the grip and power checks. The
+    2 -> 3 upshift at full load passes the engine rotor's kinetic energy to the wheels (its synchronisation),
+    about 100 kW above what the engine and the motor give for a few steps: a source the power check counts."""
+    for veh, mode in (("pttr", "hybrid"), ("pttr", "motor"), ("stock", "engine")):
+        figs, res = run_performance(veh, mode)
+        assert not {"power_beyond_sources", "front_axle_beyond_grip", "rear_axle_beyond_grip", "accel_beyond_grip",
+                    "decel_beyond_grip"} & codes(figs["warnings"]), (veh, mode, figs["warnings"])
+    pk = plaus.peaks(res.timeseries, res.vehicle)    # (the stock car's engine launch)
+    assert pk["peak_wheel_power_beyond_rotor_kw"] <= pk["peak_wheel_power_kw"]
+
+
+def _series(n=50, dt=0.01, **cols):
+    base = {"time_s": np.arange(n) * dt, "speed_mps": np.full(n, 20.0), "front_force_n": np.zeros(n),
+            "rear_force_n": np.zeros(n), "engine_speed_rpm": np.full(n, 3000.0)}
+    base.update(cols)
+    return pd.DataFrame(base)
+
+
+def test_the_power_check_counts_the_rotor_release_and_nothing_else():
+    cfg = phevsim.load_vehicle("thesis")
+    src_kw = plaus.source_power_kw(cfg)
+    n, dt = 50, 0.01
+    w = np.full(n, 6000.0)
+    w[20:25] = np.linspace(6000.0, 5000.0, 5)   # the rotor slows by 1000 rpm over 4 steps
+    w[25:] = 5000.0
+    wr = w * np.pi / 30.0
+    release = np.zeros(n)
+    release[1:] = np.maximum(-cfg.engine.inertia_kgm2 * np.diff(wr ** 2) / (2 * dt), 0.0)
+    f = (0.9 * src_kw * 1e3 + release) / 20.0   # the wheels: 90 % of the sources plus what the rotor gives up
+    pk = plaus.peaks(_series(n, dt, front_force_n=f, engine_speed_rpm=w), cfg)
+    assert pk["peak_wheel_power_kw"] > 1.05 * src_kw            # the wheel power alone is beyond the sources
+    assert not plaus.check_power(cfg, pk)                       # but not beyond them and the rotor's release
+    pk = plaus.peaks(_series(n, dt, front_force_n=f * 1.3, engine_speed_rpm=w), cfg)
+    assert codes(plaus.check_power(cfg, pk)) == {"power_beyond_sources"}
+    pk = plaus.peaks(_series(n, dt, front_force_n=f), cfg)      # the same forces, the rotor at a steady speed
+    assert codes(plaus.check_power(cfg, pk)) == {"power_beyond_sources"}
+
+
+def test_the_axle_check_flags_a_sustained_force_beyond_the_grip_not_the_loads_step_of_lag():
+    cfg = phevsim.load_vehicle("thesis")
+    tr, m, g = cfg.traction, cfg.chassis.mass_kg, cfg.chassis.gravity_mps2
+    n, dt = 40, 0.01
+    a = np.where(np.arange(n) >= 20, 4.0, 1.0)   # the acceleration steps up at row 20
+    v = 10.0 + np.concatenate([[0.0], np.cumsum(a[1:] * dt)])
+
+    def front_grip(acc):
+        return tr.friction_coefficient * (m * g * tr.front_weight_fraction - m * acc * tr.cg_height_m / tr.wheelbase_m)
+    f = np.array([front_grip(a[max(i - 1, 0)]) for i in range(n)])   # the grip at the load of the step before
+    pk = plaus.peaks(_series(n, dt, speed_mps=v, front_force_n=f), cfg)
+    assert pk["front_grip_ratio"] == pytest.approx(1.0, abs=1e-9)
+    assert not plaus.check_axles(cfg, pk)
+    pk = plaus.peaks(_series(n, dt, speed_mps=v, front_force_n=np.array([front_grip(x) for x in a]) * 1.1), cfg)
+    assert codes(plaus.check_axles(cfg, pk)) == {"front_axle_beyond_grip"}
+
+
 def test_engine_with_100x_torque_is_flagged_thesis():
     tq = phevsim.load_vehicle("thesis").engine.wot_torque_nm
     figs, _ = run_performance("thesis", "engine", [f"engine.wot_torque_nm={[100 * t for t in tq]}"])
