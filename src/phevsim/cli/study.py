@@ -122,4 +122,4 @@ def study(path: Path = typer.Argument(..., help="the study file (YAML; docs/stud
           force: bool = typer.Option(False, "--force", help="start again in a folder that holds results"),
           as_json: bool = JsonOpt):
     """Design study on dask.distributed: sweep, Monte Carlo, Sobol/Morris sensitivity, Pareto, calibration."""
-    run_study_command(path, samples, workers, scheduler, out_dir, resume, force, as_json, out, err, emit_json)
+    run_study_command(path, samples, workers, scheduler, out_dir, resume, force, as_json)

@@ -103,32 +103,30 @@ def peaks(df, cfg) -> dict:
     m = cfg.chassis.mass_kg
     mu = tr.friction_coefficient
     # the acceleration reached at each row, within the grip (beyond it the vehicle-level check speaks;
-    # the weight transfer of an impossible deceleration would unload an axle to nothing)
+    # the weight transfer of an impossible deceleration would unload an axle to nothing), and the row before's
     a_row = np.clip(np.concatenate([[0.0], a]), -mu * g, mu * g)
+    del a
     a_before = np.concatenate([[0.0], a_row[:-1]])
-    gr = np.asarray(df["grade"], float) if "grade" in df else np.zeros_like(v)
-    cos = 1.0 / np.sqrt(1.0 + gr * gr)
+    gr = np.asarray(df["grade"], float) if "grade" in df else None
+    weight = m * cfg.chassis.gravity_mps2 * (1.0 / np.sqrt(1.0 + gr * gr) if gr is not None else 1.0)
+    k_transfer = m * tr.cg_height_m / tr.wheelbase_m
     moving = v > 0.1
     if "front_force_n" in df and moving.any():
-        ff = np.abs(np.asarray(df["front_force_n"], float))
-        fr = np.abs(np.asarray(df["rear_force_n"], float))
-        ratio_f, ratio_r = None, None
-        for a_t in (a_row, a_before):
-            transfer = m * a_t * tr.cg_height_m / tr.wheelbase_m
-            fz_f = np.maximum(m * cfg.chassis.gravity_mps2 * cos * tr.front_weight_fraction - transfer, 1e-6)
-            fz_r = np.maximum(m * cfg.chassis.gravity_mps2 * cos * (1.0 - tr.front_weight_fraction) + transfer, 1e-6)
-            rf, rr = ff / (mu * fz_f), fr / (mu * fz_r)
-            ratio_f = rf if ratio_f is None else np.minimum(ratio_f, rf)
-            ratio_r = rr if ratio_r is None else np.minimum(ratio_r, rr)
-        out["front_grip_ratio"] = float(ratio_f[moving].max())
-        out["rear_grip_ratio"] = float(ratio_r[moving].max())
+        def ratio(force, share, sign):   # the smaller of the force / grip at the two accelerations, moving
+            f = np.abs(np.asarray(force, float))[moving]
+            load = weight * share if np.isscalar(weight) else (weight * share)[moving]
+            r = np.minimum(f / (mu * np.maximum(load - sign * k_transfer * a_row[moving], 1e-6)),
+                           f / (mu * np.maximum(load - sign * k_transfer * a_before[moving], 1e-6)))
+            return float(r.max())
+        out["front_grip_ratio"] = ratio(df["front_force_n"], tr.front_weight_fraction, 1.0)
+        out["rear_grip_ratio"] = ratio(df["rear_force_n"], 1.0 - tr.front_weight_fraction, -1.0)
+        del a_row, a_before
         p = (np.asarray(df["front_force_n"], float) + np.asarray(df["rear_force_n"], float)) * v
         out["peak_wheel_power_kw"] = float(max(p.max(), 0.0) / 1000.0)
-        release = np.zeros_like(p)
-        if "engine_speed_rpm" in df:
-            w = np.asarray(df["engine_speed_rpm"], float) * RPM_TO_RADPS
-            release[1:] = np.maximum(-cfg.engine.inertia_kgm2 * (w[1:] ** 2 - w[:-1] ** 2) / (2.0 * dt), 0.0)
-        out["peak_wheel_power_beyond_rotor_kw"] = float(max((p - release).max(), 0.0) / 1000.0)
+        if "engine_speed_rpm" in df:   # less the rotor's release, -J w dw/dt (where the rotor slows)
+            w2 = np.square(np.asarray(df["engine_speed_rpm"], float) * RPM_TO_RADPS)
+            p[1:] -= np.maximum(-cfg.engine.inertia_kgm2 * np.diff(w2) / (2.0 * dt), 0.0)
+        out["peak_wheel_power_beyond_rotor_kw"] = float(max(p.max(), 0.0) / 1000.0)
     return out
 
 
