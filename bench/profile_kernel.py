@@ -4,9 +4,10 @@
 
 numba has no line profiler, so this script answers the question two ways, both without touching src/:
 
-1. Compiler variants: the whole kernel is compiled again with other numba options (``error_model``
-   'numpy' instead of 'python', which drops the zero-division check of every float division;
-   ``fastmath``; ``inline='always'``, numba-level inlining, everywhere or in a few modules) by
+1. Compiler variants: the whole kernel is compiled again with other numba options than the shipped ones
+   (``phevsim.core.jit.OPTIONS``): numba's reference counting on (``_nrt=True``, which the loop does
+   without), ``error_model`` 'python' instead of 'numpy' (a zero-division check at every float division),
+   ``fastmath``, ``inline='always'`` (numba-level inlining, everywhere or in a few modules), by
    swapping the decorator in ``phevsim.core.jit`` before phevsim is imported, each in a fresh process
    with an empty cache. Reports the kernel time, the compile time and how far the summary moved.
 2. Leaf costs: each component function the loop calls, timed alone in a compiled loop over the
@@ -29,8 +30,9 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 
 VARIANTS = {
-    "default (error_model='python')": {},
-    "error_model='numpy'": {"error_model": "numpy"},
+    "default (phevsim.core.jit.OPTIONS: error_model='numpy', no NRT)": {},
+    "with numba's reference counting (_nrt=True)": {"_nrt": True},
+    "error_model='python'": {"error_model": "python"},
     "fastmath=True": {"fastmath": True},
     "error_model='numpy' + fastmath": {"error_model": "numpy", "fastmath": True},
     "inline='always' (numba IR inlining), every function": {"inline": "always"},
@@ -61,7 +63,7 @@ def _import_phevsim_with(options):
         mod = fn.__module__.rsplit(".", 1)[-1]
         if inline and (only is None or mod in only):
             opts["inline"] = inline
-        return njit(cache=True, nogil=True, **opts)(fn)
+        return njit(**{**jit.OPTIONS, **opts})(fn)
     jit.kernel = kernel
     sys.modules["phevsim.core.jit"] = jit
     import phevsim
