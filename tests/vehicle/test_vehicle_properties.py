@@ -344,7 +344,9 @@ def check_engine(r):
         al = cfg.alternator
         t_alt = (min(cfg.accessories.load_w, al.rated_output_w) / al.efficiency / np.maximum(w0, 1e-9)
                  if cfg.accessories.supply == "alternator" else 0.0)
-        t_min = np.where(w0 >= en.resume_radps, -np.interp(w0, grid, en.motoring_nm) - t_alt, 0.0)
+        # (the fuel cut-off is decided at the kernel's own start speed; the one inferred here from the record
+        # can sit a round-off below the resume speed when the engine hovers on it)
+        t_min = np.where(w0 >= en.resume_radps * (1.0 - 1e-6), -np.interp(w0, grid, en.motoring_nm) - t_alt, 0.0)
     low = tq < t_min - 1e-6 * (1.0 + np.abs(t_min))   # (the limits read at the step's start speed, to round-off)
     assert not low.any(), f"engine torque {tq[low][0]:.3g} N m below its minimum {t_min[low][0]:.3g} N m"
     grid = en.w0 + en.dw * np.arange(len(en.wot_nm))
@@ -428,7 +430,23 @@ edge_soc0s = st.one_of(st.floats(0.0, 0.04, **finite), st.floats(0.17, 0.23, **f
                        st.floats(0.96, 1.0, **finite), st.sampled_from([0.0, 1.0]))
 
 
+# an open converter overrunning a fuel-cut engine that hovers on its resume speed (1099.9997 rpm inferred
+# from the record against the kernel's 1100): the check's threshold once read the round-off as a fault
+HOVER = {"controller.mode": "cs", "transmission.downshift_sync": False, "engine.engine_braking": True,
+         "battery.rating_limit": False, "traction.pitch_gradient_deg_per_g": 0.0, "battery.cell_capacity_ah": 33.99683553333398,
+         "chassis.frontal_area_m2": 1.8, "controller.cs_shift_torque_fill": False, "transmission.shift_map": "normal",
+         "chassis.rolling_coefficient": 0.01141241329124543, "motor.use_loss_map": False, "accessories.load_w": 0.0,
+         "motor.rating_limit": False, "traction.friction_coefficient": 0.3, "brakes.split_from_load": False,
+         "motor.peak_duration_s": 0.5, "advancements.complete_model": False, "torque_converter.enabled": True,
+         "chassis.drag_coefficient": 0.2, "battery.peak_duration_s": 0.5, "motor.peak_torque_nm": 124.98244413687912,
+         "advancements.all": True, "transmission.sport_follows_pedal": False, "traction.enabled": False,
+         "chassis.mass_kg": 1000.0, "battery.bus_resistance_ohm": 0.0, "trailer.enabled": False,
+         "engine.torque_response_s": 0.6, "battery.cells_parallel": 1, "transmission.upshift_sync": False,
+         "motor.max_power_kw": 120.0}
+
+
 @_settings(100)
+@example(veh=("thesis", HOVER), cycle="stop_and_go", soc0=0.9772507436954525, dt=0.005)
 @given(veh=vehicles(), cycle=st.sampled_from(ALL_CYCLES[:5]), soc0=soc0s, dt=dts)
 def test_random_vehicles_keep_the_invariants(veh, cycle, soc0, dt):
     note(f"cycle {cycle}, soc0 {soc0!r}, dt {dt}")
