@@ -40,7 +40,7 @@ from ..units import RPM_TO_RADPS, STANDARD_GRAVITY_MPS2
 GRIP_MARGIN = 0.05
 POWER_MARGIN = 0.05
 TRACE_MISS_LIMIT_PCT = 2.0
-# the longest step whose figures are all within 1.1 % of the 0.002 s run (energy figures within 0.03 %) (docs/model.md, "Time step")
+# the longest step whose figures are all within 1.1 % of the 0.002 s run (energy figures within 0.08 %) (docs/model.md, "Time step")
 CONVERGED_DT_S = 0.02
 MAX_DT_S = 0.5
 NEC_LIMIT_PCT = 1.0
