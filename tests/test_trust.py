@@ -23,6 +23,7 @@ from phevsim.vehicle import plausibility as plaus
 from phevsim.reporting.atomic import atomic_path, write_frame
 from phevsim.cli.common import app, cli_message
 from phevsim.errors import InputError
+from phevsim.units import RPM_TO_RADPS
 from phevsim.events.performance import run_performance
 
 from entry_point import cli
@@ -78,7 +79,7 @@ def test_the_power_check_counts_the_rotor_release_and_nothing_else():
     w = np.full(n, 6000.0)
     w[20:25] = np.linspace(6000.0, 5000.0, 5)   # the rotor slows by 1000 rpm over 4 steps
     w[25:] = 5000.0
-    wr = w * np.pi / 30.0
+    wr = w * RPM_TO_RADPS
     release = np.zeros(n)
     release[1:] = np.maximum(-cfg.engine.inertia_kgm2 * np.diff(wr ** 2) / (2 * dt), 0.0)
     f = (0.9 * src_kw * 1e3 + release) / 20.0   # the wheels: 90 % of the sources plus what the rotor gives up

@@ -155,7 +155,7 @@ def source_power_kw(cfg) -> float:
 
 
 def check_power(cfg, pk: dict) -> list[dict]:
-    p = pk.get("peak_wheel_power_beyond_rotor_kw", pk.get("peak_wheel_power_kw"))
+    p = pk.get("peak_wheel_power_beyond_rotor_kw")
     if p is None:
         return []
     src = source_power_kw(cfg)
