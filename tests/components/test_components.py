@@ -1087,6 +1087,23 @@ def test_brake_full_pedal_and_split():
 
 
 TC_PITCH = build(phevsim.load_vehicle("thesis", {"traction.pitch_gradient_deg_per_g": 2.0})).traction
+
+
+@PROPS
+@given(x=st.floats(0.0, 1.0, **finite), mu=st.floats(0.3, 1.5, **finite), c=st.floats(5.0, 60.0, **finite),
+       limit=st.floats(10.0, 2e4, **finite))
+def test_the_slip_loss_share_is_the_brush_models(x, mu, c, limit):
+    """traction.slip_loss_share (a table below SLIP_TABLE_X_MAX, exact above) is s / (1 + s) of the brush
+    model's slip ratio within 2e-7 of the force, at any grip, stiffness and load; nothing when not driving."""
+    from phevsim.components import traction
+    cfg = phevsim.load_vehicle("pttr", {"traction.friction_coefficient": mu, "traction.slip_stiffness": c})
+    tc = build(cfg).traction
+    s = float(traction.slip_ratio_exact(cfg.traction, x))
+    assert s == pytest.approx(traction.slip_ratio(tc, x * limit, limit), rel=1e-12, abs=1e-15)
+    assert traction.slip_loss_share(tc, x * limit, limit) == pytest.approx(s / (1.0 + s), abs=2e-7)
+    assert traction.slip_loss_share(tc, -x * limit, limit) == 0.0
+    if x > traction.SLIP_TABLE_X_MAX:
+        assert traction.slip_loss_share(tc, x * limit, limit) == pytest.approx(s / (1.0 + s), rel=1e-12)
 BR_LOAD = build(phevsim.load_vehicle("thesis", {"brakes.split_from_load": True})).brakes
 
 

@@ -223,3 +223,23 @@ def test_the_grip_limit_keeps_the_converter_rotor_books():
     assert abs(a["audit_residual_pct"]) < 1e-8
     free, _ = run_performance("stock", "engine", {"torque_converter.enabled": True})
     assert f["accel_0_60_mph_s"] >= free["accel_0_60_mph_s"] - 1e-6   # the grip never makes it faster
+
+
+@PROPS
+@given(w_t=st.floats(0.0, 600.0, **finite), w0=st.floats(0.0, 700.0, **finite), t_req=st.floats(1.0, 300.0, **finite),
+       dt=st.sampled_from([0.005, 0.01, 0.05]))
+def test_solve_finds_the_root_an_independent_solver_finds(w_t, w0, t_req, dt):
+    """solve's end speed is the root of the pump's balance g(w) that scipy's brentq finds on [idle, red line]
+    (or idle, when g is already positive there), to 1e-9 of the speed: Newton's early stop loses nothing."""
+    from scipy.optimize import brentq
+    w0c = max(w0, EN.idle_radps)
+    j_dt = EN.inertia_kgm2 / dt
+
+    def g(w):
+        return tcm._balance(CV, EN, w, w0c, w_t, t_req, 0.0, j_dt, True)[0]
+    w1 = tcm.solve(CV, EN, w_t, w0, t_req, 0.0, dt)[0]
+    lo, hi = EN.idle_radps, max(EN.max_radps, w0c)
+    if g(lo) >= 0.0:
+        assert w1 == EN.idle_radps
+    elif g(hi) > 0.0:
+        assert w1 == pytest.approx(brentq(g, lo, hi, xtol=1e-12, rtol=1e-14), rel=1e-9, abs=1e-9)

@@ -193,6 +193,12 @@ def generating_peak_torque(mo, w, t_max):
     (past the table's last node the loss is held, its slope zero)."""
     ny = mo.loss_w.shape[1]
     i, wx = cell(mo.w0, mo.dw, mo.loss_w.shape[0], w)   # the speed's cell, as lookup2 reads the table
+    # the segment t_max lies in first: if its slope is below w, so are all before it (the slopes rise), and
+    # the answer is t_max (at speed, where the generation outgrows the loss up to full torque, the usual case)
+    j = min(max(int((t_max - mo.t0) / mo.dt_nm), 0), ny - 2)
+    d = ((1.0 - wx) * (mo.loss_w[i, j + 1] - mo.loss_w[i, j]) + wx * (mo.loss_w[i + 1, j + 1] - mo.loss_w[i + 1, j]))
+    if d < w * mo.dt_nm:
+        return t_max
     lo = 0
     hi = ny - 1          # ny - 1: no segment's slope reaches w
     while lo < hi:

@@ -27,16 +27,18 @@ x = F_x / (mu F_z) in [0, 1):
 
 (s = x mu / C for small forces; at the limit s = 3 mu / C). The kernel keeps the wheels' speed tied
 to the car's, so the slip's power F_x v s is taken off the force instead: the car receives
-F_x / (1 + s) and the tyres dissipate the rest, booked as the audit's ``tyre_slip`` loss. Braking
+F_x / (1 + s) and the tyres dissipate the rest, booked as the audit's ``tyre_slip`` loss (the share
+s / (1 + s) from a table up to x = 0.9, exactly above: :func:`slip_loss_share`). Braking
 forces are not reduced (their slip moves dissipation between the brakes and the tyres, not energy).
 """
 import math
 from typing import NamedTuple
 
+import numpy as np
 from pydantic import Field
 
 from ..core import layout
-from ..core.jit import kernel, kernel_inline
+from ..core.jit import kernel_inline
 from ..core.layout import Account, AuditRow
 from ..core.schema import Section
 from ..units import DEG_TO_RAD
@@ -66,33 +68,55 @@ class Traction(NamedTuple):
     front_fraction: float
     pitch_rad_per_g: float
     slip_stiffness: float
+    height_over_base: float   # cg_height_m / wheelbase_m (the weight transfer per unit of acceleration / g)
+    slip_at_limit: float      # 3 mu / C: the brush model's slip ratio at the grip limit
+    slip_share: np.ndarray    # s / (1 + s) on a uniform grid of x = F / (mu F_z) in [0, SLIP_TABLE_X_MAX]
+    slip_per_dx: float        # 1 / that grid's step
+
+
+SLIP_TABLE_N = 1025        # points of the slip-share table
+SLIP_TABLE_X_MAX = 0.9     # the table's end; above it (near the grip limit) the share is computed exactly
+
+
+def slip_ratio_exact(cfg: TractionConfig, x):
+    """The brush model's slip ratio at x = F / (mu F_z) in [0, 1] (vectorised): (3 mu / C)(1 - (1 - x)^(1/3))."""
+    x = np.clip(np.asarray(x, float), 0.0, 1.0)
+    return 3.0 * cfg.friction_coefficient / cfg.slip_stiffness * (1.0 - np.cbrt(1.0 - x))
 
 
 def pack(cfg: TractionConfig) -> Traction:
+    x = np.linspace(0.0, SLIP_TABLE_X_MAX, SLIP_TABLE_N)
+    s = slip_ratio_exact(cfg, x)
     return Traction(cfg.enabled, cfg.friction_coefficient, cfg.wheelbase_m, cfg.cg_height_m,
-                    cfg.front_weight_fraction, cfg.pitch_gradient_deg_per_g * DEG_TO_RAD, cfg.slip_stiffness)
+                    cfg.front_weight_fraction, cfg.pitch_gradient_deg_per_g * DEG_TO_RAD, cfg.slip_stiffness,
+                    cfg.cg_height_m / cfg.wheelbase_m, 3.0 * cfg.friction_coefficient / cfg.slip_stiffness,
+                    np.ascontiguousarray(s / (1.0 + s)), (SLIP_TABLE_N - 1) / SLIP_TABLE_X_MAX)
 
 
-@kernel
+@kernel_inline
 def axle_loads(tc, mass_kg, g, grade, accel_mps2):
     """(front, rear) dynamic axle loads [N]: static split, longitudinal weight transfer and, with a
     pitch gradient, the centre of gravity's shift as the body pitches (forward when braking)."""
-    w = mass_kg * g * math.cos(math.atan(grade))
-    theta = -tc.pitch_rad_per_g * accel_mps2 / g          # nose down (> 0) when braking
-    front = tc.front_fraction + tc.cg_height_m * math.sin(theta) / tc.wheelbase_m
-    transfer = mass_kg * accel_mps2 * tc.cg_height_m / tc.wheelbase_m
+    w = mass_kg * g
+    if grade != 0.0:
+        w /= math.sqrt(1.0 + grade * grade)     # m g cos(atan(grade))
+    front = tc.front_fraction
+    if tc.pitch_rad_per_g != 0.0 and accel_mps2 != 0.0:
+        theta = -tc.pitch_rad_per_g * accel_mps2 / g          # nose down (> 0) when braking
+        front += tc.height_over_base * math.sin(theta)
+    transfer = mass_kg * accel_mps2 * tc.height_over_base
     fz_f = max(w * front - transfer, 0.0)
     fz_r = max(w * (1.0 - front) + transfer, 0.0)
     return fz_f, fz_r
 
 
-@kernel
+@kernel_inline
 def grip_limits(tc, fz_front_n, fz_rear_n):
     """(front, rear) maximum longitudinal force [N] at these axle loads (:func:`axle_loads`): mu F_z."""
     return tc.mu * fz_front_n, tc.mu * fz_rear_n
 
 
-@kernel
+@kernel_inline
 def brake_limits(f_front_n, f_rear_n, cap_front_n, cap_rear_n):
     """Friction brake forces within each axle's remaining grip (ABS); what the rear cannot take goes
     to the front up to its grip (electronic brake-force distribution)."""
@@ -101,17 +125,35 @@ def brake_limits(f_front_n, f_rear_n, cap_front_n, cap_rear_n):
     return f_f, f_r
 
 
-@kernel
+@kernel_inline
 def slip_ratio(tc, force_n, limit_n):
     """The driving slip ratio (>= 0) of an axle giving ``force_n`` (> 0) within its grip ``limit_n``
     (mu F_z): the brush model's s = (3 mu / C)(1 - (1 - F/limit)^(1/3)); 0 when not driving."""
     if force_n <= 0.0 or limit_n <= 0.0:
         return 0.0
     x = min(force_n / limit_n, 1.0)
-    return 3.0 * tc.mu / tc.slip_stiffness * (1.0 - (1.0 - x) ** (1.0 / 3.0))
+    return tc.slip_at_limit * (1.0 - np.cbrt(1.0 - x))
 
 
-@kernel
+@kernel_inline
+def slip_loss_share(tc, force_n, limit_n):
+    """The share s / (1 + s) of an axle's driving force ``force_n`` (> 0) within its grip ``limit_n`` that
+    the tyres' slip dissipates (:func:`slip_ratio`); 0 when not driving. Read from the packed table
+    ``slip_share`` (linear interpolation, off the exact share by less than 2e-7 of the force) up to
+    x = SLIP_TABLE_X_MAX, computed exactly above it."""
+    if force_n <= 0.0 or limit_n <= 0.0:
+        return 0.0
+    x = min(force_n / limit_n, 1.0)
+    if x > SLIP_TABLE_X_MAX:
+        s = tc.slip_at_limit * (1.0 - np.cbrt(1.0 - x))
+        return s / (1.0 + s)
+    f = x * tc.slip_per_dx
+    i = min(int(f), SLIP_TABLE_N - 2)
+    w = f - i
+    return tc.slip_share[i] * (1.0 - w) + tc.slip_share[i + 1] * w
+
+
+@kernel_inline
 def scale(force_n, limit_n):
     """Factor (0-1] that brings |force| within the limit."""
     if abs(force_n) <= limit_n or force_n == 0.0:

@@ -349,9 +349,8 @@ def traction_and_brakes(ch, br, tc, tr, cv, en, fd, red, rd, r_f, r_r, ks, grade
         f_bf, f_br = traction.brake_limits(f_bf, f_br, max(lim_f - max(-f_front, 0.0), 0.0),
                                            max(lim_r - max(-f_rear, 0.0), 0.0))
         # the driven tyres' slip: the car receives F / (1 + s), the tyres dissipate the rest
-        s_f = traction.slip_ratio(tc, f_front, lim_f)
-        s_r = traction.slip_ratio(tc, f_rear, lim_r)
-        f_slip = f_front * s_f / (1.0 + s_f) + f_rear * s_r / (1.0 + s_r)
+        f_slip = (f_front * traction.slip_loss_share(tc, f_front, lim_f)
+                  + f_rear * traction.slip_loss_share(tc, f_rear, lim_r))
     return f_front, f_rear, f_slip, f_bf, f_br, t_m, t_e, t_e_own, t_tri, w_e, t_tr_out, t_fd_out, t_red_out, t_rd_out
 
 
