@@ -522,6 +522,27 @@ def test_compare_two_vehicles_run_thesis_original():
     assert runner.invoke(app, ["compare", "thesis", "stock", "--event", "bogus"]).exit_code == 2
 
 
+def test_compare_pttr_thesis_original_on_the_eec():
+    """The issue's own command: `compare pttr thesis original --event eec` prints every E&EC figure of
+    the three side by side (the same as each one's `phevsim eec`), with the difference from pttr, the
+    charge-corrected CS fuel among them."""
+    from phevsim.events.eec import run_eec
+    r = runner.invoke(app, ["compare", "pttr", "thesis", "original", "--event", "eec", "--json"])
+    assert r.exit_code == 0, r.output
+    d = json.loads(r.stdout)
+    assert d["vehicles"] == ["pttr", "thesis", "original"] and d["reference"] == "pttr"
+    fig = {f["key"]: f for f in d["figures"]}
+    assert {"cd_range_km", "cs_fuel_lge_per_100km", "cs_fuel_lge_per_100km_corrected", "uf_total_wh_per_km"} <= set(fig)
+    own = run_eec("thesis")[0]
+    assert fig["cd_range_km"]["values"]["thesis"] == pytest.approx(own["cd_range_km"], rel=1e-12)
+    for key in ("cd_range_km", "cs_fuel_lge_per_100km_corrected"):
+        f = fig[key]
+        for n in ("thesis", "original"):
+            assert f["difference"][n] == pytest.approx(f["values"][n] - f["values"]["pttr"])
+    table = runner.invoke(app, ["compare", "pttr", "thesis", "--event", "eec"])
+    assert table.exit_code == 0 and "CS fuel, charge-corrected" in table.output
+
+
 def test_named_fuels_take_their_own_properties_thesis():
     v = phevsim.load_vehicle("thesis", {"engine.fuel.name": "gasoline"})
     assert (v.engine.fuel.lower_heating_value_j_per_kg, v.engine.fuel.density_kg_per_l) == (43.0e6, 0.745)

@@ -150,3 +150,29 @@ def test_report_renders_in_headless_chromium(report_dir, tmp_path):
     rgb = im[..., :3]
     assert float(np.std(rgb)) > 0.05
     assert float(np.mean(rgb.min(axis=-1) < 0.9)) > 0.02         # a visible share of non-white pixels
+
+
+def test_the_report_plots_every_compared_signal_eight_a_figure(tmp_path):
+    """A log with 11 mapped channels: the report's comparison plots all 11, in two figures (1-8, 9-11),
+    and its per-signal table has a row for each."""
+    import pandas as pd
+    import yaml
+    import phevsim
+    ts = phevsim.simulate("thesis", "505", output_dt_s=0.1).timeseries
+    names = ["speed_mps", "gear", "battery_current_a", "battery_voltage_v", "soc", "motor_torque_nm",
+             "motor_speed_rpm", "motor_temp_c", "inverter_temp_c", "coolant_temp_c", "engine_speed_rpm"]
+    log = pd.DataFrame({"t": ts.time_s, **{f"col {i}": ts[n] for i, n in enumerate(names)}})
+    csv = tmp_path / "log.csv"
+    log.to_csv(csv, index=False)
+    cmap = tmp_path / "map.yaml"
+    cmap.write_text(yaml.safe_dump({"time": {"column": "t", "unit": "s"},
+                                    "channels": {n: f"col {i}" for i, n in enumerate(names)}}))
+    out = tmp_path / "rep"
+    r = runner.invoke(app, ["report", "--vehicle", "thesis", "--out", str(out), "--data", str(csv), "--map", str(cmap),
+                            "--cycle", "505", "--json"])
+    assert r.exit_code == 0, r.output
+    p = parse(out / "index.html")
+    alts = [a.get("alt", "") for t, a in p.tags if t == "img"]
+    assert "measured against simulated traces 1-8" in alts and "measured against simulated traces 9-11" in alts
+    text = " ".join(p.text)
+    assert all(n in text for n in names)
