@@ -346,3 +346,48 @@ def test_two_pages_at_once_keep_their_own_runs(gui_url, browser_factory):
     for p in (a, b):
         p.wait(lambda: p.n_runs() == 1, 10, "one run on each page")
         assert p.text("status").startswith("#1 ")
+
+
+def test_an_uploaded_cycle_its_trace_miss_its_parquet_series_and_an_mdf_log(gui_url, browser_factory, tmp_path):
+    """A good cycle CSV uploaded runs as `phevsim run --cycle FILE` does; a cycle the car cannot follow has
+    its trace-miss spans shaded on the speed plot; the Parquet download is the CLI's time series; an MDF 4
+    log with its channel map is aligned and compared."""
+    p = browser_factory(gui_url)
+    t = np.arange(0.0, 71.0)
+    v = np.clip((t - 5.0) / 4.0, 0.0, 1.0) * 26.8          # 0-60 mph in 4 s: beyond the car, a trace miss
+    v = np.where(t > 45.0, np.maximum(26.8 - (t - 45.0) * 2.0, 0.0), v)
+    cyc = tmp_path / "sprint.csv"
+    pd.DataFrame({"time_s": t, "speed_mps": v}).to_csv(cyc, index=False)
+    p.upload("cycle-upload", cyc)
+    p.wait_text("cycle-upload-msg", r"sprint\.csv: 70 s")
+    assert "file: sprint.csv" in p.by_id("cycle-name").text
+    p.set("soc0", "0.8")
+    shown = p.run_summary()
+    cli_csv = tmp_path / "cli.csv"
+    cli = cli_json("run", "--cycle", str(cyc), "--soc0", "0.8", "--out", str(cli_csv))
+    assert assert_same_to_shown_digits(shown, cli) > 30 and cli["trace_miss_pct"] > 5
+    p.wait(lambda: p.css("#speed-graph .main-svg"), VIEW_TIMEOUT_S, "the speed plot")
+    legend = " ".join(e.text for e in p.css("#speed-graph .legend .traces"))
+    assert "trace miss" in legend
+    p.shot("trace_miss")
+    p.tab("Downloads")
+    p.by_id("dl-parquet-btn").click()
+    parquet = wait_download(p, "*.parquet")
+    pd.testing.assert_frame_equal(pd.read_parquet(parquet), pd.read_csv(cli_csv), check_dtype=False)
+    # an MDF 4 log of the thesis on 505 (tests/validation's synthetic drive), its channel map beside it
+    import test_validation_synth as synth
+    mf4 = synth.write_mdf(synth.truth(), tmp_path / "drive.mf4")
+    p.choose("vehicle-preset", "thesis")
+    p.wait_text("vehicle-status", r"^thesis")
+    p.tab("Validation")
+    p.upload("val-log-upload", mf4)
+    p.wait_text("val-log-upload-msg", r"drive\.mf4: .* uploaded")
+    p.upload("val-map-upload", synth.DATA / "mdf_map.yaml")
+    p.wait_text("val-map-upload-msg", r"mdf_map\.yaml: .* uploaded")
+    p.choose("val-cycle", "505")
+    p.run_and_wait("val-run")
+    p.wait(lambda: shown_cells(p, "val-source").get("offset_s") and "drive.mf4" in p.text("val-source"), 60,
+           "the MDF comparison")
+    shown = shown_cells(p, "val-source") | shown_cells(p, "val-signals")
+    assert abs(float(shown["offset_s"]) - synth.DELAY_S) < 0.2
+    assert float(shown["soc.r2"]) > 0.99 and "motor_temp_c.mae" in shown

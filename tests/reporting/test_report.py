@@ -176,3 +176,33 @@ def test_the_report_plots_every_compared_signal_eight_a_figure(tmp_path):
     assert "measured against simulated traces 1-8" in alts and "measured against simulated traces 9-11" in alts
     text = " ".join(p.text)
     assert all(n in text for n in names)
+
+
+def test_the_report_ends_with_a_design_studys_section(tmp_path):
+    """`phevsim report --study DIR` embeds the study's section (its inputs, Monte Carlo table and plots, as
+    data URIs) after the report's own, listed in the contents; a folder that holds no study is one line, exit 2,
+    before anything runs."""
+    from distributed import Client, LocalCluster
+    from phevsim.studies.cluster import QUIET_SCHEDULER
+    from phevsim.studies.runner import run_study
+    spec = {"name": "mass_mc", "vehicle": "thesis", "events": [{"type": "cycle", "cycle": "505", "dt_s": 0.1}],
+            "outputs": ["505.electric_wh_per_km"], "inputs": {"chassis.mass_kg": {"dist": "normal", "mean": 2250, "sd": 60}},
+            "sampling": {"method": "random", "samples": 6, "seed": 3}, "analysis": ["monte_carlo"]}
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None,
+                      scheduler_kwargs=QUIET_SCHEDULER) as cluster, Client(cluster) as client:
+        st = run_study(spec, client=client, out=tmp_path / "study")
+    section = (st.out_dir / "_analysis" / "section.html").read_text(encoding="utf-8")
+    n_study = section.count("<img ")
+    assert n_study >= 1 and "Monte Carlo" in section
+    bad = runner.invoke(app, ["report", "--vehicle", "thesis", "--out", str(tmp_path / "r0"), "--study", str(tmp_path)])
+    assert bad.exit_code == 2 and "--study" in bad.output and "_analysis" in bad.output
+    assert not (tmp_path / "r0" / "index.html").exists()
+    out = tmp_path / "rep"
+    r = runner.invoke(app, ["report", "--vehicle", "thesis", "--out", str(out), "--study", str(st.out_dir), "--json"])
+    assert r.exit_code == 0, r.output
+    info = json.loads(r.stdout)
+    html = (out / "index.html").read_text(encoding="utf-8")
+    assert '<a href="#study">Design study</a>' in html and '<section id="study">' in html
+    assert section.strip() in html and "mass_mc" in html
+    p = parse(out / "index.html")
+    assert len([a for t, a in p.tags if t == "img"]) == info["figures"] >= n_study + 3

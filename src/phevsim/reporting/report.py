@@ -343,9 +343,11 @@ BESIDE = ("pttr", "thesis", "original")   # the presets whose scoreboard the rep
 
 def build_report(vehicle=DEFAULT_VEHICLE, overrides=None, out_dir=".", force: bool = False, data=None, channel_map=None,
                  cycle: str | None = None, segments: str = "auto", filter: str | None = None,
-                 offset_s: float | None = None, dt_s: float = 0.01, eec_progress=None, beside=BESIDE) -> dict:
-    """Simulate, then write ``out_dir/index.html``. Returns {"report": path, "figures": n,
-    "bytes": size, "vehicle": name, "scoreboard": rows}."""
+                 offset_s: float | None = None, dt_s: float = 0.01, eec_progress=None, beside=BESIDE,
+                 study=None) -> dict:
+    """Simulate, then write ``out_dir/index.html``. ``study``: the folder of a design study
+    (``phevsim study --out``), whose section (its analyses and plots) the report ends with. Returns
+    {"report": path, "figures": n, "bytes": size, "vehicle": name, "scoreboard": rows}."""
     from .. import __version__
     from .plotting import plot_eec, plot_performance
     from ..calibration.scoreboard import compare_log, run_scoreboard
@@ -357,6 +359,10 @@ def build_report(vehicle=DEFAULT_VEHICLE, overrides=None, out_dir=".", force: bo
         raise InputError(f"--out {out_dir}: not a directory")
     if channel_map is not None and data is None:
         raise InputError("--map: give the measured log with --data")
+    study_html = None
+    if study is not None:   # (read first: a wrong folder fails before the simulations)
+        from ..studies.report import read_section
+        study_html, study_figures = read_section(study)
     rows, run = run_scoreboard(vehicle, overrides, dt_s=dt_s, keep_results=True, eec_progress=eec_progress)
     others = {b: run_scoreboard(b, dt_s=dt_s)[0] for b in beside if b != run.vehicle or overrides}
     cmp = None
@@ -376,6 +382,8 @@ def build_report(vehicle=DEFAULT_VEHICLE, overrides=None, out_dir=".", force: bo
            ("eec", "Emissions & Energy Consumption event"), ("audit", "Energy audit")]
     if data is not None:
         toc.append(("log", "Comparison with the measured log"))
+    if study_html is not None:
+        toc.append(("study", "Design study"))
     parts.append('<nav><h2>Contents</h2><ol>' + "".join(f'<li><a href="#{a}">{_e(t)}</a></li>' for a, t in toc)
                  + "</ol></nav>")
     parts.append('<h2 id="scoreboard">Scoreboard: the measured figures of the calibration set</h2>')
@@ -415,6 +423,11 @@ def build_report(vehicle=DEFAULT_VEHICLE, overrides=None, out_dir=".", force: bo
         h, n = _validation_html(cmp)
         parts.append(h)
         nfig += n
+    if study_html is not None:
+        parts.append(f'<section id="study"><p class="meta">the design study of folder <code>{_e(study)}</code> '
+                     "(<code>phevsim study</code>; its own page: <code>_analysis/report.html</code>)</p>")
+        parts.append(study_html + "</section>")
+        nfig += study_figures
     doc = ("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
            f"<title>phevsim validation report: {_e(run.vehicle)}</title>\n<style>{CSS}</style>\n</head>\n<body>\n"
            + "\n".join(parts) + "\n</body>\n</html>\n")
