@@ -526,6 +526,32 @@ def test_motor_peak_torque_within_power_limit(w):
     assert t * w <= MO.max_power_w * (1 + 1e-9)
 
 
+@PROPS
+@given(vehicle=st.sampled_from(["pttr", "thesis"]), w=st.floats(1.0, 12000 * RPM_TO_RADPS, **finite),
+       share=st.floats(0.0, 1.2, **finite), sign=st.sampled_from([1.0, -1.0]))
+def test_the_torque_at_a_power_limit_is_the_largest_within_it(vehicle, w, share, sign):
+    """controller._torque_at_power (regula falsi where the bus power rises with the torque: motoring, and
+    generating below the loss model's generating peak): the torque's bus power is within p_max and 2e-6 N m
+    more would not be; 0 when even no torque stays within (motoring: the loss model's no-load loss)."""
+    from phevsim.components import controller
+    veh = build(phevsim.load_vehicle(vehicle))
+    mo, inv = veh.motor, veh.inverter
+    t_hi = motor.max_torque(mo, w)
+    if sign < 0.0:
+        assume(mo.use_loss_map)
+        t_hi = motor.generating_peak_torque(mo, w, t_hi)
+    p_top = controller._bus_power(mo, inv, w, t_hi, sign)
+    p_max = share * p_top
+    assume(p_top > p_max)
+    t = controller._torque_at_power(mo, inv, w, t_hi, p_top, p_max, sign)
+    assert 0.0 <= t < t_hi
+    if controller._bus_power(mo, inv, w, 0.0, sign) > p_max:
+        assert t == 0.0
+    else:
+        assert controller._bus_power(mo, inv, w, t, sign) <= p_max
+        assert controller._bus_power(mo, inv, w, t + 2e-6, sign) > p_max
+
+
 def test_motor_torque_curve_shape(thesis_cfg):
     c = thesis_cfg.motor
     assert motor.max_torque(MO, 0.0) == pytest.approx(c.peak_torque_nm)

@@ -61,6 +61,7 @@ SHIFT_NEUTRAL = 3
 SHIFT_DRIVE = 4
 MIN_POWER_LIMIT_RADPS = 1.0   # the motor's power limit is evaluated at least at this speed
 LOSS_MARGIN_W = 5.0   # an empty pack: the motor generates this much more than its own no-load loss
+TORQUE_TOLERANCE_NM = 1e-6   # the motor's power-limited torque is found within this below the limit
 CLOSED_THROTTLE = -1e9   # engine torque request: as low as the engine goes (the kernel clips it to its minimum)
 
 
@@ -218,20 +219,15 @@ def _generating_torque_within_power(mo, inv, w, t_max, p_max):
     torque and then falls (the copper loss grows with its square: at low speed a high torque returns less
     than a moderate one), so a torque between may give more than either end: the motor's
     generating_peak_torque is where the bus receives the most (the inverter's conversion keeps the order);
-    if that is within p_max, all of [0, t_max] is, else the first crossing below it, by bisection."""
+    if that is within p_max, all of [0, t_max] is, else the first crossing below it (:func:`_torque_at_power`).
+    Called where the power at t_max is within p_max."""
     t_peak = motor.generating_peak_torque(mo, w, t_max)
-    if _bus_power(mo, inv, w, t_peak, -1.0) <= p_max:
+    if t_peak >= t_max:   # the most at t_max itself, which is within (the caller's condition)
         return t_max
-    lo, hi = 0.0, t_peak
-    for _ in range(40):
-        mid = 0.5 * (lo + hi)
-        if _bus_power(mo, inv, w, mid, -1.0) <= p_max:
-            lo = mid
-        else:
-            hi = mid
-        if hi - lo < 1e-6:
-            break
-    return lo
+    p_peak = _bus_power(mo, inv, w, t_peak, -1.0)
+    if p_peak <= p_max:
+        return t_max
+    return _torque_at_power(mo, inv, w, t_peak, p_peak, p_max, -1.0)   # below the peak the power rises
 
 
 @kernel_inline
@@ -258,6 +254,38 @@ def _torque_within_power(mo, inv, w, t_max, p_max, sign):
             hi = mid
         if hi - lo < 1e-6:
             break
+    return lo
+
+
+@kernel_inline
+def _torque_at_power(mo, inv, w, t_hi, p_hi, p_max, sign):
+    """The largest torque in [0, t_hi] whose bus power (sign +1: the pack gives it, -1: the pack takes it) is
+    at most p_max [W], within TORQUE_TOLERANCE_NM below it, where the power rises with the torque over
+    [0, t_hi] and is above p_max at t_hi (``p_hi``): regula falsi in the bracket with the Illinois rule
+    (the end kept twice has its residual halved), a handful of evaluations where bisection takes about
+    28. 0 if even no torque keeps the power within."""
+    lo, f_lo = 0.0, _bus_power(mo, inv, w, 0.0, sign) - p_max
+    if f_lo > 0.0:
+        return 0.0
+    hi, f_hi = t_hi, p_hi - p_max
+    side = 0
+    for _ in range(60):
+        if hi - lo < TORQUE_TOLERANCE_NM:
+            break
+        x = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
+        # never closer to an end than a quarter of the tolerance, so that the bracket closes
+        x = min(max(x, lo + 0.25 * TORQUE_TOLERANCE_NM), hi - 0.25 * TORQUE_TOLERANCE_NM)
+        f = _bus_power(mo, inv, w, x, sign) - p_max
+        if f <= 0.0:
+            lo, f_lo = x, f
+            if side < 0:
+                f_hi *= 0.5
+            side = -1
+        else:
+            hi, f_hi = x, f
+            if side > 0:
+                f_lo *= 0.5
+            side = 1
     return lo
 
 
