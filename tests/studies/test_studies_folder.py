@@ -142,6 +142,7 @@ def _earlier_layout(whole, d, finished: bool):
     os.replace(d / "_study.json", d / "study.json")
     os.replace(d / "_design.parquet", d / "design.parquet")
     os.replace(d / "_summary.json", d / "summary.json")
+    (d / "_analysis" / "section.html").unlink()   # (written since)
     for p in (d / "_analysis").iterdir():
         os.replace(p, d / p.name)
     (d / "_analysis").rmdir()

@@ -338,6 +338,21 @@ def _validation_html(cmp) -> tuple[str, int]:
     return "\n".join(out), n
 
 
+def read_study_section(study_dir) -> tuple[str, int]:
+    """(the HTML section of the design study in folder ``study_dir`` (``phevsim study --out``), the number of
+    its figures); an InputError naming the folder when it holds none."""
+    from ..studies.storage import ANALYSIS, SECTION
+    d = Path(study_dir)
+    path = d / ANALYSIS / SECTION
+    if not d.is_dir():
+        raise InputError(f"--study {study_dir}: not a folder (give the --out folder of `phevsim study`)")
+    if not path.is_file():
+        raise InputError(f"--study {study_dir}: no {ANALYSIS}/{SECTION}: not a study's folder, or one whose "
+                         "analyses have not run (`phevsim study FILE --out DIR --resume` finishes them)")
+    html = path.read_text(encoding="utf-8")
+    return html, html.count("<img ")
+
+
 BESIDE = ("pttr", "thesis", "original")   # the presets whose scoreboard the report shows beside the vehicle's
 
 
@@ -361,8 +376,7 @@ def build_report(vehicle=DEFAULT_VEHICLE, overrides=None, out_dir=".", force: bo
         raise InputError("--map: give the measured log with --data")
     study_html = None
     if study is not None:   # (read first: a wrong folder fails before the simulations)
-        from ..studies.report import read_section
-        study_html, study_figures = read_section(study)
+        study_html, study_figures = read_study_section(study)
     rows, run = run_scoreboard(vehicle, overrides, dt_s=dt_s, keep_results=True, eec_progress=eec_progress)
     others = {b: run_scoreboard(b, dt_s=dt_s)[0] for b in beside if b != run.vehicle or overrides}
     cmp = None

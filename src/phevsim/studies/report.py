@@ -10,6 +10,7 @@ import pandas as pd
 from ..reporting.atomic import write_text
 from ..reporting.report import CSS, _e, _num, img, table
 from .spec import Study
+from .storage import SECTION
 
 
 def _mc_html(mc: dict) -> str:
@@ -99,9 +100,6 @@ def page(title: str, body: str) -> str:
             f'<p class="meta">phevsim {_e(__version__)}; written {_e(stamp)}.</p>\n' + body + "\n</body>\n</html>\n")
 
 
-SECTION = "section.html"   # the study's section alone, which `phevsim report --study DIR` embeds
-
-
 def write_report(study: Study, tbl: pd.DataFrame, res: dict, pngs, out_dir) -> Path:
     """Writes ``out_dir/report.html`` (the study's page) and ``out_dir/section.html`` (its section alone)."""
     path = Path(out_dir) / "report.html"
@@ -109,18 +107,3 @@ def write_report(study: Study, tbl: pd.DataFrame, res: dict, pngs, out_dir) -> P
     write_text(Path(out_dir) / SECTION, section + "\n")
     write_text(path, page(f"phevsim study: {study.spec.name}", section))
     return path
-
-
-def read_section(study_dir) -> tuple[str, int]:
-    """(the HTML section of the study in folder ``study_dir`` (``phevsim study --out``), the number of its
-    figures), for ``phevsim report --study``; an InputError naming the folder when it holds none."""
-    from ..errors import InputError
-    d = Path(study_dir)
-    path = d / "_analysis" / SECTION
-    if not d.is_dir():
-        raise InputError(f"--study {study_dir}: not a folder (give the --out folder of `phevsim study`)")
-    if not path.is_file():
-        raise InputError(f"--study {study_dir}: no {path.relative_to(d)}: not a study's folder, or one whose "
-                         "analyses have not run (`phevsim study FILE --out DIR --resume` finishes them)")
-    html = path.read_text(encoding="utf-8")
-    return html, html.count("<img ")

@@ -12,7 +12,7 @@ table: every finished sample once. pyarrow skips every file and folder whose nam
     DIR/parts/part-*.parquet  the finished samples of a study that is running or was stopped, one file
                               per finished batch; merged into results.parquet when the study ends
     DIR/_summary.json         what ``phevsim study --json`` prints
-    DIR/_analysis/            the analyses: analysis.json, the CSVs, plots/*.png, report.html
+    DIR/_analysis/            the analyses: analysis.json, the CSVs, plots/*.png, report.html, section.html
 
 Every file is written under a temporary name (``.NAME.*.tmp``, skipped by pyarrow) and moved into
 place with :func:`os.replace`, so a killed study leaves whole files only. Every table has the same
@@ -52,6 +52,7 @@ META = "_study.json"
 DESIGN = "_design.parquet"
 SUMMARY = "_summary.json"
 ANALYSIS = "_analysis"
+SECTION = "section.html"   # in ANALYSIS: the study's section alone, which `phevsim report --study DIR` embeds
 PARTS = "parts"
 MERGED_PARTS = "_parts.merged"
 RESULTS = "results.parquet"
