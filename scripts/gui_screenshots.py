@@ -15,7 +15,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 VIEWS = ("vehicle", "field_error", "summary", "timeseries", "maps", "soc", "audit", "event_performance",
-         "event_eec", "event_four_cycle", "compare", "validation", "downloads", "running")
+         "event_eec", "event_four_cycle", "compare", "validation", "downloads", "running", "trace_miss")
 
 
 def main(argv=None) -> int:
