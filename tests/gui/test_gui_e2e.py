@@ -8,6 +8,7 @@ cancelling a long run while the page stays responsive; two pages at once.
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 from decimal import Decimal
 from pathlib import Path
@@ -206,6 +207,24 @@ def synthetic_log(tmp_path, delay_s=7.5):
     return log, cmap
 
 
+def compare_uploaded_log(p, log, cmap, dbc=None, cycle=None) -> dict:
+    """Upload a measured log (and its DBC) and its channel map in the Validation tab, run the comparison and
+    return the cells shown (source and per-signal)."""
+    p.upload("val-log-upload", log)
+    p.wait_text("val-log-upload-msg", re.escape(Path(log).name) + ": .* uploaded")
+    if dbc is not None:
+        p.upload("val-dbc-upload", dbc)
+        p.wait_text("val-dbc-upload-msg", re.escape(Path(dbc).name) + ": .* uploaded")
+    p.upload("val-map-upload", cmap)
+    p.wait_text("val-map-upload-msg", re.escape(Path(cmap).name) + ": .* uploaded")
+    if cycle is not None:
+        p.choose("val-cycle", cycle)
+    p.run_and_wait("val-run")
+    p.wait(lambda: shown_cells(p, "val-source").get("offset_s") and Path(log).name in p.text("val-source"), 60,
+           f"the comparison of {Path(log).name}")
+    return shown_cells(p, "val-source") | shown_cells(p, "val-signals")
+
+
 def test_events_views_report_and_measured_log(gui_url, browser_factory, tmp_path):
     p = browser_factory(gui_url)
     p.choose("vehicle-preset", "thesis")
@@ -280,16 +299,7 @@ def test_events_views_report_and_measured_log(gui_url, browser_factory, tmp_path
     # a CAN log with its DBC: the channel map names the DBC, uploaded beside it
     import test_validation_synth as synth
     can_log = synth.write_can(synth.truth(), tmp_path / "bus.asc")
-    p.upload("val-log-upload", can_log)
-    p.wait_text("val-log-upload-msg", r"bus\.asc: .* uploaded")
-    p.upload("val-dbc-upload", synth.DBC)
-    p.wait_text("val-dbc-upload-msg", r"phevsim_test\.dbc: .* uploaded")
-    p.upload("val-map-upload", synth.DATA / "can_map.yaml")
-    p.wait_text("val-map-upload-msg", r"can_map\.yaml: .* uploaded")
-    p.run_and_wait("val-run")
-    p.wait(lambda: shown_cells(p, "val-source").get("offset_s") and "bus.asc" in p.text("val-source"), 60,
-           "the CAN comparison")
-    shown = shown_cells(p, "val-source") | shown_cells(p, "val-signals")
+    shown = compare_uploaded_log(p, can_log, synth.DATA / "can_map.yaml", dbc=synth.DBC)
     assert abs(float(shown["offset_s"]) - synth.DELAY_S) < 0.2
     assert float(shown["speed_mps.r2"]) > 0.99 and "battery_current_a.mae" in shown
 
@@ -380,14 +390,6 @@ def test_an_uploaded_cycle_its_trace_miss_its_parquet_series_and_an_mdf_log(gui_
     p.choose("vehicle-preset", "thesis")
     p.wait_text("vehicle-status", r"^thesis")
     p.tab("Validation")
-    p.upload("val-log-upload", mf4)
-    p.wait_text("val-log-upload-msg", r"drive\.mf4: .* uploaded")
-    p.upload("val-map-upload", synth.DATA / "mdf_map.yaml")
-    p.wait_text("val-map-upload-msg", r"mdf_map\.yaml: .* uploaded")
-    p.choose("val-cycle", "505")
-    p.run_and_wait("val-run")
-    p.wait(lambda: shown_cells(p, "val-source").get("offset_s") and "drive.mf4" in p.text("val-source"), 60,
-           "the MDF comparison")
-    shown = shown_cells(p, "val-source") | shown_cells(p, "val-signals")
+    shown = compare_uploaded_log(p, mf4, synth.DATA / "mdf_map.yaml", cycle="505")
     assert abs(float(shown["offset_s"]) - synth.DELAY_S) < 0.2
     assert float(shown["soc.r2"]) > 0.99 and "motor_temp_c.mae" in shown

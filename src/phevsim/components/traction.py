@@ -145,7 +145,7 @@ def slip_loss_share(tc, force_n, limit_n):
         return 0.0
     x = min(force_n / limit_n, 1.0)
     if x > SLIP_TABLE_X_MAX:
-        s = tc.slip_at_limit * (1.0 - np.cbrt(1.0 - x))
+        s = slip_ratio(tc, force_n, limit_n)
         return s / (1.0 + s)
     f = x * tc.slip_per_dx
     i = min(int(f), SLIP_TABLE_N - 2)
