@@ -34,6 +34,26 @@ def test_a_cache_shared_by_samples_that_differ_gives_each_its_own_summary():
     assert cache.packs.misses < 18 + 6
 
 
+def test_a_cycle_the_cache_has_run_is_validated_once_and_a_new_one_every_time(monkeypatch):
+    from phevsim.cycles import Cycle
+    calls = []
+    real = Cycle.validate
+    monkeypatch.setattr(Cycle, "validate", lambda self: (calls.append(self.name), real(self))[1])
+    cyc = phevsim.load_cycle("udds")
+    cache = RunCache()
+    veh = phevsim.load_vehicle("thesis")
+    first = phevsim.simulate(veh, cyc, dt_s=0.1, summary_only=True, cache=cache).summary
+    n = len(calls)
+    assert n >= 1
+    assert phevsim.simulate(veh, cyc, dt_s=0.1, summary_only=True, cache=cache).summary == first
+    assert len(calls) == n   # known to the cache: not validated again
+    bad = phevsim.load_cycle("udds")
+    bad.speed_mps = bad.speed_mps.copy()
+    bad.speed_mps[5] = float("nan")
+    with pytest.raises(phevsim.InputError, match="speed"):   # a cycle object it has not run: checked
+        phevsim.simulate(veh, bad, dt_s=0.1, summary_only=True, cache=cache)
+
+
 def test_pack_cache_reuses_equal_sections_and_is_bounded():
     cfg = phevsim.load_vehicle("thesis")
     c = PackCache(max_entries=20)

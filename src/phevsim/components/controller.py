@@ -290,10 +290,15 @@ def _torque_at_power(mo, inv, w, t_hi, p_hi, p_max, sign):
 
 
 @kernel_inline
-def motor_torque_limits(mo, inv, ba, dc, soc, w, p_aux_w, derate, battery_h=0.0):
+def motor_torque_limits(mo, inv, ba, dc, soc, w, p_aux_w, derate, battery_h=0.0, w_start=-1.0, v=0.0, accel_prev=0.0,
+                        m_eff=0.0, dt=0.0):
     """(max motoring torque, max generating torque) [N m, >= 0] within the torque curve, the derate
     (thermal and rating) and the battery's discharge/charge power (less the DC-DC load) in its rating
-    state ``battery_h``."""
+    state ``battery_h``, at the motor speed ``w``. At a pack too empty to pay the spinning motor's no-load
+    loss, the motor must generate it: that torque (motoring limit < 0) and the generating limit are found at
+    the lowest mean speed the step is expected to have (generation pays less the slower the motor): its
+    start speed ``w_start`` with the car's previous deceleration ``accel_prev`` and that torque's own braking
+    of the effective mass ``m_eff`` over half the step ``dt`` (the car's speed ``v``); without them at ``w``."""
     t_curve = motor.max_torque(mo, w) * derate
     p_dis, p_chg = battery.power_limits(ba, soc, battery_h)
     p_dis = 0.95 * p_dis - p_aux_w   # keep a 5 % reserve: the limit is estimated at the step's start
@@ -314,7 +319,21 @@ def motor_torque_limits(mo, inv, ba, dc, soc, w, p_aux_w, derate, battery_h=0.0)
         # a small generating torque whose bus power is the pack's limit (at most zero)
         # (a 5 % and 5 W margin, as the limits are read at the step's start: the motor charges a little rather
         # than the pack being asked for what it cannot give)
-        t_mot = -_torque_paying_own_loss(mo, inv, w, t_curve, 0.95 * max(p_dis, 0.0) - LOSS_MARGIN_W)
+        p_own = 0.95 * max(p_dis, 0.0) - LOSS_MARGIN_W
+        w_own = w
+        dw_per_nm = 0.0
+        if w_start > 0.0 and v > 0.0 and m_eff > 0.0 and dt > 0.0:
+            k = w_start / v   # the motor's rad/s per m/s of the car
+            w_own = w_start + 0.5 * min(accel_prev, 0.0) * dt * k
+            dw_per_nm = 0.5 * dt * k * k / m_eff   # the mean speed a generating N m takes off by braking the car
+        t_own = _torque_paying_own_loss(mo, inv, w_own, t_curve, p_own) if w_own > MIN_POWER_LIMIT_RADPS else 0.0
+        if t_own > 0.0 and dw_per_nm > 0.0:   # again at the speed its own braking leaves
+            w_own -= dw_per_nm * t_own
+            t_own = _torque_paying_own_loss(mo, inv, w_own, t_curve, p_own) if w_own > MIN_POWER_LIMIT_RADPS else 0.0
+        t_mot = -t_own
+        # nor may it brake so hard that its copper loss (slow, at a high torque) costs more than it generates:
+        # its generating limit is the largest torque that still pays its own loss (none if no torque does)
+        t_gen = _largest_torque_paying_own_loss(mo, inv, w_own, t_own, t_gen, p_own) if t_own > 0.0 else 0.0
     return t_mot, t_gen
 
 
@@ -338,6 +357,26 @@ def _torque_paying_own_loss(mo, inv, w, t_max, p_dis):
         if hi - lo < 1e-6:
             break
     return hi
+
+
+@kernel_inline
+def _largest_torque_paying_own_loss(mo, inv, w, t_lo, t_hi, p_dis):
+    """The largest generating torque in [t_lo, t_hi] at which the pack gives at most ``p_dis`` [W] to the motor,
+    where at ``t_lo`` it does (:func:`_torque_paying_own_loss`): the draw is convex in the torque, so the
+    torques that keep within ``p_dis`` are one interval, beyond whose end the copper loss outgrows the
+    generation. ``t_hi`` if it is within; else bisection."""
+    if t_hi <= t_lo or -_bus_power(mo, inv, w, t_hi, -1.0) <= p_dis:
+        return t_hi
+    lo, hi = t_lo, t_hi
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        if -_bus_power(mo, inv, w, mid, -1.0) <= p_dis:
+            lo = mid
+        else:
+            hi = mid
+        if hi - lo < 1e-6:
+            break
+    return lo
 
 
 @kernel_inline
@@ -413,18 +452,21 @@ def assist_fade(ct, soc):
 
 
 @kernel_inline
-def limits(veh, soc, key, w_motor, w_motor_mean, motor_ok, derate, battery_h=0.0):
+def limits(veh, soc, key, w_motor, w_motor_mean, motor_ok, derate, battery_h=0.0, v=0.0, accel_prev=0.0, m_eff=0.0,
+           dt=0.0):
     """The motor's motoring and generating torque limits [N m, >= 0 but for an empty pack's motoring
     limit] that this step's requests are held within (the interface's ``motor_max_torque_nm`` and minus
     ``motor_min_torque_nm``): the torque curve at the motor's speed with the ``derate`` (thermal and
     rating), and the pack's discharge and charge power in its rating state ``battery_h`` less the
     accessories' load; at the larger of the motor's speed and ``w_motor_mean``, the speed expected over
-    the step. Both 0 with the motor unavailable or disabled."""
+    the step (an empty pack's own-loss torque at the lowest: :func:`motor_torque_limits`, with the car's
+    speed ``v``, its last acceleration ``accel_prev``, effective mass ``m_eff`` and the step ``dt``). Both 0
+    with the motor unavailable or disabled."""
     mo, inv, ba, dc = veh.motor, veh.inverter, veh.battery, veh.dcdc
     key_on = key != KEY_OFF
     p_aux = dcdc.input_power(dc, dcdc.accessory_power(dc, key_on), key_on)
     t_mot_max, t_gen_max = motor_torque_limits(mo, inv, ba, dc, soc, max(w_motor, w_motor_mean), p_aux, derate,
-                                               battery_h)
+                                               battery_h, w_motor, v, accel_prev, m_eff, dt)
     if not motor_ok or not veh.controller.motor_enabled:
         return 0.0, 0.0
     return t_mot_max, t_gen_max

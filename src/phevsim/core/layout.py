@@ -28,14 +28,21 @@ def state_dtype(groups) -> np.dtype:
     return np.dtype(fields, align=True)   # (aligned fields: the compiled loop reads them at full speed)
 
 
+_INITIAL: dict = {}   # (groups, dtype) -> the record at the declared initial values
+
+
 def initial_state(groups, dtype: np.dtype | None = None, **values) -> np.recarray:
     """A one-record array of the declared state at its declared initial values; ``values`` override
     fields by their full name (``chassis_speed_mps=3.0``)."""
     dtype = dtype or state_dtype(groups)
-    rec = np.zeros(1, dtype).view(np.recarray)
-    for comp, decl in groups:
-        for name, _typ, init, _doc in decl:
-            rec[0][f"{comp}_{name}"] = init
+    template = _INITIAL.get((groups, dtype))
+    if template is None:   # (built once per layout; each call copies it)
+        template = np.zeros(1, dtype).view(np.recarray)
+        for comp, decl in groups:
+            for name, _typ, init, _doc in decl:
+                template[0][f"{comp}_{name}"] = init
+        _INITIAL[(groups, dtype)] = template
+    rec = template.copy()
     for k, v in values.items():
         if k not in dtype.names:
             raise KeyError(f"no state field {k!r}")

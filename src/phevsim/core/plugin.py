@@ -35,15 +35,22 @@ _LOADED: dict[str, types.ModuleType] = {}
 _STUB = re.compile(r"# >>> plug-in controller\n.*?# <<< plug-in controller\n", re.S)
 
 
+_RECORDS = None   # (input record, output record) at their initial values
+
+
 def records():
-    """(input record, output record, memory): what the loop is given (also without a plug-in)."""
-    ci = np.zeros(1, INPUT_DTYPE).view(np.recarray)
-    co = np.zeros(1, OUTPUT_DTYPE).view(np.recarray)
-    for name, _t, init, _d in controller.INPUTS:
-        ci[0][name] = init
-    for name, _t, init, _d in controller.OUTPUTS:
-        co[0][name] = init
-    return ci, co, np.zeros(controller.MEMORY_SIZE)
+    """(input record, output record, memory): what the loop is given (also without a plug-in), fresh
+    copies of records at the declared initial values (built once)."""
+    global _RECORDS
+    if _RECORDS is None:
+        ci = np.zeros(1, INPUT_DTYPE).view(np.recarray)
+        co = np.zeros(1, OUTPUT_DTYPE).view(np.recarray)
+        for name, _t, init, _d in controller.INPUTS:
+            ci[0][name] = init
+        for name, _t, init, _d in controller.OUTPUTS:
+            co[0][name] = init
+        _RECORDS = (ci, co)
+    return _RECORDS[0].copy(), _RECORDS[1].copy(), np.zeros(controller.MEMORY_SIZE)
 
 
 def _folder() -> Path:

@@ -120,11 +120,17 @@ def _uniform_cycle(c: cyc.Cycle):
 class RunCache:
     """What runs that share a vehicle's sections or a cycle need not rebuild (a study's samples, run one
     after another in one process): the packed components (``vehicle.PackCache``) and the cycles
-    resampled to a uniform grid (kept while the cycle object is, by identity)."""
+    resampled to a uniform grid (kept while the cycle object is, by identity; such a cycle is not validated
+    again). A cycle object's arrays are not to be changed in place between the runs that share a cache."""
 
     def __init__(self, max_packs: int = 512):
         self.packs = PackCache(max_packs)
         self._cycles: dict = {}
+
+    def knows(self, c) -> bool:
+        """Whether ``c`` is a cycle object this cache has run (validated then, and kept by identity)."""
+        hit = self._cycles.get(id(c))
+        return hit is not None and hit[0] is c
 
     def uniform_cycle(self, c: cyc.Cycle):
         hit = self._cycles.get(id(c))
@@ -257,7 +263,8 @@ def simulate(vehicle=cfgmod.DEFAULT_VEHICLE, cycle="udds", dt_s: float = 0.01, o
     veh_cfg = vehicle if isinstance(vehicle, cfgmod.VehicleConfig) else load_vehicle(vehicle)
     if not isinstance(cycle, (str, cyc.Cycle)) and not hasattr(cycle, "__fspath__"):
         raise InputError(f"cycle {cycle!r}: give a shipped cycle name, a CSV path or a Cycle")
-    c = load_cycle(cycle)
+    # (a cycle object the study's cache has run is validated already)
+    c = cycle if cache is not None and isinstance(cycle, cyc.Cycle) and cache.knows(cycle) else load_cycle(cycle)
     if progress is not None and not callable(progress):
         raise InputError(f"progress {progress!r}: must be a callable progress(done, total)")
     dt_s, output_dt_s, soc0, fault = check_arguments(c, dt_s, output_dt_s, soc0, fault, v0_mps,

@@ -155,7 +155,8 @@ def controller_requests(veh, tr, cv, en, ks, ct_s, ci, co, t, dt, mode, sport, a
     if converting and shifting and not shift_up:
         k_shift = 1.0   # (a downshift through the open converter flares the engine uncut)
     soc = ks.battery_soc
-    t_mot_max, t_gen_max = controller.limits(veh, soc, key, w_m, w_m_mean, motor_ok, derate, ks.battery_rating)
+    t_mot_max, t_gen_max = controller.limits(veh, soc, key, w_m, w_m_mean, motor_ok, derate, ks.battery_rating,
+                                             ks.chassis_speed_mps, ks.chassis_accel_mps2, ks.chassis_m_eff_kg, dt)
     t_max_e = engine.max_torque(en, w_e) if engine_on else 0.0
     i.time_s = t
     i.dt_s = dt

@@ -110,13 +110,16 @@ def peaks(df, cfg) -> dict:
     gr = np.asarray(df["grade"], float) if "grade" in df else None
     weight = m * cfg.chassis.gravity_mps2 * (1.0 / np.sqrt(1.0 + gr * gr) if gr is not None else 1.0)
     k_transfer = m * tr.cg_height_m / tr.wheelbase_m
-    moving = v > 0.1
-    if "front_force_n" in df and moving.any():
+    moving = np.flatnonzero(v > 0.1)   # (the rows moving, taken out of each array once)
+    if "front_force_n" in df and len(moving):
+        w_mov = weight if np.isscalar(weight) else weight[moving]
+        at_row, at_before = k_transfer * a_row[moving], k_transfer * a_before[moving]
+
         def ratio(force, share, sign):   # the smaller of the force / grip at the two accelerations, moving
-            f = np.abs(np.asarray(force, float))[moving]
-            load = weight * share if np.isscalar(weight) else (weight * share)[moving]
-            r = np.minimum(f / (mu * np.maximum(load - sign * k_transfer * a_row[moving], 1e-6)),
-                           f / (mu * np.maximum(load - sign * k_transfer * a_before[moving], 1e-6)))
+            f = np.abs(np.asarray(force, float)[moving])
+            load = w_mov * share
+            r = np.minimum(f / (mu * np.maximum(load - sign * at_row, 1e-6)),
+                           f / (mu * np.maximum(load - sign * at_before, 1e-6)))
             return float(r.max())
         out["front_grip_ratio"] = ratio(df["front_force_n"], tr.front_weight_fraction, 1.0)
         out["rear_grip_ratio"] = ratio(df["rear_force_n"], 1.0 - tr.front_weight_fraction, -1.0)
