@@ -73,9 +73,13 @@ def instrument(pkg: Path):
     p.write_text(s[:a] + body + s[b:])
     q = pkg / "core" / "plugin.py"
     t = q.read_text()
-    t = t.replace("    return ci, co, np.zeros(controller.MEMORY_SIZE)",
-                  "    m = np.zeros(controller.MEMORY_SIZE)\n    LAST.append(m)\n    return ci, co, m")
-    q.write_text(t.replace("def records():", "LAST = []\n\n\ndef records():", 1))
+    ret = t.index("    return ", t.index("def records():"))   # records()'s return: its memory array kept in LAST
+    end = t.index("\n", ret)
+    if "np.zeros(controller.MEMORY_SIZE)" not in t[ret:end]:
+        raise SystemExit("profile_steps: plugin.records() no longer returns np.zeros(controller.MEMORY_SIZE); update it")
+    t = t[:ret] + t[ret:end].replace("np.zeros(controller.MEMORY_SIZE)", "_kept(np.zeros(controller.MEMORY_SIZE))") + t[end:]
+    q.write_text(t.replace("def records():", "LAST = []\n\n\ndef _kept(m):\n    LAST.append(m)\n    return m\n\n\n"
+                           "def records():", 1))
 
 
 WORKER = '''
