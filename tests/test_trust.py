@@ -569,11 +569,12 @@ def test_compile_notice_when_the_cache_is_cold(tmp_path, monkeypatch, capsys):
     assert cold.stdout.strip() == "True"
     phevsim.simulate("thesis", "505")
     assert jit.cache_is_cold() is False
+    capsys.readouterr()   # (a cold cache's own notice, if this process compiled just now)
     monkeypatch.setattr(simmod, "_announced", False)
     monkeypatch.setattr(jit, "cache_is_cold", lambda *a: True)
     simmod.announce_compile()
     simmod.announce_compile()
-    assert capsys.readouterr().err == "phevsim: compiling the simulation kernel (once per install, about 20 s)\n"
+    assert capsys.readouterr().err == "phevsim: compiling the simulation kernel (once per install, about a minute and a half)\n"
 
 
 # ------------------------------------------------------------------------------------------------ plots

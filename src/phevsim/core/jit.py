@@ -134,7 +134,10 @@ def kernel_inline(fn):
     """:func:`kernel`, inlined by numba into its callers (``inline="always"``, before LLVM). Used for
     the small hot helpers called many times a step (the table look-ups, the battery, the controller):
     their call overhead with NamedTuple arguments was about a third of the loop (docs/performance.md);
-    inlining them costs compile time (cold start about 20 s instead of 13 s) and changes no result."""
+    inlining them costs compile time and changes no result: the first call compiles in 85-90 s on a 2-core
+    machine, 76 s of it numba's typing and lowering of the one inlined loop and 13 s LLVM's (the dispatcher's
+    timers); without numba's inlining it compiles in 41 s but runs 3 times slower, with only the
+    powertrain's subsystem steps apart in 60 s and 2.3 times slower."""
     return njit(**OPTIONS, inline="always")(fn)
 
 

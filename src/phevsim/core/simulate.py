@@ -364,7 +364,7 @@ def _announce_plugin(loop, path):
 
 def announce_compile():
     """One line on stderr before the kernel compiles (a cold cache: the first run after an install or
-    an edit of the kernel's sources), so that the 20 s do not look like a hang."""
+    an edit of the kernel's sources), so that the compile (85-90 s on a 2-core machine) does not look like a hang."""
     global _announced
     if _announced:
         return
@@ -372,7 +372,7 @@ def announce_compile():
     from .jit import cache_is_cold
     if cache_is_cold():
         import sys
-        sys.stderr.write("phevsim: compiling the simulation kernel (once per install, about 20 s)\n")
+        sys.stderr.write("phevsim: compiling the simulation kernel (once per install, about a minute and a half)\n")
         sys.stderr.flush()
 
 
