@@ -245,10 +245,17 @@ def _torque_within_power(mo, inv, w, t_max, p_max, sign):
         t *= p_max / p
     if _bus_power(mo, inv, w, t, sign) <= p_max:
         return t
-    lo, hi = 0.0, t
+    return _last_torque_within(mo, inv, w, 0.0, t, sign, 1.0, p_max)
+
+
+@kernel_inline
+def _last_torque_within(mo, inv, w, lo, hi, sign, scale, p_max):
+    """Bisection for the end of the torques in [lo, hi] whose ``scale`` x bus power (:func:`_bus_power` with
+    ``sign``) is within ``p_max``, where it is at ``lo`` and not at ``hi`` and holds on one interval from
+    ``lo``: the last torque found within it (to 1e-6 N m)."""
     for _ in range(40):
         mid = 0.5 * (lo + hi)
-        if _bus_power(mo, inv, w, mid, sign) <= p_max:
+        if scale * _bus_power(mo, inv, w, mid, sign) <= p_max:
             lo = mid
         else:
             hi = mid
@@ -367,16 +374,7 @@ def _largest_torque_paying_own_loss(mo, inv, w, t_lo, t_hi, p_dis):
     generation. ``t_hi`` if it is within; else bisection."""
     if t_hi <= t_lo or -_bus_power(mo, inv, w, t_hi, -1.0) <= p_dis:
         return t_hi
-    lo, hi = t_lo, t_hi
-    for _ in range(40):
-        mid = 0.5 * (lo + hi)
-        if -_bus_power(mo, inv, w, mid, -1.0) <= p_dis:
-            lo = mid
-        else:
-            hi = mid
-        if hi - lo < 1e-6:
-            break
-    return lo
+    return _last_torque_within(mo, inv, w, t_lo, t_hi, -1.0, -1.0, p_dis)
 
 
 @kernel_inline
