@@ -574,7 +574,7 @@ def test_compile_notice_when_the_cache_is_cold(tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(jit, "cache_is_cold", lambda *a: True)
     simmod.announce_compile()
     simmod.announce_compile()
-    assert capsys.readouterr().err == "phevsim: compiling the simulation kernel (once per install, about a minute and a half)\n"
+    assert capsys.readouterr().err == "phevsim: compiling the simulation kernel (once per install, about a minute)\n"
 
 
 # ------------------------------------------------------------------------------------------------ plots

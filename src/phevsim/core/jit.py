@@ -10,6 +10,9 @@ the source files the compiled loop reaches: the loop's module and every module o
 imports, followed through their imports (read from the source, not by importing it). Any edit to a
 component starts a fresh cache; an edit to the command line, the reports or the measured-data layer
 does not. The folder is under ``$NUMBA_CACHE_DIR`` if set, else ``~/.cache/phevsim``.
+
+Importing this module also puts :mod:`.numba_compile` in place: three of numba's front-end steps
+without their repeated work, which halves the first compile and changes nothing it produces.
 """
 import hashlib
 import os
@@ -18,6 +21,8 @@ from pathlib import Path
 
 import numba
 from numba import njit
+
+from . import numba_compile
 
 
 PACKAGE_ROOT = Path(__file__).resolve().parent.parent   # the phevsim package's folder
@@ -83,6 +88,7 @@ def _cache_dir() -> str:
 
 
 numba.config.CACHE_DIR = _cache_dir()
+numba_compile.install()   # two of numba's front-end passes without their repeated work (a faster first compile)
 
 
 def cache_is_cold(dispatcher=None) -> bool:
@@ -134,10 +140,12 @@ def kernel_inline(fn):
     """:func:`kernel`, inlined by numba into its callers (``inline="always"``, before LLVM). Used for
     the small hot helpers called many times a step (the table look-ups, the battery, the controller):
     their call overhead with NamedTuple arguments was about a third of the loop (docs/performance.md);
-    inlining them costs compile time and changes no result: the first call compiles in 85-90 s on a 2-core
-    machine, 76 s of it numba's typing and lowering of the one inlined loop and 13 s LLVM's (the dispatcher's
-    timers); without numba's inlining it compiles in 41 s but runs 3 times slower, with only the
-    powertrain's subsystem steps apart in 60 s and 2.3 times slower."""
+    inlining them costs compile time and changes no result. The first call compiles in about 50 s on a
+    2-core machine (``bench/compile_time.py``: 49 s, of it numba's typing 15 s, which includes compiling
+    the functions the loop calls without inlining, lowering with LLVM 14 s, inlining 7 s), with the three
+    front-end steps of :mod:`.numba_compile` in place; with numba's own, 94 s (inlining 37 s, SSA 14 s).
+    Without numba's inlining the loop compiles faster but runs 3 times slower, with only the
+    powertrain's subsystem steps apart 2.3 times slower."""
     return njit(**OPTIONS, inline="always")(fn)
 
 

@@ -372,7 +372,7 @@ def announce_compile():
     from .jit import cache_is_cold
     if cache_is_cold():
         import sys
-        sys.stderr.write("phevsim: compiling the simulation kernel (once per install, about a minute and a half)\n")
+        sys.stderr.write("phevsim: compiling the simulation kernel (once per install, about a minute)\n")
         sys.stderr.flush()
 
 

@@ -1,0 +1,75 @@
+"""The first compile of the kernel, timed, with numba's pass timers (core/numba_compile.py).
+
+    python bench/compile_time.py [--configs all,stock,...] [--vehicle pttr]
+
+Each configuration runs in a fresh process with an empty NUMBA_CACHE_DIR: import phevsim, then the
+first ``simulate`` (UDDS at dt 0.01 s: it compiles the loop), then the time numba's passes took on the
+loop's function (``kernel.run``'s ``pipeline_times``; typing includes compiling the functions the loop
+calls but does not inline). Configurations: ``all`` (phevsim's three faster front-end steps in place),
+``stock`` (numba's own: ``PHEVSIM_NUMBA_STOCK=1``), and ``no-copy``, ``no-callees``, ``no-ssa`` (all but
+one). They run one after another: on a busy machine the figures move with the load.
+"""
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+CONFIGS = {"all": "", "stock": "1", "no-copy": "copy", "no-callees": "callees", "no-ssa": "ssa"}
+
+CHILD = r"""
+import json, sys, time
+t0 = time.perf_counter()
+import phevsim
+from phevsim.core import kernel, numba_compile
+t1 = time.perf_counter()
+phevsim.simulate(sys.argv[1], "udds", dt_s=0.01)
+t2 = time.perf_counter()
+passes = {}
+for cres in kernel.run.overloads.values():
+    for name, t in cres.metadata["pipeline_times"]["nopython"].items():
+        passes[name.split("_", 1)[1]] = passes.get(name.split("_", 1)[1], 0.0) + t.init + t.run + t.finalize
+print(json.dumps({"import_s": t1 - t0, "first_simulate_s": t2 - t1, "in_place": numba_compile.install(),
+                  "passes_s": passes}))
+"""
+
+
+def measure(config: str, vehicle: str) -> dict:
+    with tempfile.TemporaryDirectory(prefix="phevsim-compile-") as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache, PHEVSIM_NUMBA_STOCK=CONFIGS[config])
+        p = subprocess.run([sys.executable, "-c", CHILD, vehicle], env=env, capture_output=True, text=True,
+                           timeout=1800)
+    if p.returncode != 0:
+        raise SystemExit(f"{config}: failed\n{p.stderr[-2000:]}")
+    return json.loads(p.stdout.strip().splitlines()[-1])
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--configs", default="all,stock", help="comma-separated: " + ", ".join(CONFIGS))
+    ap.add_argument("--vehicle", default="pttr")
+    a = ap.parse_args()
+    names = [c.strip() for c in a.configs.split(",") if c.strip()]
+    for c in names:
+        if c not in CONFIGS:
+            raise SystemExit(f"--configs: unknown configuration {c!r} (known: {', '.join(CONFIGS)})")
+    res = {}
+    for c in names:
+        print(f"[compile_time] {c} ...", file=sys.stderr, flush=True)
+        res[c] = measure(c, a.vehicle)
+    passes = sorted({p for r in res.values() for p in r["passes_s"]},
+                    key=lambda p: -max(r["passes_s"].get(p, 0.0) for r in res.values()))[:8]
+    print(f"first compile of the loop ({a.vehicle}, UDDS at dt 0.01 s), seconds; load average "
+          f"{os.getloadavg()[0]:.2f} at the end")
+    print(f"{'':32s}" + "".join(f"{c:>12s}" for c in names))
+    print(f"{'import phevsim':32s}" + "".join(f"{res[c]['import_s']:12.1f}" for c in names))
+    print(f"{'first simulate (compiles)':32s}" + "".join(f"{res[c]['first_simulate_s']:12.1f}" for c in names))
+    for p in passes:
+        print(f"{'  pass ' + p:32s}" + "".join(f"{res[c]['passes_s'].get(p, 0.0):12.1f}" for c in names))
+    print("in place: " + "; ".join(f"{c}: {', '.join(k for k, v in res[c]['in_place'].items() if v) or 'none'}"
+                                   for c in names))
+
+
+if __name__ == "__main__":
+    main()
