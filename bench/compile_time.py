@@ -5,9 +5,9 @@
 Each configuration runs in a fresh process with an empty NUMBA_CACHE_DIR: import phevsim, then the
 first ``simulate`` (UDDS at dt 0.01 s: it compiles the loop), then the time numba's passes took on the
 loop's function (``kernel.run``'s ``pipeline_times``; typing includes compiling the functions the loop
-calls but does not inline). Configurations: ``all`` (phevsim's three faster front-end steps in place),
-``stock`` (numba's own: ``PHEVSIM_NUMBA_STOCK=1``), and ``no-copy``, ``no-callees``, ``no-ssa`` (all but
-one). They run one after another: on a busy machine the figures move with the load.
+calls but does not inline). Configurations: ``all`` (phevsim's four faster front-end steps in place),
+``stock`` (numba's own: ``PHEVSIM_NUMBA_STOCK=1``), and ``no-copy``, ``no-callees``, ``no-ssa``,
+``no-live`` (all but one). They run one after another: on a busy machine the figures move with the load.
 """
 import argparse
 import json
@@ -16,7 +16,7 @@ import subprocess
 import sys
 import tempfile
 
-CONFIGS = {"all": "", "stock": "1", "no-copy": "copy", "no-callees": "callees", "no-ssa": "ssa"}
+CONFIGS = {"all": "", "stock": "1", "no-copy": "copy", "no-callees": "callees", "no-ssa": "ssa", "no-live": "live"}
 
 CHILD = r"""
 import json, sys, time

@@ -8,7 +8,10 @@ import numpy as np
 import pytest
 from numba import njit
 from numba.core import inline_closurecall as icc
-from numba.core import ir, ssa, untyped_passes
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from numba.core import analysis, ir, ssa, untyped_passes
+from numba.core.controlflow import CFGraph
 
 from phevsim.core import jit, numba_compile
 
@@ -104,7 +107,7 @@ def test_all_three_are_in_place_with_the_kernels_numba():
     # jit installs them when it is imported; on a numba whose internals changed shape this fails (and
     # the first compile is slow again)
     assert jit.numba_compile is numba_compile
-    assert numba_compile.install() == {"copy": True, "callees": True, "ssa": True}
+    assert numba_compile.install() == {"copy": True, "callees": True, "ssa": True, "live": True}
     assert isinstance(icc.copy, numba_compile._SharedMemoCopy)
 
 
@@ -138,6 +141,34 @@ def test_outside_an_inlining_the_stand_in_is_the_copy_module():
 
 def test_numbas_own_passes_on_request(monkeypatch):
     monkeypatch.setenv("PHEVSIM_NUMBA_STOCK", "1")
-    assert numba_compile.install() == {"copy": False, "callees": False, "ssa": False}
+    assert numba_compile.install() == {"copy": False, "callees": False, "ssa": False, "live": False}
     monkeypatch.setenv("PHEVSIM_NUMBA_STOCK", "ssa, copy")
-    assert numba_compile.install() == {"copy": False, "callees": True, "ssa": False}
+    assert numba_compile.install() == {"copy": False, "callees": True, "ssa": False, "live": True}
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.data())
+def test_the_live_map_on_bit_sets_is_numbas_own(data):
+    # random control-flow graphs (a chain that may break, plus jumps anywhere: loops, joins, dead blocks)
+    # with random uses and definitions of a few variables in each block
+    n = data.draw(st.integers(1, 25), label="blocks")
+    g = CFGraph()
+    for i in range(n):
+        g.add_node(i)
+    for i in range(n - 1):
+        if data.draw(st.booleans(), label=f"falls through {i}"):
+            g.add_edge(i, i + 1)
+    for a, b in data.draw(st.lists(st.tuples(st.integers(0, n - 1), st.integers(0, n - 1)), max_size=2 * n),
+                          label="jumps"):
+        g.add_edge(a, b)
+    g.set_entry_point(0)
+    g.process()
+    names = [f"v{j}" for j in range(data.draw(st.integers(1, 12), label="variables"))]
+    sets = st.sets(st.sampled_from(names))
+    uses = {i: data.draw(sets, label=f"uses {i}") for i in range(n)}
+    defs = {i: data.draw(sets, label=f"defs {i}") for i in range(n)}
+    blocks = dict.fromkeys(range(n))
+    with numba_compile.stock():
+        own = analysis.compute_live_map(g, blocks, uses, defs)
+    ours = analysis.compute_live_map(g, blocks, uses, defs)
+    assert ours == own and list(ours) == list(own)

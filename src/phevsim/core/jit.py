@@ -11,8 +11,8 @@ imports, followed through their imports (read from the source, not by importing 
 component starts a fresh cache; an edit to the command line, the reports or the measured-data layer
 does not. The folder is under ``$NUMBA_CACHE_DIR`` if set, else ``~/.cache/phevsim``.
 
-Importing this module also puts :mod:`.numba_compile` in place: three of numba's front-end steps
-without their repeated work, which halves the first compile and changes nothing it produces.
+Importing this module also puts :mod:`.numba_compile` in place: four of numba's front-end steps
+without their repeated work, which cuts the first compile by more than half and changes nothing it produces.
 """
 import hashlib
 import os
@@ -140,12 +140,12 @@ def kernel_inline(fn):
     """:func:`kernel`, inlined by numba into its callers (``inline="always"``, before LLVM). Used for
     the small hot helpers called many times a step (the table look-ups, the battery, the controller):
     their call overhead with NamedTuple arguments was about a third of the loop (docs/performance.md);
-    inlining them costs compile time and changes no result. The first call compiles in about 50 s on a
-    2-core machine (``bench/compile_time.py``: 49 s, of it numba's typing 15 s, which includes compiling
-    the functions the loop calls without inlining, lowering with LLVM 14 s, inlining 7 s), with the three
-    front-end steps of :mod:`.numba_compile` in place; with numba's own, 94 s (inlining 37 s, SSA 14 s).
-    Without numba's inlining the loop compiles faster but runs 3 times slower, with only the
-    powertrain's subsystem steps apart 2.3 times slower."""
+    inlining them costs compile time and changes no result. The first call compiles in about 40 s on a
+    2-core machine (``bench/compile_time.py``: numba's typing 16 s, which includes compiling the
+    functions the loop calls without inlining, lowering with LLVM 15 s, inlining 5 s), with the four
+    front-end steps of :mod:`.numba_compile` in place; with numba's own, about 100 s. Without numba's
+    inlining the loop compiles faster but runs 3 times slower, with only the powertrain's subsystem
+    steps apart 2.3 times slower."""
     return njit(**OPTIONS, inline="always")(fn)
 
 

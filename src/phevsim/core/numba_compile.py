@@ -1,8 +1,8 @@
-"""A faster first compile: three of numba's front-end steps without their repeated work.
+"""A faster first compile: four of numba's front-end steps without their repeated work.
 
 phevsim's loop is one function into which numba inlines (``inline="always"``) every subsystem step and
-component function: thousands of blocks and tens of thousands of variables. Three steps of numba's front
-end then repeat work that does not change, and on that IR they were most of the first compile:
+component function: thousands of blocks and tens of thousands of variables. Four steps of numba's front
+end then repeat work or cost (blocks) x (variables), and on that IR they were most of the first compile:
 
 - **Copies of a callee** (``copy``): numba inlines a callee by copying its IR block by block, each block
   with ``copy.deepcopy`` and a memo of its own (``numba.core.inline_closurecall.InlineWorker.inline_ir``).
@@ -20,19 +20,25 @@ end then repeat work that does not change, and on that IR they were most of the 
   then the uses), though only the blocks that name the variable change. :func:`_install_ssa` passes
   numba's rewrite only those blocks (from an index, made once per function, of the blocks each variable
   appears in) and keeps the others as they are.
+- **Liveness** (``live``, ``numba.core.analysis.compute_live_map``, run after every pass that changes
+  the IR) keeps, for every block, the set of every variable defined on a path to it, and unions those
+  sets around the graph until they settle. :func:`live_map` runs the same two fix points on bit sets
+  (a Python integer a block, a bit a variable) and returns the same dict of sets.
 
 The IR is numba's own, statement for statement up to the numbers in the inlined variables' names (the
-handlers see the same statements in the same order; the test compares the typed IR with and without
-them), so the compiled loop and every result are the same (the golden outputs are unchanged). They wrap
+handlers see the same statements in the same order; the tests compare the typed IR with and without
+them, and the live maps of random control-flow graphs), so the compiled loop and every result are the same (the golden outputs are unchanged). They wrap
 numba's functions and do not replace their logic; where a numba version no longer has these internals
 nothing is changed (:func:`install` says which are in place). ``PHEVSIM_NUMBA_STOCK`` leaves numba's own
-in place: ``1`` all three, or a comma-separated list of ``copy``, ``callees``, ``ssa``
+in place: ``1`` all four, or a comma-separated list of ``copy``, ``callees``, ``ssa``, ``live``
 (``bench/compile_time.py`` compares them).
 """
 import contextlib
 import copy
 import functools
 import os
+
+import numpy as np
 
 _PATCHES = {}  # part -> [(object, attribute, numba's own, the wrapper)]
 _CALLEES = []  # one dict per outermost inlining pass in progress: a callee's key -> its untyped IR
@@ -208,7 +214,90 @@ def _install_ssa() -> bool:
     return True
 
 
-_PARTS = {"copy": _install_copy, "callees": _install_callee_ir, "ssa": _install_ssa}
+def live_map(cfg, blocks, var_use_map, var_def_map):
+    """numba's ``analysis.compute_live_map`` (the variables alive at the entry of each block: the same
+    two fix points, definitions reaching each block, then uses pushed back to the predecessors where
+    they are defined or reach) on bit sets: one Python integer a block, a bit a variable, instead of a
+    set of names a block. The result is the same dict of sets."""
+    bit = {}
+
+    def mask(names):
+        m = 0
+        for n in names:
+            i = bit.get(n)
+            if i is None:
+                i = bit[n] = len(bit)
+            m |= 1 << i
+        return m
+    use = {k: mask(var_use_map.get(k, ())) for k in blocks}
+    dfn = {k: mask(var_def_map.get(k, ())) for k in blocks}
+    topo = cfg.topo_order()
+    succ = {k: [o for o, _ in cfg.successors(k)] for k in topo}
+    pred = {k: [i for i, _ in cfg.predecessors(k)] for k in topo}
+
+    reach = {}   # the definitions (or uses) reaching a block's entry: numba's def_reach
+    changed = True
+    while changed:
+        changed = False
+        for k in topo:
+            old = reach.get(k, 0)
+            r = old | dfn.get(k, 0) | use.get(k, 0)
+            if r != old or k not in reach:
+                reach[k] = r
+                changed = changed or r != old
+            for o in succ[k]:
+                old_o = reach.get(o, 0)
+                new_o = old_o | r
+                if new_o != old_o:
+                    reach[o] = new_o
+                    changed = True
+
+    live = dict(use)   # numba's liveness: a use, reaching the predecessor and not defined in it
+    changed = True
+    while changed:
+        changed = False
+        for k in reversed(topo):
+            for i in pred[k]:
+                cur = live[i]
+                new = cur | (live[k] & reach.get(i, 0) & ~dfn.get(i, 0))
+                if new != cur:
+                    live[i] = new
+                    changed = True
+
+    names = np.array(list(bit) or [""], dtype=object)
+    width = max(len(bit), 1)
+    out = {}
+    for k in blocks:
+        m = live[k]
+        if not m:
+            out[k] = set()
+            continue
+        bits = np.unpackbits(np.frombuffer(m.to_bytes((width + 7) // 8, "little"), np.uint8),
+                             bitorder="little")
+        out[k] = set(names[np.flatnonzero(bits)].tolist())
+    return out
+
+
+def _install_live_map() -> bool:
+    try:
+        from numba.core import analysis, ir_utils
+        own = analysis.compute_live_map
+        if ir_utils.compute_live_map is not own:
+            return False
+    except (ImportError, AttributeError):
+        return False
+    if "live" in _PATCHES:
+        return True
+
+    @functools.wraps(own)
+    def compute_live_map(cfg, blocks, var_use_map, var_def_map):
+        return live_map(cfg, blocks, var_use_map, var_def_map)
+    _patch("live", [(analysis, "compute_live_map", own, compute_live_map),
+                    (ir_utils, "compute_live_map", own, compute_live_map)])
+    return True
+
+
+_PARTS = {"copy": _install_copy, "callees": _install_callee_ir, "ssa": _install_ssa, "live": _install_live_map}
 
 
 def install() -> dict:
