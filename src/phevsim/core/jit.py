@@ -140,7 +140,7 @@ def kernel_inline(fn):
     """:func:`kernel`, inlined by numba into its callers (``inline="always"``, before LLVM). Used for
     the small hot helpers called many times a step (the table look-ups, the battery, the controller):
     their call overhead with NamedTuple arguments was about a third of the loop (docs/performance.md);
-    inlining them costs compile time and changes no result. The first call compiles in about 40 s on a
+    inlining them costs compile time and changes no result. The first call compiles in 35-40 s on a
     2-core machine (``bench/compile_time.py``: numba's typing 16 s, which includes compiling the
     functions the loop calls without inlining, lowering with LLVM 15 s, inlining 5 s), with the four
     front-end steps of :mod:`.numba_compile` in place; with numba's own, about 100 s. Without numba's
