@@ -35,6 +35,7 @@ import math
 
 import numpy as np
 
+from ..core.jit import kernel
 from ..units import RPM_TO_RADPS, STANDARD_GRAVITY_MPS2
 
 GRIP_MARGIN = 0.05
@@ -79,6 +80,99 @@ def check_grip(cfg, peak_accel_g, peak_decel_g, accel_figure: str, decel_figure:
 
 def peaks(df, cfg) -> dict:
     """Peak figures of a full time series, for the checks (computed before any channel selection):
+    peak acceleration and deceleration [g] while moving, the axles' largest force / grip ratio, the
+    largest wheel power [kW] and the largest wheel power beyond the engine rotor's release [kW]
+    (:func:`peaks_numpy` says how each is found). One compiled pass over the rows (:func:`_peaks_pass`:
+    a study sample checks its run, and numpy's two dozen passes over the arrays were a tenth of a UDDS
+    sample at dt 0.1 s); the same figures to the last bit as :func:`peaks_numpy` (a property test
+    compares them), which it falls back to where an input is not finite."""
+    t = np.asarray(df["time_s"], np.float64)   # (a DataFrame, or a mapping of the record's columns)
+    v = np.asarray(df["speed_mps"], np.float64)
+    if len(t) < 2 or "front_force_n" not in df:
+        return peaks_numpy(df, cfg)
+    none = np.zeros(0)
+    gr = np.asarray(df["grade"], np.float64) if "grade" in df else none
+    rpm = np.asarray(df["engine_speed_rpm"], np.float64) if "engine_speed_rpm" in df else none
+    tr, ch = cfg.traction, cfg.chassis
+    res = _peaks_pass(t, v, np.asarray(df["front_force_n"], np.float64), np.asarray(df["rear_force_n"], np.float64),
+                      gr, rpm, ch.mass_kg, ch.gravity_mps2, tr.friction_coefficient, tr.front_weight_fraction,
+                      tr.cg_height_m, tr.wheelbase_m, cfg.engine.inertia_kgm2)
+    if not res[0]:
+        return peaks_numpy(df, cfg)
+    keys = ("peak_accel_g", "peak_decel_g", "front_grip_ratio", "rear_grip_ratio", "peak_wheel_power_kw",
+            "peak_wheel_power_beyond_rotor_kw")
+    out = dict(zip(keys, (float(x) for x in res[1:])))
+    if not res[7]:   # no row moving: no axle figures (the wheel powers too, as numpy's)
+        for k in keys[2:]:
+            out[k] = None
+    return out
+
+
+@kernel
+def _peaks_pass(t, v, ff, fr, gr, rpm, m, gravity, mu, front_fraction, cg_height, wheelbase, inertia):
+    """:func:`peaks_numpy`'s figures in one pass over the rows, each with numpy's operations in numpy's
+    order. Returns (all inputs finite, peak acceleration g, peak deceleration g, front and rear grip
+    ratio, peak wheel power kW, beyond the rotor's release kW, a row moving)."""
+    n = t.size
+    g = STANDARD_GRAVITY_MPS2
+    lim = mu * g
+    k_transfer = m * cg_height / wheelbase
+    share_f, share_r = front_fraction, 1.0 - front_fraction
+    a_max, a_min = -np.inf, np.inf
+    r_f, r_r = -np.inf, -np.inf
+    p_max, q_max = -np.inf, -np.inf
+    moving = False
+    a_row_prev = 0.0   # a_row of the row before (0 at the first row, as numpy's concatenation)
+    for i in range(n):
+        for x in (t[i], v[i], ff[i], fr[i]):
+            if not math.isfinite(x):
+                return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False
+        if i > 0:
+            dt = max(t[i] - t[i - 1], 1e-12)
+            a = (v[i] - v[i - 1]) / dt
+            a_max = max(a_max, a)
+            a_min = min(a_min, a)
+            a_row = min(max(a, -lim), lim)
+        else:
+            dt = 0.0
+            a_row = 0.0
+        p = (ff[i] + fr[i]) * v[i]
+        p_max = max(p_max, p)
+        q = p
+        if rpm.size and i > 0:
+            w = rpm[i] * RPM_TO_RADPS
+            w_prev = rpm[i - 1] * RPM_TO_RADPS
+            w2, w2_prev = w * w, w_prev * w_prev
+            if not (math.isfinite(w2) and math.isfinite(w2_prev)):
+                return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False
+            q = p - max(-inertia * (w2 - w2_prev) / (2.0 * dt), 0.0)
+        q_max = max(q_max, q)
+        if v[i] > 0.1:
+            moving = True
+            if gr.size:
+                if not math.isfinite(gr[i]):
+                    return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False
+                weight = m * gravity * (1.0 / np.sqrt(1.0 + gr[i] * gr[i]))
+            else:
+                weight = m * gravity * 1.0
+            at_row = k_transfer * a_row
+            at_before = k_transfer * a_row_prev
+            f = abs(ff[i])
+            load = weight * share_f
+            r_f = max(r_f, min(f / (mu * max(load - 1.0 * at_row, 1e-6)),
+                               f / (mu * max(load - 1.0 * at_before, 1e-6))))
+            f = abs(fr[i])
+            load = weight * share_r
+            r_r = max(r_r, min(f / (mu * max(load - -1.0 * at_row, 1e-6)),
+                               f / (mu * max(load - -1.0 * at_before, 1e-6))))
+        a_row_prev = a_row
+    return (True, max(a_max, 0.0) / g, max(-a_min, 0.0) / g, r_f, r_r, max(p_max, 0.0) / 1000.0,
+            max(q_max, 0.0) / 1000.0, moving)
+
+
+def peaks_numpy(df, cfg) -> dict:
+    """:func:`peaks` with numpy's array operations: the reference the compiled one is tested against
+    (and what :func:`peaks` falls back to on a non-finite input). Peak figures of a full time series, for the checks (computed before any channel selection):
     peak acceleration and deceleration [g] while moving, the axles' largest force / grip ratio, the
     largest wheel power [kW] and the largest wheel power beyond the engine rotor's release [kW].
 
