@@ -142,3 +142,50 @@ def test_the_same_study_on_a_scheduler_and_two_workers_started_by_hand(client, t
         assert not (tmp_path / "bad").exists()
     finally:
         _stop([psutil.Process(p.pid) for p in procs if p.poll() is None])
+
+
+def test_a_200_sample_latin_hypercube_from_the_command_line_on_a_2_worker_local_cluster(tmp_path):
+    # 4 parameters on UDDS, `phevsim study --workers 2` (a LocalCluster of 2 worker processes), its Parquet
+    # table; 3 samples picked at random equal `phevsim run --set ...` of their values
+    import json
+    import random
+    spec = copy.deepcopy(UDDS_STUDY)
+    spec.update(name="lhs200", sampling={"method": "lhs", "samples": 200, "seed": 5})
+    path = tmp_path / "lhs200.yaml"
+    path.write_text(yaml.safe_dump(spec))
+    out = tmp_path / "out"
+    p = subprocess.run(_entry_point() + ["study", str(path), "--workers", "2", "--out", str(out)],
+                       capture_output=True, text=True, env=_env(), timeout=600)
+    assert p.returncode == 0, p.stderr[-2000:]
+    t = pd.read_parquet(out / "results.parquet")
+    assert list(t["sample"]) == list(range(200)) and (t["status"] == "ok").all()
+    assert t["worker"].nunique() == 2 and t["worker"].str.startswith("tcp://").all()   # two processes
+    for s in random.Random(2).sample(range(200), 3):
+        row = t.set_index("sample").loc[s]
+        sets = [f"{k}={float(row[k])!r}" for k in spec["inputs"]]   # (repr: the float to the last bit)
+        run = subprocess.run(_entry_point() + ["run", "--vehicle", "thesis", "--cycle", "udds", "--dt", "0.1",
+                                               "--soc0", "0.9", "--json"]
+                             + [a for kv in sets for a in ("--set", kv)],
+                             capture_output=True, text=True, env=_env(), timeout=300)
+        assert run.returncode == 0, run.stderr[-2000:]
+        summary = json.loads(run.stdout)
+        for o in spec["outputs"]:
+            assert row[o] == summary[o.split(".", 1)[1]], (s, o, row[o], summary[o.split(".", 1)[1]])
+
+
+def test_the_progress_bar_shows_the_samples_done_and_an_eta(client, tmp_path):  # noqa: F811
+    import io
+
+    from rich.console import Console
+    buf = io.StringIO()
+    console = Console(file=buf, force_terminal=True, width=140)
+    spec = copy.deepcopy(UDDS_STUDY)
+    spec.update(name="progress", sampling={"method": "lhs", "samples": 40, "seed": 3}, batch_size=2)
+    res = run_study(spec, out=tmp_path / "out", client=client, progress=True, console=console)
+    assert res.computed == 40
+    import re
+    text = re.sub(r"\x1b\[[0-9;?]*[A-Za-z]", "", buf.getvalue())   # (without the terminal's colours)
+    assert "study progress" in text, text[-500:]
+    # the bar redrawn as batches finish: samples done of 40, a time elapsed and an ETA
+    done = {int(m) for m in re.findall(r"(\d+)/40 samples \d+:\d\d:\d\d ETA \d+:\d\d:\d\d", text)}
+    assert 40 in done and any(0 < k < 40 for k in done), text[-500:]
