@@ -1,6 +1,7 @@
 """The faster first compile (core/numba_compile.py): in place, less work, and numba's own IR and results."""
 import copy
 import io
+import json
 import os
 import re
 
@@ -139,11 +140,21 @@ def test_outside_an_inlining_the_stand_in_is_the_copy_module():
     assert numba_compile._SharedMemoCopy().copy is copy.copy
 
 
-def test_numbas_own_passes_on_request(monkeypatch):
-    monkeypatch.setenv("PHEVSIM_NUMBA_STOCK", "1")
-    assert numba_compile.install() == {"copy": False, "callees": False, "ssa": False, "live": False}
-    monkeypatch.setenv("PHEVSIM_NUMBA_STOCK", "ssa, copy")
-    assert numba_compile.install() == {"copy": False, "callees": True, "ssa": False, "live": True}
+def test_numbas_own_passes_on_request():
+    # in a fresh process (jit installs them at import): what PHEVSIM_NUMBA_STOCK names stays numba's own
+    import subprocess
+    import sys
+    code = ("import json; from phevsim.core import numba_compile as n; from numba.core import ssa;"
+            "print(json.dumps([n.install(), not hasattr(ssa._run_ssa, '__wrapped__')]))")
+    seen = {}
+    for stock in ("1", "ssa, copy"):
+        p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+                           env={**os.environ, "PHEVSIM_NUMBA_STOCK": stock})
+        assert p.returncode == 0, p.stderr[-2000:]
+        seen[stock] = json.loads(p.stdout.strip().splitlines()[-1])
+    assert seen["1"][0] == {"copy": False, "callees": False, "ssa": False, "live": False}
+    assert seen["ssa, copy"][0] == {"copy": False, "callees": True, "ssa": False, "live": True}
+    assert seen["1"][1] and seen["ssa, copy"][1]   # numba's own SSA function in place, not the wrapper (functools.wraps sets __wrapped__)
 
 
 @settings(max_examples=300, deadline=None)

@@ -301,8 +301,12 @@ _PARTS = {"copy": _install_copy, "callees": _install_callee_ir, "ssa": _install_
 
 
 def install() -> dict:
-    """Puts them in place (once per process) but those ``PHEVSIM_NUMBA_STOCK`` names (a comma-separated
-    list of ``inlining``, ``ssa``; ``1``: both). Returns which are: ``{"copy": bool, "ssa": bool}``."""
+    """Puts them in place (once per process) but those ``PHEVSIM_NUMBA_STOCK`` names (``1``: all).
+    Returns which are in place: ``{"copy": bool, "callees": bool, "ssa": bool, "live": bool}`` (a part an
+    earlier call put in place stays; :func:`stock` lifts them for a block)."""
     stock = os.environ.get("PHEVSIM_NUMBA_STOCK", "")
     stock = set(_PARTS) if stock.strip() == "1" else {s.strip() for s in stock.split(",")}
-    return {name: name not in stock and put() for name, put in _PARTS.items()}
+    for name, put in _PARTS.items():
+        if name not in stock:
+            put()
+    return {name: name in _PATCHES for name in _PARTS}
